@@ -1,0 +1,36 @@
+"""Shared fixtures: the dataset folder (real footage) and its policy.
+
+Tests that need real footage use ``pets`` / ``data_dir``. They skip, with the reason, only
+where the folder is absent; with ``FLOWSENTRY_REQUIRE_DATA=1`` (set by CI) they fail instead.
+"""
+
+from __future__ import annotations
+
+import os
+from pathlib import Path
+
+import pytest
+
+from tracker.eval.paths import ENV_VAR, data_dir, pets_paths
+
+
+def _need(path: Path, what: str) -> Path:
+    if path.exists():
+        return path
+    msg = f"{what} not found at {path} (set {ENV_VAR} to the dataset folder)"
+    if os.environ.get("FLOWSENTRY_REQUIRE_DATA") == "1":
+        pytest.fail(msg)
+    pytest.skip(msg)
+
+
+@pytest.fixture(scope="session")
+def data_root() -> Path:
+    return _need(data_dir(), "dataset folder")
+
+
+@pytest.fixture(scope="session")
+def pets(data_root: Path) -> tuple[Path, Path]:
+    video, gt = pets_paths(data_root)
+    _need(video, "PETS09 video")
+    _need(gt, "PETS09 ground truth")
+    return video, gt

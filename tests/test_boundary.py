@@ -1,0 +1,52 @@
+"""The dependency boundary: importing the tracker library loads no web stack and no service."""
+
+from __future__ import annotations
+
+import json
+import pkgutil
+import subprocess
+import sys
+
+import tracker
+
+FORBIDDEN = ("fastapi", "starlette", "pydantic", "uvicorn", "service")
+
+_PROBE = """
+import importlib, json, sys
+for name in sys.argv[1:]:
+    importlib.import_module(name)
+bad = sorted({m.split('.')[0] for m in sys.modules} & set(%r))
+print(json.dumps(bad))
+""" % (FORBIDDEN,)
+
+
+def _loaded_forbidden(modules: list[str]) -> list[str]:
+    out = subprocess.run(
+        [sys.executable, "-c", _PROBE, *modules], capture_output=True, text=True, check=True
+    )
+    result: list[str] = json.loads(out.stdout)
+    return result
+
+
+def tracker_modules() -> list[str]:
+    names = ["tracker"]
+    for info in pkgutil.walk_packages(tracker.__path__, "tracker."):
+        if info.name == "tracker.eval" or info.name.startswith("tracker.eval."):
+            continue
+        names.append(info.name)
+    return names
+
+
+def test_tracker_modules_are_found() -> None:
+    names = tracker_modules()
+    assert "tracker.pipeline" in names and "tracker.synth" in names
+    assert not any(n.startswith("tracker.eval") for n in names)
+
+
+def test_tracker_imports_no_web_stack() -> None:
+    assert _loaded_forbidden(tracker_modules()) == []
+
+
+def test_probe_detects_a_violation() -> None:
+    # The same probe must notice a forbidden import, or the test above could never fail.
+    assert _loaded_forbidden(["tracker", "pydantic"]) == ["pydantic"]

@@ -1,0 +1,45 @@
+from __future__ import annotations
+
+import pytest
+
+from tracker import TrackerConfig
+
+
+def test_defaults_are_the_papers_where_it_gives_them() -> None:
+    cfg = TrackerConfig()
+    assert 150 <= cfg.max_corners <= 200
+    assert cfg.min_distance_px == 10
+    assert cfg.corner_reset_frames >= 60
+    assert cfg.window_frames == 10
+
+
+@pytest.mark.parametrize(
+    ("field", "value"),
+    [
+        ("max_corners", 0),
+        ("max_corners", 2.5),
+        ("window_frames", 0),
+        ("estimation_frames", -1),
+        ("distance_threshold_px", -1.0),
+        ("distance_threshold_px", float("nan")),
+        ("lk_win_size_px", 14),
+        ("corner_quality", 0.0),
+        ("forward_backward", 1),
+        ("max_corners", True),
+    ],
+)
+def test_invalid_values_raise_with_the_field_and_the_value(field: str, value: object) -> None:
+    with pytest.raises(ValueError, match=field) as exc:
+        TrackerConfig(**{field: value})
+    assert repr(value) in str(exc.value)
+
+
+def test_frozen_and_replace_validates() -> None:
+    cfg = TrackerConfig()
+    with pytest.raises(AttributeError):
+        cfg.max_corners = 10  # type: ignore[misc]
+    assert cfg.replace(max_corners=100).max_corners == 100
+    with pytest.raises(ValueError):
+        cfg.replace(window_frames=0)
+    with pytest.raises(TypeError, match="no_such"):
+        cfg.replace(no_such=1)

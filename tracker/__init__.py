@@ -1,0 +1,14 @@
+"""flowsentry's tracker: sparse optical flow with a moving window and a memorized estimator.
+
+The method of Choi, Kang & Kim, "Moving Object Tracking Based on Sparse Optical Flow with
+Moving Window and Target Estimator", Sensors 2022, 22, 2878 (doi:10.3390/s22082878), plus
+grouping into tracks with stable ids, camera-motion compensation and a whole-frame change
+guard. Pure: stdlib, numpy and OpenCV only.
+"""
+
+from .config import TrackerConfig
+from .pipeline import Tracker
+from .types import Box, FrameResult, GlobalMotion, PointSet, Track
+
+__all__ = ["Box", "FrameResult", "GlobalMotion", "PointSet", "Track", "Tracker", "TrackerConfig"]
+__version__ = "0.1.0"

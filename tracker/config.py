@@ -1,0 +1,139 @@
+"""Tracker configuration: one frozen, validated dataclass.
+
+Defaults are the values the paper reports where it gives them (Choi et al. 2022, section 4:
+max corners 150-200, minimum corner distance 10 px, reset interval >= 60 frames, window of
+10 frames). The distance threshold ``alpha`` and the estimation time ``tau`` are not printed
+in the paper; ours were chosen from the parameter studies in ``docs/results.md``.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+from dataclasses import dataclass
+from typing import Any
+
+
+def _check(cond: bool, name: str, expected: str, value: object) -> None:
+    if not cond:
+        raise ValueError(f"TrackerConfig.{name}: expected {expected}, got {value!r}")
+
+
+@dataclass(frozen=True)
+class TrackerConfig:
+    """All tunable parameters of :class:`tracker.Tracker`.
+
+    Distances are in pixels of the frame passed to ``Tracker.step``; durations in frames.
+    """
+
+    # Shi-Tomasi corners (Shi & Tomasi 1994), regenerated every ``corner_reset_frames``.
+    max_corners: int = 200
+    corner_quality: float = 0.01
+    min_distance_px: float = 10.0
+    corner_block_size: int = 7
+    corner_reset_frames: int = 60
+    # Refill early when fewer than this fraction of ``max_corners`` points are alive.
+    refill_below_fraction: float = 0.5
+
+    # Pyramidal Lucas-Kanade (Bouguet 2000).
+    lk_win_size_px: int = 15
+    lk_max_level: int = 2
+    lk_max_iterations: int = 20
+    lk_epsilon: float = 0.03
+    # Forward-backward check, only on points that moved at least ``fb_min_motion_px``
+    # this frame: static points cannot raise a false alarm, so they need no verification.
+    forward_backward: bool = True
+    fb_max_error_px: float = 1.0
+    fb_min_motion_px: float = 0.5
+
+    # Moving window detector, eqs. (1)-(3): alpha = distance_threshold_px, n = window_frames.
+    window_frames: int = 10
+    distance_threshold_px: float = 4.0
+    # Memorized estimator, eq. (4): tau = estimation_frames.
+    estimation_frames: int = 20
+
+    # Camera-motion compensation: a robust similarity fit on all tracked points each frame.
+    compensate_camera_motion: bool = True
+    camera_ransac_threshold_px: float = 1.0
+
+    # Grouping reported points into objects.
+    group_link_px: float = 0.0  # 0 = automatic: group_link_fraction * frame diagonal
+    group_link_fraction: float = 0.03
+    group_velocity_px: float = 0.0  # 0 = automatic: half the link distance per window
+    min_group_points: int = 2
+    box_margin_fraction: float = 0.25
+    box_min_aspect: float = 0.0  # height/width lower bound, 0 = none
+
+    # Track association.
+    track_max_lost_frames: int = 0  # 0 = estimation_frames
+    track_match_iou: float = 0.2
+
+    # Whole-frame change guard.
+    guard_lost_fraction: float = 0.5
+    guard_brightness_step: float = 25.0
+    guard_min_points: int = 20
+
+    def __post_init__(self) -> None:
+        ints = {
+            "max_corners": (1, 10_000),
+            "corner_block_size": (3, 31),
+            "corner_reset_frames": (1, 1_000_000),
+            "lk_win_size_px": (3, 101),
+            "lk_max_level": (0, 8),
+            "lk_max_iterations": (1, 1000),
+            "window_frames": (1, 1000),
+            "estimation_frames": (0, 100_000),
+            "min_group_points": (1, 10_000),
+            "track_max_lost_frames": (0, 100_000),
+            "guard_min_points": (1, 100_000),
+        }
+        for name, (lo, hi) in ints.items():
+            v = getattr(self, name)
+            _check(
+                isinstance(v, int) and not isinstance(v, bool) and lo <= v <= hi,
+                name,
+                f"an int in [{lo}, {hi}]",
+                v,
+            )
+        _check(self.lk_win_size_px % 2 == 1, "lk_win_size_px", "an odd int", self.lk_win_size_px)
+        floats = {
+            "corner_quality": (1e-6, 1.0, False),
+            "min_distance_px": (0.0, 10_000.0, True),
+            "refill_below_fraction": (0.0, 1.0, True),
+            "lk_epsilon": (1e-9, 10.0, False),
+            "fb_max_error_px": (1e-6, 10_000.0, False),
+            "fb_min_motion_px": (0.0, 10_000.0, True),
+            "distance_threshold_px": (0.0, 10_000.0, True),
+            "camera_ransac_threshold_px": (1e-6, 10_000.0, False),
+            "group_link_px": (0.0, 100_000.0, True),
+            "group_link_fraction": (1e-6, 1.0, False),
+            "group_velocity_px": (0.0, 100_000.0, True),
+            "box_margin_fraction": (0.0, 10.0, True),
+            "box_min_aspect": (0.0, 100.0, True),
+            "track_match_iou": (0.0, 1.0, True),
+            "guard_lost_fraction": (0.0, 1.0, False),
+            "guard_brightness_step": (0.0, 255.0, False),
+        }
+        for name, (lo, hi, lo_incl) in floats.items():
+            v = getattr(self, name)
+            ok = (
+                isinstance(v, int | float)
+                and not isinstance(v, bool)
+                and math.isfinite(v)
+                and (lo <= v if lo_incl else lo < v)
+                and v <= hi
+            )
+            _check(ok, name, f"a finite number in {'[' if lo_incl else '('}{lo}, {hi}]", v)
+        for name in ("forward_backward", "compensate_camera_motion"):
+            _check(isinstance(getattr(self, name), bool), name, "a bool", getattr(self, name))
+
+    def replace(self, **changes: Any) -> TrackerConfig:
+        """Return a validated copy with ``changes`` applied (unknown names raise TypeError)."""
+        known = {f.name for f in dataclasses.fields(self)}
+        unknown = sorted(set(changes) - known)
+        if unknown:
+            raise TypeError(f"TrackerConfig has no field(s) {unknown}; known: {sorted(known)}")
+        return dataclasses.replace(self, **changes)
+
+    def to_dict(self) -> dict[str, Any]:
+        return dataclasses.asdict(self)

@@ -1,0 +1,248 @@
+"""Matching and metrics, exactly as in PAPER.md ("How we measure").
+
+Per frame, predictions are matched one-to-one to ground-truth boxes with the Hungarian
+algorithm (``scipy.optimize.linear_sum_assignment``):
+
+* IoU rule: maximum total IoU over the pairs with IoU >= threshold; each such pair is a true
+  positive (this is the CLEAR-MOT counting that ``motmetrics`` does with an IoU distance).
+* hit rule: a ground-truth box is found when a prediction's centre lies inside it; matched
+  one-to-one by maximising the number of hits.
+
+Unmatched ground truth boxes are false negatives, unmatched predictions false positives;
+counts are summed over all frames, then P, R and F. For predictions with track ids, MOTA
+(Bernardin & Stiefelhagen 2008) and IDF1 (Ristani et al. 2016) come from the IoU matching.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Mapping, Sequence
+from dataclasses import dataclass, field
+
+import numpy as np
+import numpy.typing as npt
+from scipy.optimize import linear_sum_assignment
+
+from ..types import Box
+
+
+def iou_matrix(a: Sequence[Box], b: Sequence[Box]) -> npt.NDArray[np.float64]:
+    """(len(a), len(b)) IoU of every pair of ``(x1, y1, x2, y2)`` boxes."""
+    if not a or not b:
+        return np.zeros((len(a), len(b)))
+    aa = np.asarray(a, np.float64)[:, None, :]
+    bb = np.asarray(b, np.float64)[None, :, :]
+    iw = np.clip(np.minimum(aa[..., 2], bb[..., 2]) - np.maximum(aa[..., 0], bb[..., 0]), 0, None)
+    ih = np.clip(np.minimum(aa[..., 3], bb[..., 3]) - np.maximum(aa[..., 1], bb[..., 1]), 0, None)
+    inter = iw * ih
+    area_a = (aa[..., 2] - aa[..., 0]) * (aa[..., 3] - aa[..., 1])
+    area_b = (bb[..., 2] - bb[..., 0]) * (bb[..., 3] - bb[..., 1])
+    union = area_a + area_b - inter
+    out: npt.NDArray[np.float64] = np.where(union > 0, inter / np.where(union > 0, union, 1), 0.0)
+    return out
+
+
+def hit_matrix(gt: Sequence[Box], pred: Sequence[Box]) -> npt.NDArray[np.float64]:
+    """(len(gt), len(pred)) 1.0 where the prediction's centre lies inside the gt box."""
+    if not gt or not pred:
+        return np.zeros((len(gt), len(pred)))
+    g = np.asarray(gt, np.float64)[:, None, :]
+    p = np.asarray(pred, np.float64)
+    cx = ((p[:, 0] + p[:, 2]) / 2)[None, :]
+    cy = ((p[:, 1] + p[:, 3]) / 2)[None, :]
+    inside = (cx >= g[..., 0]) & (cx <= g[..., 2]) & (cy >= g[..., 1]) & (cy <= g[..., 3])
+    return inside.astype(np.float64)
+
+
+def match(
+    gt: Sequence[Box], pred: Sequence[Box], rule: str = "iou", iou_threshold: float = 0.5
+) -> list[tuple[int, int]]:
+    """One-to-one matches ``(gt index, pred index)`` for one frame.
+
+    ``rule`` is ``"iou"`` (pairs with IoU >= ``iou_threshold``) or ``"hit"`` (centre inside).
+    """
+    if rule == "iou":
+        score = iou_matrix(gt, pred)
+        score = np.where(score >= iou_threshold, score, 0.0)
+    elif rule == "hit":
+        score = hit_matrix(gt, pred)
+    else:
+        raise ValueError(f"rule: expected 'iou' or 'hit', got {rule!r}")
+    if score.size == 0 or not score.any():
+        return []
+    rows, cols = linear_sum_assignment(score, maximize=True)
+    return [(int(r), int(c)) for r, c in zip(rows, cols, strict=True) if score[r, c] > 0]
+
+
+@dataclass
+class Counts:
+    """TP/FP/FN summed over frames, with P, R, F."""
+
+    tp: int = 0
+    fp: int = 0
+    fn: int = 0
+
+    @property
+    def precision(self) -> float:
+        return self.tp / (self.tp + self.fp) if self.tp + self.fp else 0.0
+
+    @property
+    def recall(self) -> float:
+        return self.tp / (self.tp + self.fn) if self.tp + self.fn else 0.0
+
+    @property
+    def f1(self) -> float:
+        p, r = self.precision, self.recall
+        return 2 * p * r / (p + r) if p + r else 0.0
+
+    def as_dict(self) -> dict[str, float]:
+        return {
+            "tp": self.tp,
+            "fp": self.fp,
+            "fn": self.fn,
+            "precision": round(self.precision, 4),
+            "recall": round(self.recall, 4),
+            "f1": round(self.f1, 4),
+        }
+
+
+@dataclass
+class TrackedBox:
+    """A prediction: its box and (for trackers) its track id, -1 if none."""
+
+    box: Box
+    track_id: int = -1
+
+
+@dataclass
+class Evaluation:
+    """Everything measured on one clip."""
+
+    frames: int
+    iou50: Counts
+    iou30: Counts
+    hit: Counts
+    mota: float | None = None
+    idf1: float | None = None
+    id_switches: int | None = None
+    extra: dict[str, float] = field(default_factory=dict)
+
+    def as_dict(self) -> dict[str, object]:
+        d: dict[str, object] = {"frames": self.frames}
+        for name in ("iou50", "iou30", "hit"):
+            d[name] = getattr(self, name).as_dict()
+        if self.mota is not None:
+            d["mota"] = round(self.mota, 4)
+            d["idf1"] = round(self.idf1 or 0.0, 4)
+            d["id_switches"] = self.id_switches
+        d.update(self.extra)
+        return d
+
+
+def count(
+    gt: Mapping[int, Sequence[Box]],
+    pred: Mapping[int, Sequence[Box]],
+    frames: Sequence[int],
+    rule: str = "iou",
+    iou_threshold: float = 0.5,
+) -> Counts:
+    """TP/FP/FN over ``frames`` under one rule."""
+    c = Counts()
+    for f in frames:
+        g = list(gt.get(f, ()))
+        p = list(pred.get(f, ()))
+        m = len(match(g, p, rule, iou_threshold))
+        c.tp += m
+        c.fp += len(p) - m
+        c.fn += len(g) - m
+    return c
+
+
+def identity_metrics(
+    gt: Mapping[int, Sequence[tuple[int, Box]]],
+    pred: Mapping[int, Sequence[tuple[int, Box]]],
+    frames: Sequence[int],
+    iou_threshold: float = 0.5,
+) -> tuple[float, float, int]:
+    """``(MOTA, IDF1, identity switches)`` for ``{frame: [(id, box), ...]}`` inputs.
+
+    MOTA follows CLEAR-MOT: per frame, correspondences from the previous frame are kept
+    while their IoU stays >= threshold, the rest are matched by Hungarian on IoU; a switch
+    is a gt id matched to a different prediction id than at its last match. IDF1 is the
+    ID-level F-score of the best one-to-one assignment between gt and predicted ids.
+    """
+    n_gt = sum(len(gt.get(f, ())) for f in frames)
+    n_pred = sum(len(pred.get(f, ())) for f in frames)
+    fp = fn = sw = 0
+    last: dict[int, int] = {}
+    gt_ids = sorted({i for f in frames for i, _ in gt.get(f, ())})
+    pr_ids = sorted({i for f in frames for i, _ in pred.get(f, ())})
+    gi = {v: k for k, v in enumerate(gt_ids)}
+    pi = {v: k for k, v in enumerate(pr_ids)}
+    overlap = np.zeros((len(gt_ids), len(pr_ids)))
+    for f in frames:
+        g = list(gt.get(f, ()))
+        p = list(pred.get(f, ()))
+        ious = iou_matrix([b for _, b in g], [b for _, b in p])
+        # ID-level overlap counts (IDF1): any pair with IoU >= threshold, one-to-one per frame.
+        if ious.size:
+            valid = np.where(ious >= iou_threshold, ious, 0.0)
+            if valid.any():
+                r, c = linear_sum_assignment(valid, maximize=True)
+                for a, b in zip(r, c, strict=True):
+                    if valid[a, b] > 0:
+                        overlap[gi[g[a][0]], pi[p[b][0]]] += 1
+        # CLEAR-MOT: keep last frame's correspondences when still valid.
+        score = np.where(ious >= iou_threshold, ious, 0.0) if ious.size else ious
+        pairs: list[tuple[int, int]] = []
+        used_g: set[int] = set()
+        used_p: set[int] = set()
+        for a, (gid, _) in enumerate(g):
+            if gid in last:
+                for b, (pid, _) in enumerate(p):
+                    if pid == last[gid] and b not in used_p and score[a, b] > 0:
+                        pairs.append((a, b))
+                        used_g.add(a)
+                        used_p.add(b)
+                        break
+        rest_g = [a for a in range(len(g)) if a not in used_g]
+        rest_p = [b for b in range(len(p)) if b not in used_p]
+        if rest_g and rest_p:
+            sub = score[np.ix_(rest_g, rest_p)]
+            if sub.any():
+                r, c = linear_sum_assignment(sub, maximize=True)
+                pairs += [(rest_g[a], rest_p[b]) for a, b in zip(r, c, strict=True) if sub[a, b] > 0]
+        for a, b in pairs:
+            gid, pid = g[a][0], p[b][0]
+            if gid in last and last[gid] != pid:
+                sw += 1
+            last[gid] = pid
+        fp += len(p) - len(pairs)
+        fn += len(g) - len(pairs)
+    mota = 1.0 - (fn + fp + sw) / n_gt if n_gt else 0.0
+    idtp = 0.0
+    if overlap.size:
+        r, c = linear_sum_assignment(overlap, maximize=True)
+        idtp = float(overlap[r, c].sum())
+    idf1 = 2 * idtp / (n_gt + n_pred) if n_gt + n_pred else 0.0
+    return mota, idf1, sw
+
+
+def evaluate(
+    gt: Mapping[int, Sequence[tuple[int, Box]]],
+    pred: Mapping[int, Sequence[TrackedBox]],
+    frames: Sequence[int],
+    with_ids: bool,
+) -> Evaluation:
+    """All the rules on one clip: IoU 0.5 (headline), IoU 0.3, hit; MOTA/IDF1 if ``with_ids``."""
+    gt_boxes = {f: [b for _, b in v] for f, v in gt.items()}
+    pr_boxes = {f: [t.box for t in v] for f, v in pred.items()}
+    ev = Evaluation(
+        frames=len(frames),
+        iou50=count(gt_boxes, pr_boxes, frames, "iou", 0.5),
+        iou30=count(gt_boxes, pr_boxes, frames, "iou", 0.3),
+        hit=count(gt_boxes, pr_boxes, frames, "hit"),
+    )
+    if with_ids:
+        pr_ids = {f: [(t.track_id, t.box) for t in v] for f, v in pred.items()}
+        ev.mota, ev.idf1, ev.id_switches = identity_metrics(gt, pr_ids, frames)
+    return ev

@@ -1,0 +1,29 @@
+"""The one place that resolves the dataset folder.
+
+``FLOWSENTRY_DATA`` if set, else ``../shared/data`` relative to the repository root. Only
+command-line entry points and tests call this; the library itself never reads the
+environment.
+"""
+
+from __future__ import annotations
+
+import os
+from pathlib import Path
+
+ENV_VAR = "FLOWSENTRY_DATA"
+REPO_ROOT = Path(__file__).resolve().parents[2]
+PETS_DIR = Path("PETS2009") / "S2L1_View001"
+
+
+def data_dir() -> Path:
+    """The dataset folder (it may not exist; callers decide what that means)."""
+    value = os.environ.get(ENV_VAR)
+    if value:
+        return Path(value).expanduser().resolve()
+    return (REPO_ROOT / ".." / "shared" / "data").resolve()
+
+
+def pets_paths(root: Path | None = None) -> tuple[Path, Path]:
+    """``(video, gt.txt)`` of PETS 2009 S2.L1 view 1 under ``root`` (default: data_dir())."""
+    base = (root or data_dir()) / PETS_DIR
+    return base / "vtest.avi", base / "gt.txt"

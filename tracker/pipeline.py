@@ -1,0 +1,253 @@
+"""The tracker: owns all per-stream state; ``step(gray) -> FrameResult``.
+
+Per frame (Choi, Kang & Kim, Sensors 2022, 22, 2878, section 3, plus our additions):
+
+1. whole-frame change guard (brightness step, mass flow failure) -> frame flags;
+2. pyramidal LK of every live point, failed points dropped (:mod:`tracker.flow`);
+3. camera motion fitted on the points and removed from their window memory
+   (:mod:`tracker.camera`);
+4. moving-window detector, eqs. (1)-(3) (:mod:`tracker.window`);
+5. memorized estimator, eq. (4) (:mod:`tracker.estimator`);
+6. reported points grouped into objects and tracks (:mod:`tracker.grouping`);
+7. every ``corner_reset_frames`` frames (or when too few points are left) new Shi-Tomasi
+   corners fill the regions without live points (:mod:`tracker.corners`).
+"""
+
+from __future__ import annotations
+
+import math
+
+import cv2
+import numpy as np
+import numpy.typing as npt
+
+from .camera import estimate_camera_motion
+from .config import TrackerConfig
+from .corners import seed_corners
+from .estimator import update_estimator
+from .flow import track_points
+from .grouping import TrackSet, group_points, points_box
+from .types import Box, FrameFlag, FrameResult, GlobalMotion, PointSet, frozen_array
+from .window import MovingWindow
+
+_SIZE_SMOOTHING = 0.7
+
+
+def as_gray(frame: object) -> npt.NDArray[np.uint8]:
+    """Validate a frame and return it as a contiguous (H, W) uint8 image.
+
+    Accepts (H, W) uint8 gray, (H, W, 1), or (H, W, 3) BGR uint8.
+    """
+    if not isinstance(frame, np.ndarray):
+        raise TypeError(f"frame: expected a numpy.ndarray, got {type(frame).__name__}")
+    if frame.dtype != np.uint8:
+        raise TypeError(f"frame: expected dtype uint8, got {frame.dtype}")
+    if frame.ndim == 3 and frame.shape[2] == 1:
+        frame = frame[:, :, 0]
+    if frame.ndim == 3 and frame.shape[2] == 3:
+        return np.ascontiguousarray(cv2.cvtColor(frame, cv2.COLOR_BGR2GRAY))
+    if frame.ndim != 2:
+        raise ValueError(
+            f"frame: expected shape (H, W) or (H, W, 3), got {tuple(frame.shape)}"
+        )
+    if frame.shape[0] < 2 or frame.shape[1] < 2:
+        raise ValueError(f"frame: expected at least 2x2 pixels, got {tuple(frame.shape)}")
+    return np.ascontiguousarray(frame)
+
+
+class Tracker:
+    """Sparse-optical-flow moving-object tracker with moving window and memorized estimator.
+
+    Parameters
+    ----------
+    config : the parameters; defaults are the tuned values (see ``docs/results.md``).
+
+    Examples
+    --------
+    >>> tracker = Tracker(TrackerConfig())
+    >>> result = tracker.step(gray)          # (H, W) uint8, or (H, W, 3) BGR
+    >>> [(t.id, t.box, t.state) for t in result.tracks]
+    """
+
+    def __init__(self, config: TrackerConfig | None = None) -> None:
+        if config is None:
+            config = TrackerConfig()
+        if not isinstance(config, TrackerConfig):
+            raise TypeError(f"config: expected TrackerConfig, got {type(config).__name__}")
+        self.config = config
+        self.reset()
+
+    def reset(self) -> None:
+        """Forget every point and track; the next frame may have any size."""
+        cfg = self.config
+        self._prev: npt.NDArray[np.uint8] | None = None
+        self._prev_level = 0.0
+        self._xy = np.zeros((0, 2), np.float32)
+        self._ids = np.zeros(0, np.int32)
+        self._estimator = np.zeros(0, np.int32)
+        self._moving = np.zeros(0, bool)
+        self._track_of = np.zeros(0, np.int32)
+        self._window = MovingWindow(cfg.window_frames)
+        max_lost = cfg.track_max_lost_frames or cfg.estimation_frames
+        self._tracks = TrackSet(cfg.estimation_frames, max_lost, cfg.track_match_iou,
+                                _SIZE_SMOOTHING)
+        self._next_point_id = 0
+        self._since_reset = 0
+        self._frame_index = -1
+
+    @property
+    def frame_index(self) -> int:
+        """Index of the last frame processed (-1 before the first)."""
+        return self._frame_index
+
+    def step(self, frame: npt.NDArray[np.uint8]) -> FrameResult:
+        """Process one frame and return its tracks and point states.
+
+        Parameters
+        ----------
+        frame : (H, W) uint8 grayscale or (H, W, 3) uint8 BGR. Every frame must have the
+            size of the first one until :meth:`reset`.
+        """
+        gray = as_gray(frame)
+        cfg = self.config
+        if self._prev is not None and gray.shape != self._prev.shape:
+            raise ValueError(
+                f"frame: expected size {self._prev.shape[1]}x{self._prev.shape[0]} (as the "
+                f"previous frames), got {gray.shape[1]}x{gray.shape[0]}; call reset() first"
+            )
+        self._frame_index += 1
+        h, w = gray.shape
+        level = float(gray[::8, ::8].mean())
+        if self._prev is None:
+            self._prev, self._prev_level = gray, level
+            self._seed(gray)
+            return self._result(w, h, (), GlobalMotion.identity(), ())
+
+        flags: list[FrameFlag] = []
+        if abs(level - self._prev_level) > cfg.guard_brightness_step:
+            flags.append("lighting_change")
+
+        # 2. Flow.
+        n_before = int(self._xy.shape[0])
+        new_xy, ok = track_points(self._prev, gray, self._xy, cfg)
+        if n_before >= cfg.guard_min_points and 1.0 - ok.mean() > cfg.guard_lost_fraction:
+            flags.append("flow_failure")
+
+        # 3. Camera motion, removed from the window memory before the new positions go in.
+        motion = GlobalMotion.identity()
+        matrix: npt.NDArray[np.float64] | None = None
+        if cfg.compensate_camera_motion and not flags:
+            matrix, motion = estimate_camera_motion(
+                self._xy[ok], new_xy[ok], cfg.camera_ransac_threshold_px
+            )
+            if motion.valid:
+                self._window.transform(matrix)
+            else:
+                matrix = None
+        self._keep(ok)
+        self._xy = new_xy[ok]
+        self._window.push(self._xy)
+
+        # 4-5. Moving window and estimator; the guard suspends detection for this frame.
+        if flags:
+            self._window.restart()
+            moving = np.zeros(len(self._xy), bool)
+        else:
+            moving = self._window.detect(cfg.distance_threshold_px)
+        self._moving = moving
+        self._estimator = update_estimator(self._estimator, moving, cfg.estimation_frames)
+        reported = moving | (self._estimator > 0)
+
+        # 6. Groups and tracks.
+        groups, members = self._groups(reported, moving, (w, h))
+        assigned, tracks = self._tracks.update(
+            groups, self._track_of, allow_new=not flags, camera=matrix
+        )
+        self._track_of = np.full(len(self._xy), -1, np.int32)
+        for idx, tid in zip(members, assigned, strict=True):
+            self._track_of[idx] = tid
+
+        self._prev, self._prev_level = gray, level
+        result = self._result(w, h, tracks, motion, tuple(flags))
+
+        # 7. Corner reset (after the result, so new points show up from the next frame).
+        self._since_reset += 1
+        low = len(self._xy) < cfg.refill_below_fraction * cfg.max_corners
+        if self._since_reset >= cfg.corner_reset_frames or low:
+            self._seed(gray)
+        return result
+
+    # -- internals ---------------------------------------------------------------------
+
+    def _link_px(self, w: int, h: int) -> float:
+        cfg = self.config
+        return cfg.group_link_px or cfg.group_link_fraction * math.hypot(w, h)
+
+    def _groups(
+        self, reported: npt.NDArray[np.bool_], moving: npt.NDArray[np.bool_], wh: tuple[int, int]
+    ) -> tuple[list[tuple[Box, npt.NDArray[np.int64], bool, int]], list[npt.NDArray[np.int64]]]:
+        cfg = self.config
+        idx = np.flatnonzero(reported)
+        if idx.size == 0:
+            return [], []
+        link = self._link_px(*wh)
+        vel_px = cfg.group_velocity_px or link / 10.0
+        labels = group_points(self._xy[idx], self._window.velocity()[idx], link, vel_px)
+        groups: list[tuple[Box, npt.NDArray[np.int64], bool, int]] = []
+        members: list[npt.NDArray[np.int64]] = []
+        for k in range(int(labels.max()) + 1):
+            sel = idx[labels == k]
+            if sel.size < cfg.min_group_points:
+                continue
+            box = points_box(self._xy[sel], cfg.box_margin_fraction, link, cfg.box_min_aspect, wh)
+            groups.append((box, sel, bool(moving[sel].any()), int(sel.size)))
+            members.append(sel)
+        return groups, members
+
+    def _keep(self, ok: npt.NDArray[np.bool_]) -> None:
+        self._window.keep(ok)
+        self._ids = self._ids[ok]
+        self._estimator = self._estimator[ok]
+        self._moving = self._moving[ok]
+        self._track_of = self._track_of[ok]
+
+    def _seed(self, gray: npt.NDArray[np.uint8]) -> None:
+        self._since_reset = 0
+        new = seed_corners(gray, self._xy, self.config)
+        m = int(new.shape[0])
+        if m == 0:
+            return
+        self._xy = np.concatenate([self._xy, new])
+        self._window.add(new)
+        self._ids = np.concatenate(
+            [self._ids, np.arange(self._next_point_id, self._next_point_id + m, dtype=np.int32)]
+        )
+        self._next_point_id += m
+        self._estimator = np.concatenate([self._estimator, np.zeros(m, np.int32)])
+        self._moving = np.concatenate([self._moving, np.zeros(m, bool)])
+        self._track_of = np.concatenate([self._track_of, np.full(m, -1, np.int32)])
+
+    def _result(
+        self,
+        w: int,
+        h: int,
+        tracks: tuple[object, ...],
+        motion: GlobalMotion,
+        flags: tuple[FrameFlag, ...],
+    ) -> FrameResult:
+        points = PointSet(
+            xy=frozen_array(self._xy, np.float32),  # type: ignore[arg-type]
+            moving=frozen_array(self._moving, np.bool_),  # type: ignore[arg-type]
+            estimator=frozen_array(self._estimator, np.int32),  # type: ignore[arg-type]
+            track_id=frozen_array(self._track_of, np.int32),  # type: ignore[arg-type]
+            ids=frozen_array(self._ids, np.int32),  # type: ignore[arg-type]
+        )
+        return FrameResult(
+            frame_index=self._frame_index,
+            width=w,
+            height=h,
+            tracks=tracks,  # type: ignore[arg-type]
+            points=points,
+            global_motion=motion,
+            flags=flags,
+        )

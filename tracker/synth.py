@@ -1,0 +1,171 @@
+"""Deterministic synthetic scenes with exact ground truth.
+
+Textured objects move along piecewise-linear paths over a textured background; they can
+stop, pass behind an occluder and come back. Options add camera jitter, sensor noise and
+lighting steps. These scenes are the project's own test footage and the service's demo
+stream: every frame is a pure function of the scene and the frame index.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Iterator
+from dataclasses import dataclass, field
+
+import cv2
+import numpy as np
+import numpy.typing as npt
+
+from .types import Box
+
+
+@dataclass(frozen=True)
+class SceneObject:
+    """An object of ``size`` (w, h) pixels whose top-left corner follows ``path``:
+    ``((frame, x, y), ...)`` with increasing frames, linear in between; before the first
+    and after the last key it stays put (it exists for the whole scene)."""
+
+    id: int
+    size: tuple[int, int]
+    path: tuple[tuple[int, float, float], ...]
+
+    def position(self, frame: int) -> tuple[float, float]:
+        keys = self.path
+        if frame <= keys[0][0]:
+            return keys[0][1], keys[0][2]
+        for (f0, x0, y0), (f1, x1, y1) in zip(keys, keys[1:], strict=False):
+            if f0 <= frame <= f1:
+                a = (frame - f0) / (f1 - f0) if f1 > f0 else 1.0
+                return x0 + a * (x1 - x0), y0 + a * (y1 - y0)
+        return keys[-1][1], keys[-1][2]
+
+    def box(self, frame: int) -> Box:
+        x, y = self.position(frame)
+        return (x, y, x + self.size[0], y + self.size[1])
+
+
+@dataclass(frozen=True)
+class GtObject:
+    """Ground truth for one object in one frame; ``visible`` is the unoccluded fraction."""
+
+    id: int
+    box: Box
+    visible: float
+    moving: bool
+
+
+@dataclass(frozen=True)
+class Scene:
+    """A synthetic scene. ``occluders`` are opaque boxes drawn over the objects;
+    ``lighting_steps`` are ``(frame, delta)`` brightness offsets applied from that frame."""
+
+    width: int = 320
+    height: int = 240
+    frames: int = 200
+    seed: int = 0
+    objects: tuple[SceneObject, ...] = ()
+    occluders: tuple[Box, ...] = ()
+    jitter_px: float = 0.0
+    noise_sigma: float = 0.0
+    lighting_steps: tuple[tuple[int, float], ...] = ()
+    _cache: dict[str, npt.NDArray[np.uint8]] = field(
+        default_factory=dict, compare=False, repr=False
+    )
+
+    def __len__(self) -> int:
+        return self.frames
+
+    def _texture(self, key: str, h: int, w: int, seed: int, contrast: float) -> npt.NDArray[np.uint8]:
+        if key not in self._cache:
+            rng = np.random.default_rng(seed)
+            t = rng.random((h, w)).astype(np.float32)
+            t = cv2.GaussianBlur(t, (0, 0), 1.2)
+            t = (t - t.mean()) / (t.std() + 1e-6)
+            self._cache[key] = np.clip(128 + contrast * t, 0, 255).astype(np.uint8)
+        return self._cache[key]
+
+    def background(self) -> npt.NDArray[np.uint8]:
+        pad = int(np.ceil(self.jitter_px)) + 1
+        return self._texture("bg", self.height + 2 * pad, self.width + 2 * pad, self.seed, 30.0)
+
+    def ground_truth(self, index: int) -> list[GtObject]:
+        out = []
+        for o in self.objects:
+            b = o.box(index)
+            area = (b[2] - b[0]) * (b[3] - b[1])
+            hidden = 0.0
+            for oc in self.occluders:
+                iw = max(0.0, min(b[2], oc[2]) - max(b[0], oc[0]))
+                ih = max(0.0, min(b[3], oc[3]) - max(b[1], oc[1]))
+                hidden += iw * ih
+            p0, p1 = o.position(max(index - 1, 0)), o.position(index)
+            out.append(GtObject(o.id, b, max(0.0, 1.0 - hidden / area), p0 != p1))
+        return out
+
+    def frame(self, index: int) -> npt.NDArray[np.uint8]:
+        """The (height, width) uint8 frame ``index``."""
+        if not 0 <= index < self.frames:
+            raise IndexError(f"frame index: expected 0..{self.frames - 1}, got {index}")
+        rng = np.random.default_rng((self.seed, index))
+        pad = int(np.ceil(self.jitter_px)) + 1
+        bg = self.background()
+        dx = dy = 0
+        if self.jitter_px > 0:
+            r = int(np.floor(self.jitter_px))
+            dx, dy = (int(v) for v in rng.integers(-r, r + 1, size=2))
+        img = bg[pad + dy : pad + dy + self.height, pad + dx : pad + dx + self.width].copy()
+        for o in self.objects:
+            x, y = o.position(index)
+            w, h = o.size
+            tex = self._texture(f"obj{o.id}", h, w, self.seed * 1000 + o.id, 60.0)
+            self._paste(img, tex, x + dx, y + dy)
+        for oc in self.occluders:
+            x1, y1, x2, y2 = (int(round(v)) for v in oc)
+            img[max(y1 + dy, 0) : max(y2 + dy, 0), max(x1 + dx, 0) : max(x2 + dx, 0)] = 90
+        level = sum(d for f, d in self.lighting_steps if index >= f)
+        if level or self.noise_sigma > 0:
+            f32 = img.astype(np.float32) + level
+            if self.noise_sigma > 0:
+                f32 += rng.normal(0.0, self.noise_sigma, img.shape).astype(np.float32)
+            img = np.clip(f32, 0, 255).astype(np.uint8)
+        return img
+
+    @staticmethod
+    def _paste(img: npt.NDArray[np.uint8], tex: npt.NDArray[np.uint8], x: float, y: float) -> None:
+        """Paste ``tex`` at sub-pixel (x, y) (bilinear), clipped to the image."""
+        h, w = tex.shape
+        m = np.array([[1.0, 0.0, x], [0.0, 1.0, y]])
+        H, W = img.shape
+        warped = cv2.warpAffine(tex, m, (W, H), flags=cv2.INTER_LINEAR, borderValue=0)
+        mask = cv2.warpAffine(np.full((h, w), 255, np.uint8), m, (W, H), flags=cv2.INTER_LINEAR)
+        a = mask.astype(np.float32) / 255.0
+        img[:] = np.clip(a * warped + (1 - a) * img, 0, 255).astype(np.uint8)
+
+    def __iter__(self) -> Iterator[npt.NDArray[np.uint8]]:
+        for i in range(self.frames):
+            yield self.frame(i)
+
+
+def demo_scene(width: int = 320, height: int = 240, frames: int = 300, seed: int = 0) -> Scene:
+    """The demo: two walkers, one stops for a while, one passes behind a pillar; loops
+    cleanly (every object is back at its start at the last frame)."""
+    sx, sy = width / 320.0, height / 240.0
+    ow, oh = int(round(18 * sx)), int(round(46 * sy))
+    n = frames - 1
+    a = SceneObject(
+        1,
+        (ow, oh),
+        (
+            (0, 20 * sx, 150 * sy),
+            (int(n * 0.3), 140 * sx, 150 * sy),
+            (int(n * 0.5), 140 * sx, 150 * sy),  # stands still
+            (int(n * 0.8), 280 * sx, 150 * sy),
+            (n, 20 * sx, 150 * sy),
+        ),
+    )
+    b = SceneObject(
+        2,
+        (ow, oh),
+        ((0, 290 * sx, 40 * sy), (int(n * 0.5), 20 * sx, 40 * sy), (n, 290 * sx, 40 * sy)),
+    )
+    pillar = (150 * sx, 20 * sy, 170 * sx, 110 * sy)
+    return Scene(width, height, frames, seed, (a, b), (pillar,))
