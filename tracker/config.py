@@ -35,6 +35,14 @@ class TrackerConfig:
     # Refill early when fewer than this fraction of ``max_corners`` points are alive.
     refill_below_fraction: float = 0.5
 
+    # Change mask (camera-compensated frame difference at ~192 px wide): corners are seeded
+    # inside its blobs every ``motion_seed_frames`` frames (0 = never), and boxes grow to
+    # the blobs under their moving points when ``box_from_change``.
+    change_lag_frames: int = 2
+    motion_seed_frames: int = 2
+    points_per_blob: int = 6
+    box_from_change: bool = True
+
     # Pyramidal Lucas-Kanade (Bouguet 2000).
     lk_win_size_px: int = 15
     lk_max_level: int = 2
@@ -67,6 +75,8 @@ class TrackerConfig:
     # Track association.
     track_max_lost_frames: int = 0  # 0 = estimation_frames
     track_match_iou: float = 0.2
+    # A track is reported once it has been seen moving in this many frames.
+    track_min_moving_frames: int = 3
 
     # Whole-frame change guard.
     guard_lost_fraction: float = 0.5
@@ -86,6 +96,10 @@ class TrackerConfig:
             "min_group_points": (1, 10_000),
             "track_max_lost_frames": (0, 100_000),
             "guard_min_points": (1, 100_000),
+            "change_lag_frames": (1, 100),
+            "track_min_moving_frames": (1, 100_000),
+            "motion_seed_frames": (0, 100_000),
+            "points_per_blob": (1, 1000),
         }
         for name, (lo, hi) in ints.items():
             v = getattr(self, name)
@@ -124,7 +138,7 @@ class TrackerConfig:
                 and v <= hi
             )
             _check(ok, name, f"a finite number in {'[' if lo_incl else '('}{lo}, {hi}]", v)
-        for name in ("forward_backward", "compensate_camera_motion"):
+        for name in ("forward_backward", "compensate_camera_motion", "box_from_change"):
             _check(isinstance(getattr(self, name), bool), name, "a bool", getattr(self, name))
 
     def replace(self, **changes: Any) -> TrackerConfig:

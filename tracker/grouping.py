@@ -110,6 +110,23 @@ def iou(a: Box, b: Box) -> float:
 
 
 @dataclass
+class Group:
+    """One object found in this frame.
+
+    ``box`` is the box from the points alone (with margin); ``observed`` the box seen in
+    the change mask when the group has a blob of its own (None otherwise); ``centroid`` the
+    mean of its points, pixels; ``members`` indices of its points.
+    """
+
+    box: Box
+    observed: Box | None
+    centroid: tuple[float, float]
+    members: npt.NDArray[np.int64]
+    moving: bool
+    n_points: int
+
+
+@dataclass
 class _TrackMemory:
     id: int
     box: Box
@@ -119,13 +136,18 @@ class _TrackMemory:
     n_points: int = 0
     moving: bool = False
     size: tuple[float, float] = (0.0, 0.0)
+    offset: tuple[float, float] = (0.0, 0.0)  # box centre - points centroid
+    hits: int = 0  # frames in which the track was seen moving
 
 
 class TrackSet:
     """Track memory across frames (ids, boxes, the track-level estimator)."""
 
-    def __init__(self, tau: int, max_lost: int, match_iou: float, size_smoothing: float) -> None:
+    def __init__(
+        self, tau: int, max_lost: int, match_iou: float, size_smoothing: float, min_hits: int
+    ) -> None:
         self.tau = tau
+        self.min_hits = min_hits
         self.max_lost = max_lost
         self.match_iou = match_iou
         self.size_smoothing = size_smoothing
@@ -138,7 +160,7 @@ class TrackSet:
 
     def update(
         self,
-        groups: list[tuple[Box, npt.NDArray[np.int64], bool, int]],
+        groups: list[Group],
         point_prev_track: npt.NDArray[np.int32],
         allow_new: bool,
         camera: npt.NDArray[np.float64] | None,
@@ -147,7 +169,7 @@ class TrackSet:
 
         Parameters
         ----------
-        groups : per group, ``(box, member point indices, any point moving, n_points)``.
+        groups : this frame's objects.
         point_prev_track : (N,) int32, each point's track id in the previous frame (-1 none).
         allow_new : False while the change guard is up (no new tracks are born).
         camera : the 2x3 camera motion of this frame, applied to boxes of lost tracks.
@@ -162,10 +184,10 @@ class TrackSet:
                     t.box = _warp_box(t.box, camera)
         assigned: list[int] = [-1] * len(groups)
         # 1. Majority vote of the points' previous tracks; bigger groups claim first.
-        order = sorted(range(len(groups)), key=lambda i: -groups[i][3])
+        order = sorted(range(len(groups)), key=lambda i: -groups[i].n_points)
         taken: set[int] = set()
         for gi in order:
-            prev = point_prev_track[groups[gi][1]]
+            prev = point_prev_track[groups[gi].members]
             prev = prev[prev >= 0]
             prev = prev[~np.isin(prev, list(taken))] if taken else prev
             if prev.size:
@@ -182,7 +204,7 @@ class TrackSet:
             for t in self.tracks.values():
                 if t.id in taken:
                     continue
-                o = iou(groups[gi][0], t.box)
+                o = iou(groups[gi].observed or groups[gi].box, t.box)
                 if o > best_iou:
                     best, best_iou = t.id, o
             if best >= 0:
@@ -190,13 +212,10 @@ class TrackSet:
                 taken.add(best)
         # 3. New tracks.
         for gi in order:
-            if assigned[gi] < 0 and allow_new and groups[gi][2]:
+            if assigned[gi] < 0 and allow_new and groups[gi].moving:
                 tid = self.next_id
                 self.next_id += 1
-                b = groups[gi][0]
-                self.tracks[tid] = _TrackMemory(
-                    tid, b, self.tau, size=(b[2] - b[0], b[3] - b[1])
-                )
+                self.tracks[tid] = _TrackMemory(tid, groups[gi].box, self.tau)
                 assigned[gi] = tid
                 taken.add(tid)
         # 4. Update matched tracks, age and count down the others.
@@ -205,12 +224,13 @@ class TrackSet:
             t = self.tracks[tid]
             t.age += 1
             if tid in matched:
-                box, _idx, moving, npts = groups[matched[tid]]
-                t.box = self._smooth(t, box)
+                g = groups[matched[tid]]
+                t.box = self._place(t, g)
                 t.lost = 0
-                t.n_points = npts
-                t.moving = moving
-                t.frames_left = self.tau if moving else max(t.frames_left - 1, 0)
+                t.n_points = g.n_points
+                t.moving = g.moving
+                t.hits += int(g.moving)
+                t.frames_left = self.tau if g.moving else max(t.frames_left - 1, 0)
             else:
                 t.lost += 1
                 t.n_points = 0
@@ -228,19 +248,29 @@ class TrackSet:
                 age=t.age,
             )
             for t in sorted(self.tracks.values(), key=lambda t: t.id)
-            if t.moving or t.frames_left > 0
+            if (t.moving or t.frames_left > 0) and t.hits >= self.min_hits
         )
         return assigned, reported
 
-    def _smooth(self, t: _TrackMemory, box: Box) -> Box:
-        """Centre from this frame, size smoothed over frames (sparse points flicker)."""
-        w, h = box[2] - box[0], box[3] - box[1]
+    def _place(self, t: _TrackMemory, g: Group) -> Box:
+        """The track's box this frame: its remembered size and offset from the points'
+        centroid, updated (exponentially smoothed) from the change mask when the group has
+        a blob of its own; sparse points alone only say where the object is, not its size."""
         a = self.size_smoothing
-        sw = a * t.size[0] + (1 - a) * w if t.size[0] > 0 else w
-        sh = a * t.size[1] + (1 - a) * h if t.size[1] > 0 else h
-        t.size = (sw, sh)
-        cx, cy = (box[0] + box[2]) / 2, (box[1] + box[3]) / 2
-        return (cx - sw / 2, cy - sh / 2, cx + sw / 2, cy + sh / 2)
+        obs = g.observed
+        if obs is None and t.size[0] <= 0:
+            obs = g.box
+        if obs is not None:
+            w, h = obs[2] - obs[0], obs[3] - obs[1]
+            ox = (obs[0] + obs[2]) / 2 - g.centroid[0]
+            oy = (obs[1] + obs[3]) / 2 - g.centroid[1]
+            if t.size[0] > 0:
+                w, h = a * t.size[0] + (1 - a) * w, a * t.size[1] + (1 - a) * h
+                ox, oy = a * t.offset[0] + (1 - a) * ox, a * t.offset[1] + (1 - a) * oy
+            t.size, t.offset = (w, h), (ox, oy)
+        w, h = t.size
+        cx, cy = g.centroid[0] + t.offset[0], g.centroid[1] + t.offset[1]
+        return (cx - w / 2, cy - h / 2, cx + w / 2, cy + h / 2)
 
 
 def _warp_box(b: Box, m: npt.NDArray[np.float64]) -> Box:

@@ -26,7 +26,8 @@ from .config import TrackerConfig
 from .corners import seed_corners
 from .estimator import update_estimator
 from .flow import track_points
-from .grouping import TrackSet, group_points, points_box
+from .grouping import Group, TrackSet, group_points, points_box
+from .motion import ChangeMask
 from .types import Box, FrameFlag, FrameResult, GlobalMotion, PointSet, frozen_array
 from .window import MovingWindow
 
@@ -89,8 +90,11 @@ class Tracker:
         self._track_of = np.zeros(0, np.int32)
         self._window = MovingWindow(cfg.window_frames)
         max_lost = cfg.track_max_lost_frames or cfg.estimation_frames
-        self._tracks = TrackSet(cfg.estimation_frames, max_lost, cfg.track_match_iou,
-                                _SIZE_SMOOTHING)
+        self._tracks = TrackSet(
+            cfg.estimation_frames, max_lost, cfg.track_match_iou, _SIZE_SMOOTHING,
+            cfg.track_min_moving_frames,
+        )
+        self._change = ChangeMask(lag=cfg.change_lag_frames)
         self._next_point_id = 0
         self._since_reset = 0
         self._frame_index = -1
@@ -144,6 +148,7 @@ class Tracker:
                 self._window.transform(matrix)
             else:
                 matrix = None
+        self._change.update(gray, matrix if not flags else None)
         self._keep(ok)
         self._xy = new_xy[ok]
         self._window.push(self._xy)
@@ -175,6 +180,8 @@ class Tracker:
         low = len(self._xy) < cfg.refill_below_fraction * cfg.max_corners
         if self._since_reset >= cfg.corner_reset_frames or low:
             self._seed(gray)
+        elif cfg.motion_seed_frames and self._frame_index % cfg.motion_seed_frames == 0 and not flags:
+            self._seed_in_blobs(gray)
         return result
 
     # -- internals ---------------------------------------------------------------------
@@ -185,7 +192,7 @@ class Tracker:
 
     def _groups(
         self, reported: npt.NDArray[np.bool_], moving: npt.NDArray[np.bool_], wh: tuple[int, int]
-    ) -> tuple[list[tuple[Box, npt.NDArray[np.int64], bool, int]], list[npt.NDArray[np.int64]]]:
+    ) -> tuple[list[Group], list[npt.NDArray[np.int64]]]:
         cfg = self.config
         idx = np.flatnonzero(reported)
         if idx.size == 0:
@@ -193,16 +200,100 @@ class Tracker:
         link = self._link_px(*wh)
         vel_px = cfg.group_velocity_px or link / 10.0
         labels = group_points(self._xy[idx], self._window.velocity()[idx], link, vel_px)
-        groups: list[tuple[Box, npt.NDArray[np.int64], bool, int]] = []
+        groups: list[Group] = []
         members: list[npt.NDArray[np.int64]] = []
         for k in range(int(labels.max()) + 1):
             sel = idx[labels == k]
             if sel.size < cfg.min_group_points:
                 continue
             box = points_box(self._xy[sel], cfg.box_margin_fraction, link, cfg.box_min_aspect, wh)
-            groups.append((box, sel, bool(moving[sel].any()), int(sel.size)))
+            centroid = (float(self._xy[sel, 0].mean()), float(self._xy[sel, 1].mean()))
+            groups.append(Group(box, None, centroid, sel, bool(moving[sel].any()), int(sel.size)))
             members.append(sel)
+        if cfg.box_from_change and groups:
+            seen = self._observe_boxes(members, [g.box for g in groups])
+            for g, b in zip(groups, seen, strict=True):
+                g.observed = b
         return groups, members
+
+    def _observe_boxes(
+        self, sels: list[npt.NDArray[np.int64]], fallback: list[Box]
+    ) -> list[Box | None]:
+        """Per group, the box seen in the change mask: the union of the blobs under its
+        points that no other group's points touch ("clean" blobs), with its points; None
+        where the group has no clean blob (its box then comes from the track's memory)."""
+        owner: dict[int, set[int]] = {}
+        per_group: list[npt.NDArray[np.int32]] = []
+        for gi, sel in enumerate(sels):
+            ids = np.unique(self._change.blob_of(self._xy[sel]))
+            ids = ids[ids >= 0]
+            per_group.append(ids)
+            for b in ids:
+                owner.setdefault(int(b), set()).add(gi)
+        out: list[Box | None] = []
+        for gi, sel in enumerate(sels):
+            clean = [int(b) for b in per_group[gi] if owner[int(b)] == {gi}]
+            if not clean:
+                out.append(None)
+                continue
+            pts = self._xy[sel]
+            bs = [self._change.blobs[b].box for b in clean]
+            box = (
+                float(min(min(b[0] for b in bs), pts[:, 0].min())),
+                float(min(min(b[1] for b in bs), pts[:, 1].min())),
+                float(max(max(b[2] for b in bs), pts[:, 0].max())),
+                float(max(max(b[3] for b in bs), pts[:, 1].max())),
+            )
+            fb = fallback[gi]
+            # A blob much larger than the group's own extent is several objects merged.
+            if (box[2] - box[0]) * (box[3] - box[1]) > 16 * (fb[2] - fb[0]) * (fb[3] - fb[1]):
+                out.append(None)
+                continue
+            out.append(box)
+        return out
+
+    def _seed_in_blobs(self, gray: npt.NDArray[np.uint8]) -> None:
+        """New corners inside change blobs that have few points, so that moving objects get
+        points of their own; idle points (not reported, not in a track) make room."""
+        cfg = self.config
+        blobs = self._change.blobs
+        if not blobs:
+            return
+        f = self._change.factor
+        counts = np.bincount(self._change.blob_of(self._xy) + 1, minlength=len(blobs) + 1)[1:]
+        h, w = gray.shape
+        found: list[npt.NDArray[np.float32]] = []
+        radius = max(1, int(round(cfg.min_distance_px / 2)))
+        for k, b in enumerate(blobs):
+            if b.area < 4 or counts[k] >= cfg.points_per_blob:
+                continue
+            x1, y1 = max(int(b.box[0]) - f, 0), max(int(b.box[1]) - f, 0)
+            x2, y2 = min(int(b.box[2]) + f, w), min(int(b.box[3]) + f, h)
+            if x2 - x1 < 4 or y2 - y1 < 4:
+                continue
+            roi = gray[y1:y2, x1:x2]
+            mask = np.full(roi.shape, 255, np.uint8)
+            near = (self._xy[:, 0] >= x1 - radius) & (self._xy[:, 0] < x2 + radius)
+            near &= (self._xy[:, 1] >= y1 - radius) & (self._xy[:, 1] < y2 + radius)
+            for x, y in np.round(self._xy[near]).astype(np.int32):
+                cv2.circle(mask, (int(x) - x1, int(y) - y1), radius, 0, -1)
+            c = cv2.goodFeaturesToTrack(roi, cfg.points_per_blob - int(counts[k]), cfg.corner_quality,
+                                        cfg.min_distance_px / 2, mask=mask, blockSize=3)
+            if c is not None:
+                found.append(np.asarray(c, np.float32).reshape(-1, 2) + np.float32([x1, y1]))
+        if not found:
+            return
+        new = np.concatenate(found)
+        excess = len(self._xy) + len(new) - cfg.max_corners
+        if excess > 0:
+            idle = np.flatnonzero((self._estimator == 0) & (self._track_of < 0) & ~self._moving)
+            drop = idle[:excess]  # the oldest idle points
+            keep = np.ones(len(self._xy), bool)
+            keep[drop] = False
+            self._keep(keep)
+            self._xy = self._xy[keep]
+            new = new[: max(cfg.max_corners - len(self._xy), 0)]
+        self._add_points(new)
 
     def _keep(self, ok: npt.NDArray[np.bool_]) -> None:
         self._window.keep(ok)
@@ -213,7 +304,9 @@ class Tracker:
 
     def _seed(self, gray: npt.NDArray[np.uint8]) -> None:
         self._since_reset = 0
-        new = seed_corners(gray, self._xy, self.config)
+        self._add_points(seed_corners(gray, self._xy, self.config))
+
+    def _add_points(self, new: npt.NDArray[np.float32]) -> None:
         m = int(new.shape[0])
         if m == 0:
             return
