@@ -38,9 +38,9 @@ class TrackerConfig:
     # Change mask (camera-compensated frame difference at ~192 px wide): corners are seeded
     # inside its blobs every ``motion_seed_frames`` frames (0 = never), and boxes grow to
     # the blobs under their moving points when ``box_from_change``.
-    change_lag_frames: int = 2
+    change_lag_frames: int = 1
     motion_seed_frames: int = 2
-    points_per_blob: int = 6
+    points_per_blob: int = 10
     box_from_change: bool = True
 
     # Pyramidal Lucas-Kanade (Bouguet 2000).
@@ -58,7 +58,7 @@ class TrackerConfig:
     window_frames: int = 10
     distance_threshold_px: float = 4.0
     # Memorized estimator, eq. (4): tau = estimation_frames.
-    estimation_frames: int = 20
+    estimation_frames: int = 10
 
     # Camera-motion compensation: a robust similarity fit on all tracked points each frame.
     compensate_camera_motion: bool = True
@@ -68,7 +68,7 @@ class TrackerConfig:
     group_link_px: float = 0.0  # 0 = automatic: group_link_fraction * frame diagonal
     group_link_fraction: float = 0.03
     group_velocity_px: float = 0.0  # 0 = automatic: half the link distance per window
-    min_group_points: int = 2
+    min_group_points: int = 3
     box_margin_fraction: float = 0.25
     box_min_aspect: float = 0.0  # height/width lower bound, 0 = none
 
@@ -76,7 +76,7 @@ class TrackerConfig:
     track_max_lost_frames: int = 0  # 0 = estimation_frames
     track_match_iou: float = 0.2
     # A track is reported once it has been seen moving in this many frames.
-    track_min_moving_frames: int = 3
+    track_min_moving_frames: int = 6
 
     # Whole-frame change guard.
     guard_lost_fraction: float = 0.5

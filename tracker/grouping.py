@@ -138,6 +138,8 @@ class _TrackMemory:
     size: tuple[float, float] = (0.0, 0.0)
     offset: tuple[float, float] = (0.0, 0.0)  # box centre - points centroid
     hits: int = 0  # frames in which the track was seen moving
+    velocity: tuple[float, float] = (0.0, 0.0)  # of the points' centroid, pixels/frame
+    centroid: tuple[float, float] | None = None
 
 
 class TrackSet:
@@ -178,10 +180,14 @@ class TrackSet:
         -------
         The track id given to each group (-1: none), and the reported tracks.
         """
-        if camera is not None:
-            for t in self.tracks.values():
-                if t.lost:
+        for t in self.tracks.values():
+            if t.lost:
+                # Coast: an object behind an obstacle keeps walking (damped constant velocity).
+                if camera is not None:
                     t.box = _warp_box(t.box, camera)
+                vx, vy = t.velocity
+                t.box = (t.box[0] + vx, t.box[1] + vy, t.box[2] + vx, t.box[3] + vy)
+                t.velocity = (vx * _COAST_DAMPING, vy * _COAST_DAMPING)
         assigned: list[int] = [-1] * len(groups)
         # 1. Majority vote of the points' previous tracks; bigger groups claim first.
         order = sorted(range(len(groups)), key=lambda i: -groups[i].n_points)
@@ -204,7 +210,12 @@ class TrackSet:
             for t in self.tracks.values():
                 if t.id in taken:
                     continue
-                o = iou(groups[gi].observed or groups[gi].box, t.box)
+                gb = groups[gi].observed or groups[gi].box
+                o = iou(gb, t.box)
+                if o <= best_iou and t.lost and _centre_distance(gb, t.box) <= 0.75 * max(
+                    t.box[2] - t.box[0], t.box[3] - t.box[1]
+                ):
+                    o = best_iou + 1e-6  # near the predicted position: counts as a weak match
                 if o > best_iou:
                     best, best_iou = t.id, o
             if best >= 0:
@@ -225,6 +236,12 @@ class TrackSet:
             t.age += 1
             if tid in matched:
                 g = groups[matched[tid]]
+                if t.centroid is not None and not t.lost:
+                    a = self.size_smoothing
+                    vx = g.centroid[0] - t.centroid[0]
+                    vy = g.centroid[1] - t.centroid[1]
+                    t.velocity = (a * t.velocity[0] + (1 - a) * vx, a * t.velocity[1] + (1 - a) * vy)
+                t.centroid = g.centroid
                 t.box = self._place(t, g)
                 t.lost = 0
                 t.n_points = g.n_points
@@ -238,6 +255,37 @@ class TrackSet:
                 t.frames_left = max(t.frames_left - 1, 0)
                 if t.lost > self.max_lost and t.frames_left == 0:
                     del self.tracks[tid]
+        # 5. A track confirmed this frame may be an object that reappeared away from where
+        #    its old track was last seen (it walked behind an obstacle while the old track's
+        #    points stayed on the obstacle's edge): it takes over the longest-seen idle track
+        #    near it.
+        renamed: dict[int, int] = {}
+        for tid in list(self.tracks):
+            t = self.tracks[tid]
+            if t.hits != self.min_hits or not t.moving or t.age > 4 * self.min_hits:
+                continue
+            best_id, best_hits = -1, -1
+            for o in self.tracks.values():
+                if o.id == tid or o.moving or o.hits < self.min_hits or o.id in renamed.values():
+                    continue
+                side = max(o.box[2] - o.box[0], o.box[3] - o.box[1])
+                d = _centre_distance(o.box, t.box)
+                if d <= 2.0 * side and o.hits > best_hits:
+                    best_id, best_hits = o.id, o.hits
+            if best_id >= 0:
+                # the old track's own group (its stranded points) no longer has a track
+                assigned = [-1 if a == best_id else a for a in assigned]
+                old = self.tracks.pop(best_id)
+                del self.tracks[tid]
+                t.id = best_id
+                t.age = old.age
+                t.hits += old.hits
+                self.tracks[best_id] = t
+                renamed[tid] = best_id
+        if renamed:
+            assigned = [renamed.get(a, a) for a in assigned]
+            # points of the idle track that was taken over no longer belong to a track
+            assigned = [a if a in self.tracks else -1 for a in assigned]
         reported = tuple(
             Track(
                 id=t.id,
@@ -271,6 +319,13 @@ class TrackSet:
         w, h = t.size
         cx, cy = g.centroid[0] + t.offset[0], g.centroid[1] + t.offset[1]
         return (cx - w / 2, cy - h / 2, cx + w / 2, cy + h / 2)
+
+
+_COAST_DAMPING = 0.95
+
+
+def _centre_distance(a: Box, b: Box) -> float:
+    return float(np.hypot((a[0] + a[2] - b[0] - b[2]) / 2, (a[1] + a[3] - b[1] - b[3]) / 2))
 
 
 def _warp_box(b: Box, m: npt.NDArray[np.float64]) -> Box:

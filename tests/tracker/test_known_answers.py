@@ -1,0 +1,210 @@
+"""Known answers on tiny synthetic frames, and invalid input."""
+
+from __future__ import annotations
+
+import cv2
+import numpy as np
+import pytest
+
+from tracker import Tracker, TrackerConfig
+from tracker.estimator import update_estimator
+from tracker.flow import track_points
+from tracker.grouping import group_points
+from tracker.synth import Scene, SceneObject
+from tracker.window import MovingWindow
+
+
+def texture(h: int, w: int, seed: int = 0) -> np.ndarray:
+    rng = np.random.default_rng(seed)
+    t = cv2.GaussianBlur(rng.random((h, w)).astype(np.float32), (0, 0), 1.5)
+    t = (t - t.min()) / (t.max() - t.min())
+    return (40 + 180 * t).astype(np.uint8)
+
+
+def test_lk_recovers_a_known_shift() -> None:
+    big = texture(200, 240)
+    prev = big[40:160, 40:200]
+    cur = big[40 - 3 : 160 - 3, 40 - 2 : 200 - 2]  # content moves by (+2, +3)
+    cfg = TrackerConfig()
+    pts = cv2.goodFeaturesToTrack(prev, 50, 0.01, 8).reshape(-1, 2).astype(np.float32)
+    inner = (pts[:, 0] > 20) & (pts[:, 0] < 140) & (pts[:, 1] > 20) & (pts[:, 1] < 100)
+    new, ok = track_points(prev, cur, pts[inner], cfg)
+    assert ok.mean() > 0.9
+    d = (new - pts[inner])[ok]
+    np.testing.assert_allclose(np.median(d, axis=0), [2.0, 3.0], atol=0.1)
+
+
+def test_window_uses_net_displacement_not_path_length() -> None:
+    w = MovingWindow(window_frames=4)
+    w.add(np.array([[0.0, 0.0], [0.0, 0.0]], np.float32))
+    # point 0 vibrates +-3 px, point 1 walks 1 px per frame
+    for k in range(1, 5):
+        w.push(np.array([[3.0 if k % 2 else 0.0, 0.0], [float(k), 0.0]], np.float32))
+    d = w.displacement()
+    np.testing.assert_allclose(d, [0.0, 4.0])
+    assert w.detect(4.0).tolist() == [False, True]
+    w.push(np.array([[3.0, 0.0], [5.0, 0.0]], np.float32))  # FIFO: oldest is now frame 1
+    np.testing.assert_allclose(w.displacement(), [0.0, 4.0])
+
+
+def test_estimator_counts_down_exactly_tau() -> None:
+    e = np.zeros(1, np.int32)
+    e = update_estimator(e, np.array([True]), 3)
+    seq = []
+    for _ in range(5):
+        e = update_estimator(e, np.array([False]), 3)
+        seq.append(int(e[0]))
+    assert seq == [2, 1, 0, 0, 0]
+
+
+def test_grouping_splits_by_distance_and_by_velocity() -> None:
+    xy = np.array([[0, 0], [5, 0], [10, 0], [100, 0], [12, 0]], np.float32)
+    v = np.array([[1, 0], [1, 0], [1, 0], [1, 0], [-3, 0]], np.float32)
+    labels = group_points(xy, v, link_px=6.0, velocity_px=1.0)
+    assert labels[0] == labels[1] == labels[2]
+    assert len({labels[0], labels[3], labels[4]}) == 3
+
+
+def _walker_scene(**kw: object) -> Scene:
+    obj = SceneObject(1, (16, 40), ((0, 20.0, 60.0), (60, 200.0, 60.0)))
+    return Scene(width=320, height=200, frames=60, objects=(obj,), **kw)  # type: ignore[arg-type]
+
+
+def test_walking_object_is_tracked_with_one_stable_id() -> None:
+    scene = _walker_scene()
+    tracker = Tracker(TrackerConfig())
+    ids: list[int] = []
+    hits = 0
+    for i, frame in enumerate(scene):
+        r = tracker.step(frame)
+        if i >= 15:
+            gt = scene.ground_truth(i)[0].box
+            cx, cy = gt[0] + 8, gt[1] + 20
+            found = [t for t in r.tracks if t.box[0] <= cx <= t.box[2] and t.box[1] <= cy <= t.box[3]]
+            if found:
+                hits += 1
+                ids.append(found[0].id)
+    assert hits >= 40
+    assert len(set(ids)) == 1
+
+
+@pytest.mark.parametrize("jitter", [0.0, 2.0])
+def test_static_scene_reports_nothing(jitter: float) -> None:
+    scene = Scene(width=320, height=200, frames=60, jitter_px=jitter, noise_sigma=2.0)
+    tracker = Tracker(TrackerConfig())
+    moving = 0
+    for frame in scene:
+        r = tracker.step(frame)
+        assert r.tracks == ()
+        moving += int(r.points.moving.sum())
+    assert moving == 0
+
+
+def test_static_jitter_without_compensation_does_light_up() -> None:
+    # The counterpart of the test above: without camera compensation jitter of 4 px makes
+    # points move, so that test can fail.
+    scene = Scene(width=320, height=200, frames=60, jitter_px=4.0)
+    cfg = TrackerConfig(compensate_camera_motion=False, distance_threshold_px=2.0)
+    tracker = Tracker(cfg)
+    assert sum(int(tracker.step(f).points.moving.sum()) for f in scene) > 0
+
+
+def test_stopped_object_keeps_its_box_for_exactly_tau_frames() -> None:
+    tau = 12
+    obj = SceneObject(1, (16, 40), ((0, 20.0, 60.0), (40, 180.0, 60.0)))  # stops at frame 40
+    scene = Scene(width=320, height=200, frames=90, objects=(obj,))
+    cfg = TrackerConfig(estimation_frames=tau, window_frames=10)
+    tracker = Tracker(cfg)
+    states = []
+    for frame in scene:
+        r = tracker.step(frame)
+        states.append([(t.id, t.state, t.estimator_frames_left) for t in r.tracks])
+    last_moving = max(i for i, s in enumerate(states) if any(st == "moving" for _, st, _ in s))
+    # the window still sees displacement for a few frames after the stop, then the
+    # estimator holds the track for exactly tau frames, counting down
+    assert 40 <= last_moving <= 40 + cfg.window_frames
+    for k in range(1, tau):
+        s = states[last_moving + k]
+        assert [st for _, st, _ in s] == ["estimated"], (k, s)
+        assert s[0][2] == tau - k
+    assert states[last_moving + tau] == []
+
+
+def test_occluded_object_keeps_its_id() -> None:
+    obj = SceneObject(1, (16, 40), ((0, 10.0, 60.0), (80, 290.0, 60.0)))
+    scene = Scene(width=320, height=200, frames=80, objects=(obj,), occluders=((140, 40, 160, 120),))
+    tracker = Tracker(TrackerConfig())
+    before: set[int] = set()
+    after: set[int] = set()
+    for i, frame in enumerate(scene):
+        r = tracker.step(frame)
+        x = scene.ground_truth(i)[0].box[0]
+        near = {t.id for t in r.tracks if t.box[0] - 20 <= x <= t.box[2] + 20}
+        if 80 <= x <= 120:
+            before |= near
+        if 175 <= x <= 230:
+            after |= near
+    assert before, "the object was not tracked before the occluder"
+    assert before & after, f"id changed behind the occluder: before {before}, after {after}"
+
+
+def test_lighting_step_is_flagged_not_tracked() -> None:
+    scene = Scene(width=320, height=200, frames=40, lighting_steps=((20, 60.0),))
+    tracker = Tracker(TrackerConfig())
+    for i, frame in enumerate(scene):
+        r = tracker.step(frame)
+        if i == 20:
+            assert "lighting_change" in r.flags
+        assert r.tracks == ()
+
+
+@pytest.mark.parametrize(
+    "frame",
+    [np.zeros((50, 60), np.uint8), np.full((50, 60, 3), 128, np.uint8), np.zeros((2, 2), np.uint8)],
+)
+def test_blank_and_tiny_frames_give_empty_results(frame: np.ndarray) -> None:
+    tracker = Tracker()
+    for _ in range(3):
+        r = tracker.step(frame)
+        assert r.tracks == ()
+        assert r.points.xy.shape[1] == 2
+        assert np.isfinite(r.points.xy).all()
+
+
+def test_single_frame_and_reset() -> None:
+    tracker = Tracker()
+    r = tracker.step(texture(60, 80))
+    assert r.frame_index == 0 and r.tracks == () and len(r.points) > 0
+    with pytest.raises(ValueError, match="80x60"):
+        tracker.step(texture(70, 90))
+    tracker.reset()
+    assert tracker.step(texture(70, 90)).frame_index == 0
+
+
+def test_results_do_not_alias_internal_buffers() -> None:
+    tracker = Tracker()
+    r = tracker.step(texture(60, 80))
+    with pytest.raises(ValueError):
+        r.points.xy[0, 0] = 5.0
+    xy = r.points.xy.copy()
+    tracker.step(texture(60, 80, seed=1))
+    np.testing.assert_array_equal(r.points.xy, xy)
+
+
+@pytest.mark.parametrize(
+    ("frame", "exc", "match"),
+    [
+        (np.zeros((10, 10), np.float32), TypeError, "uint8"),
+        (np.zeros((10, 10, 4), np.uint8), ValueError, r"\(H, W\)"),
+        (np.zeros(10, np.uint8), ValueError, "shape"),
+        ([[0, 1], [2, 3]], TypeError, "ndarray"),
+    ],
+)
+def test_bad_frames_raise(frame: object, exc: type[Exception], match: str) -> None:
+    with pytest.raises(exc, match=match):
+        Tracker().step(frame)  # type: ignore[arg-type]
+
+
+def test_config_type_is_checked() -> None:
+    with pytest.raises(TypeError, match="TrackerConfig"):
+        Tracker({"max_corners": 10})  # type: ignore[arg-type]
