@@ -13,16 +13,19 @@ FORBIDDEN = ("fastapi", "starlette", "pydantic", "uvicorn", "service")
 
 _PROBE = """
 import importlib, json, sys
-for name in sys.argv[1:]:
+forbidden = set(json.loads(sys.argv[1]))
+for name in sys.argv[2:]:
     importlib.import_module(name)
-bad = sorted({m.split('.')[0] for m in sys.modules} & set(%r))
-print(json.dumps(bad))
-""" % (FORBIDDEN,)
+print(json.dumps(sorted({m.split('.')[0] for m in sys.modules} & forbidden)))
+"""
 
 
 def _loaded_forbidden(modules: list[str]) -> list[str]:
     out = subprocess.run(
-        [sys.executable, "-c", _PROBE, *modules], capture_output=True, text=True, check=True
+        [sys.executable, "-c", _PROBE, json.dumps(FORBIDDEN), *modules],
+        capture_output=True,
+        text=True,
+        check=True,
     )
     result: list[str] = json.loads(out.stdout)
     return result

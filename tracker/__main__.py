@@ -58,12 +58,20 @@ def result_json(r: FrameResult) -> dict[str, object]:
         "width": r.width,
         "height": r.height,
         "flags": list(r.flags),
-        "global_motion": {"dx": r.global_motion.dx, "dy": r.global_motion.dy,
-                          "valid": r.global_motion.valid},
+        "global_motion": {
+            "dx": r.global_motion.dx,
+            "dy": r.global_motion.dy,
+            "valid": r.global_motion.valid,
+        },
         "tracks": [
-            {"id": t.id, "box": [round(v, 2) for v in t.box], "state": t.state,
-             "estimator_frames_left": t.estimator_frames_left, "n_points": t.n_points,
-             "age": t.age}
+            {
+                "id": t.id,
+                "box": [round(v, 2) for v in t.box],
+                "state": t.state,
+                "estimator_frames_left": t.estimator_frames_left,
+                "n_points": t.n_points,
+                "age": t.age,
+            }
             for t in r.tracks
         ],
     }
@@ -95,8 +103,12 @@ def main(argv: list[str] | None = None) -> int:
             if args.out is not None:
                 img = draw_result(frame, r, points=args.points)
                 if writer is None:
-                    fourcc = cv2.VideoWriter_fourcc(*("mp4v" if args.out.suffix == ".mp4" else "MJPG"))
-                    writer = cv2.VideoWriter(str(args.out), fourcc, fps, (img.shape[1], img.shape[0]))
+                    fourcc = cv2.VideoWriter.fourcc(
+                        *("mp4v" if args.out.suffix == ".mp4" else "MJPG")
+                    )
+                    writer = cv2.VideoWriter(
+                        str(args.out), fourcc, fps, (img.shape[1], img.shape[0])
+                    )
                     if not writer.isOpened():
                         raise SystemExit(f"error: cannot write video {args.out}")
                 writer.write(img)
@@ -105,13 +117,19 @@ def main(argv: list[str] | None = None) -> int:
             if mf:
                 for t in r.tracks:
                     x1, y1, x2, y2 = t.box
-                    mf.write(f"{r.frame_index + 1},{t.id},{x1:.2f},{y1:.2f},{x2 - x1:.2f},"
-                             f"{y2 - y1:.2f},1,-1,-1,-1\n")
+                    mf.write(
+                        f"{r.frame_index + 1},{t.id},{x1:.2f},{y1:.2f},{x2 - x1:.2f},"
+                        f"{y2 - y1:.2f},1,-1,-1,-1\n"
+                    )
             if not args.quiet and (n % 25 == 0 or n == total):
                 rate = n / max(time.perf_counter() - t0, 1e-9)
                 of = f"/{total}" if total else ""
-                print(f"\rframe {n}{of}  {rate:.1f} fps  tracks {len(r.tracks)}", end="",
-                      file=sys.stderr, flush=True)
+                print(
+                    f"\rframe {n}{of}  {rate:.1f} fps  tracks {len(r.tracks)}",
+                    end="",
+                    file=sys.stderr,
+                    flush=True,
+                )
     finally:
         if writer is not None:
             writer.release()

@@ -101,12 +101,12 @@ class TrackerConfig:
             "motion_seed_frames": (0, 100_000),
             "points_per_blob": (1, 1000),
         }
-        for name, (lo, hi) in ints.items():
+        for name, (ilo, ihi) in ints.items():
             v = getattr(self, name)
             _check(
-                isinstance(v, int) and not isinstance(v, bool) and lo <= v <= hi,
+                isinstance(v, int) and not isinstance(v, bool) and ilo <= v <= ihi,
                 name,
-                f"an int in [{lo}, {hi}]",
+                f"an int in [{ilo}, {ihi}]",
                 v,
             )
         _check(self.lk_win_size_px % 2 == 1, "lk_win_size_px", "an odd int", self.lk_win_size_px)

@@ -31,7 +31,12 @@ def _lk(
         cfg.lk_epsilon,
     )
     nxt, status, _err = cv2.calcOpticalFlowPyrLK(
-        a, b, pts.reshape(-1, 1, 2), None, winSize=win, maxLevel=cfg.lk_max_level,
+        a,
+        b,
+        pts.reshape(-1, 1, 2),
+        None,
+        winSize=win,
+        maxLevel=cfg.lk_max_level,
         criteria=criteria,
     )
     return nxt.reshape(-1, 2).astype(np.float32, copy=False), status.reshape(-1).astype(bool)

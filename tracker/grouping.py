@@ -211,13 +211,16 @@ class TrackSet:
                 if t.id in taken:
                     continue
                 gb = groups[gi].observed or groups[gi].box
-                o = iou(gb, t.box)
-                if o <= best_iou and t.lost and _centre_distance(gb, t.box) <= 0.75 * max(
-                    t.box[2] - t.box[0], t.box[3] - t.box[1]
+                ov = iou(gb, t.box)
+                if (
+                    ov <= best_iou
+                    and t.lost
+                    and _centre_distance(gb, t.box)
+                    <= 0.75 * max(t.box[2] - t.box[0], t.box[3] - t.box[1])
                 ):
-                    o = best_iou + 1e-6  # near the predicted position: counts as a weak match
-                if o > best_iou:
-                    best, best_iou = t.id, o
+                    ov = best_iou + 1e-6  # near the predicted position: a weak match
+                if ov > best_iou:
+                    best, best_iou = t.id, ov
             if best >= 0:
                 assigned[gi] = best
                 taken.add(best)
@@ -240,7 +243,10 @@ class TrackSet:
                     a = self.size_smoothing
                     vx = g.centroid[0] - t.centroid[0]
                     vy = g.centroid[1] - t.centroid[1]
-                    t.velocity = (a * t.velocity[0] + (1 - a) * vx, a * t.velocity[1] + (1 - a) * vy)
+                    t.velocity = (
+                        a * t.velocity[0] + (1 - a) * vx,
+                        a * t.velocity[1] + (1 - a) * vy,
+                    )
                 t.centroid = g.centroid
                 t.box = self._place(t, g)
                 t.lost = 0

@@ -75,8 +75,12 @@ class ChangeMask:
             if not np.allclose(total[:2], np.eye(3)[:2], atol=1e-3):
                 s = np.diag([1.0 / f, 1.0 / f, 1.0])
                 t_small = s @ total @ np.linalg.inv(s)
-                old = cv2.warpAffine(old, t_small[:2], (small.shape[1], small.shape[0]),
-                                     borderMode=cv2.BORDER_REPLICATE)
+                old = cv2.warpAffine(
+                    old,
+                    t_small[:2],
+                    (small.shape[1], small.shape[0]),
+                    borderMode=cv2.BORDER_REPLICATE,
+                )
             diff = cv2.absdiff(small, old)
             noise = float(np.median(diff[::2, ::2]))
             thr = max(self.min_threshold, 4.0 * noise)
@@ -87,7 +91,9 @@ class ChangeMask:
             for i in range(1, n):
                 x, y, bw, bh, area = (int(v) for v in stats[i])
                 self.blobs.append(
-                    Blob((float(x * f), float(y * f), float((x + bw) * f), float((y + bh) * f)), area)
+                    Blob(
+                        (float(x * f), float(y * f), float((x + bw) * f), float((y + bh) * f)), area
+                    )
                 )
         self._history.append(small)
 

@@ -48,9 +48,7 @@ def as_gray(frame: object) -> npt.NDArray[np.uint8]:
     if frame.ndim == 3 and frame.shape[2] == 3:
         return np.ascontiguousarray(cv2.cvtColor(frame, cv2.COLOR_BGR2GRAY))
     if frame.ndim != 2:
-        raise ValueError(
-            f"frame: expected shape (H, W) or (H, W, 3), got {tuple(frame.shape)}"
-        )
+        raise ValueError(f"frame: expected shape (H, W) or (H, W, 3), got {tuple(frame.shape)}")
     if frame.shape[0] < 2 or frame.shape[1] < 2:
         raise ValueError(f"frame: expected at least 2x2 pixels, got {tuple(frame.shape)}")
     return np.ascontiguousarray(frame)
@@ -91,7 +89,10 @@ class Tracker:
         self._window = MovingWindow(cfg.window_frames)
         max_lost = cfg.track_max_lost_frames or cfg.estimation_frames
         self._tracks = TrackSet(
-            cfg.estimation_frames, max_lost, cfg.track_match_iou, _SIZE_SMOOTHING,
+            cfg.estimation_frames,
+            max_lost,
+            cfg.track_match_iou,
+            _SIZE_SMOOTHING,
             cfg.track_min_moving_frames,
         )
         self._change = ChangeMask(lag=cfg.change_lag_frames)
@@ -180,7 +181,9 @@ class Tracker:
         low = len(self._xy) < cfg.refill_below_fraction * cfg.max_corners
         if self._since_reset >= cfg.corner_reset_frames or low:
             self._seed(gray)
-        elif cfg.motion_seed_frames and self._frame_index % cfg.motion_seed_frames == 0 and not flags:
+        elif (
+            cfg.motion_seed_frames and self._frame_index % cfg.motion_seed_frames == 0 and not flags
+        ):
             self._seed_in_blobs(gray)
         return result
 
@@ -277,10 +280,18 @@ class Tracker:
             near &= (self._xy[:, 1] >= y1 - radius) & (self._xy[:, 1] < y2 + radius)
             for x, y in np.round(self._xy[near]).astype(np.int32):
                 cv2.circle(mask, (int(x) - x1, int(y) - y1), radius, 0, -1)
-            c = cv2.goodFeaturesToTrack(roi, cfg.points_per_blob - int(counts[k]), cfg.corner_quality,
-                                        cfg.min_distance_px / 2, mask=mask, blockSize=3)
+            c = cv2.goodFeaturesToTrack(
+                roi,
+                cfg.points_per_blob - int(counts[k]),
+                cfg.corner_quality,
+                cfg.min_distance_px / 2,
+                mask=mask,
+                blockSize=3,
+            )
             if c is not None:
-                found.append(np.asarray(c, np.float32).reshape(-1, 2) + np.float32([x1, y1]))
+                found.append(
+                    np.asarray(c, np.float32).reshape(-1, 2) + np.array([x1, y1], np.float32)
+                )
         if not found:
             return
         new = np.concatenate(found)

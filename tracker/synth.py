@@ -74,7 +74,9 @@ class Scene:
     def __len__(self) -> int:
         return self.frames
 
-    def _texture(self, key: str, h: int, w: int, seed: int, contrast: float) -> npt.NDArray[np.uint8]:
+    def _texture(
+        self, key: str, h: int, w: int, seed: int, contrast: float
+    ) -> npt.NDArray[np.uint8]:
         if key not in self._cache:
             rng = np.random.default_rng(seed)
             t = rng.random((h, w)).astype(np.float32)

@@ -69,7 +69,8 @@ class MovingWindow:
         oldest = (self.head - (self.fill - 1)) % self.slots
         rows = np.arange(n)
         d = self.buf[rows, self.head] - self.buf[rows, oldest]
-        return np.sqrt((d * d).sum(axis=1)).astype(np.float32)
+        out: npt.NDArray[np.float32] = np.sqrt((d * d).sum(axis=1)).astype(np.float32)
+        return out
 
     def velocity(self) -> npt.NDArray[np.float32]:
         """(N, 2) float32, pixels/frame: mean velocity over each point's window."""
@@ -79,7 +80,9 @@ class MovingWindow:
         oldest = (self.head - (self.fill - 1)) % self.slots
         rows = np.arange(n)
         span = np.maximum(self.fill - 1, 1).astype(np.float32)[:, None]
-        out: npt.NDArray[np.float32] = (self.buf[rows, self.head] - self.buf[rows, oldest]) / span
+        out: npt.NDArray[np.float32] = (
+            (self.buf[rows, self.head] - self.buf[rows, oldest]) / span
+        ).astype(np.float32)
         return out
 
     def detect(self, alpha_px: float) -> npt.NDArray[np.bool_]:

@@ -80,7 +80,9 @@ def test_walking_object_is_tracked_with_one_stable_id() -> None:
         if i >= 15:
             gt = scene.ground_truth(i)[0].box
             cx, cy = gt[0] + 8, gt[1] + 20
-            found = [t for t in r.tracks if t.box[0] <= cx <= t.box[2] and t.box[1] <= cy <= t.box[3]]
+            found = [
+                t for t in r.tracks if t.box[0] <= cx <= t.box[2] and t.box[1] <= cy <= t.box[3]
+            ]
             if found:
                 hits += 1
                 ids.append(found[0].id)
@@ -132,7 +134,9 @@ def test_stopped_object_keeps_its_box_for_exactly_tau_frames() -> None:
 
 def test_occluded_object_keeps_its_id() -> None:
     obj = SceneObject(1, (16, 40), ((0, 10.0, 60.0), (80, 290.0, 60.0)))
-    scene = Scene(width=320, height=200, frames=80, objects=(obj,), occluders=((140, 40, 160, 120),))
+    scene = Scene(
+        width=320, height=200, frames=80, objects=(obj,), occluders=((140, 40, 160, 120),)
+    )
     tracker = Tracker(TrackerConfig())
     before: set[int] = set()
     after: set[int] = set()

@@ -58,8 +58,12 @@ def prepare(
         if jitter_px > 0:
             f, (dx, dy) = jitter(f, jitter_px, rng)
             shifted[i] = [
-                type(g)(g.track_id, (g.box[0] + dx, g.box[1] + dy, g.box[2] + dx, g.box[3] + dy),
-                        g.movement, g.ignore)
+                type(g)(
+                    g.track_id,
+                    (g.box[0] + dx, g.box[1] + dy, g.box[2] + dx, g.box[3] + dy),
+                    g.movement,
+                    g.ignore,
+                )
                 for g in gt.get(i, [])
             ]
         if noise:

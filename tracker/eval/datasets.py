@@ -109,7 +109,9 @@ def read_caviar(path: str | Path) -> GroundTruth:
             try:
                 xc, yc, bw, bh = (float(b.get(k, "nan")) for k in ("xc", "yc", "w", "h"))
             except ValueError:
-                raise ValueError(f"{where}: <box> attributes xc, yc, w, h must be numbers") from None
+                raise ValueError(
+                    f"{where}: <box> attributes xc, yc, w, h must be numbers"
+                ) from None
             if not all(math.isfinite(v) for v in (xc, yc, bw, bh)) or bw <= 0 or bh <= 0:
                 raise ValueError(f"{where}: <box> needs finite xc, yc and w, h > 0, got {b.attrib}")
             mv = obj.find("hypothesislist/hypothesis/movement")
@@ -136,8 +138,12 @@ def scale_ground_truth(gt: GroundTruth, sx: float, sy: float) -> GroundTruth:
     """Ground truth with every box scaled by ``(sx, sy)`` (for resized variants)."""
     return {
         f: [
-            GtBox(g.track_id, (g.box[0] * sx, g.box[1] * sy, g.box[2] * sx, g.box[3] * sy),
-                  g.movement, g.ignore)
+            GtBox(
+                g.track_id,
+                (g.box[0] * sx, g.box[1] * sy, g.box[2] * sx, g.box[3] * sy),
+                g.movement,
+                g.ignore,
+            )
             for g in boxes
         ]
         for f, boxes in gt.items()

@@ -118,12 +118,13 @@ class Evaluation:
     """Everything measured on one clip."""
 
     frames: int
-    iou50: Counts
+    iou50: Counts  # the headline rule, at ``iou_threshold`` (0.5 unless asked otherwise)
     iou30: Counts
     hit: Counts
     mota: float | None = None
     idf1: float | None = None
     id_switches: int | None = None
+    iou_threshold: float = 0.5
     extra: dict[str, float] = field(default_factory=dict)
 
     def as_dict(self) -> dict[str, object]:
@@ -210,7 +211,9 @@ def identity_metrics(
             sub = score[np.ix_(rest_g, rest_p)]
             if sub.any():
                 r, c = linear_sum_assignment(sub, maximize=True)
-                pairs += [(rest_g[a], rest_p[b]) for a, b in zip(r, c, strict=True) if sub[a, b] > 0]
+                pairs += [
+                    (rest_g[a], rest_p[b]) for a, b in zip(r, c, strict=True) if sub[a, b] > 0
+                ]
         for a, b in pairs:
             gid, pid = g[a][0], p[b][0]
             if gid in last and last[gid] != pid:
@@ -232,17 +235,20 @@ def evaluate(
     pred: Mapping[int, Sequence[TrackedBox]],
     frames: Sequence[int],
     with_ids: bool,
+    iou_threshold: float = 0.5,
 ) -> Evaluation:
-    """All the rules on one clip: IoU 0.5 (headline), IoU 0.3, hit; MOTA/IDF1 if ``with_ids``."""
+    """All the rules on one clip: IoU >= ``iou_threshold`` (headline), IoU 0.3, hit;
+    MOTA/IDF1 (at the headline threshold) if ``with_ids``."""
     gt_boxes = {f: [b for _, b in v] for f, v in gt.items()}
     pr_boxes = {f: [t.box for t in v] for f, v in pred.items()}
     ev = Evaluation(
         frames=len(frames),
-        iou50=count(gt_boxes, pr_boxes, frames, "iou", 0.5),
+        iou50=count(gt_boxes, pr_boxes, frames, "iou", iou_threshold),
         iou30=count(gt_boxes, pr_boxes, frames, "iou", 0.3),
         hit=count(gt_boxes, pr_boxes, frames, "hit"),
+        iou_threshold=iou_threshold,
     )
     if with_ids:
         pr_ids = {f: [(t.track_id, t.box) for t in v] for f, v in pred.items()}
-        ev.mota, ev.idf1, ev.id_switches = identity_metrics(gt, pr_ids, frames)
+        ev.mota, ev.idf1, ev.id_switches = identity_metrics(gt, pr_ids, frames, iou_threshold)
     return ev

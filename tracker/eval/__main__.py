@@ -1,0 +1,103 @@
+"""``python -m tracker.eval clip ...`` (one result) and ``python -m tracker.eval paper`` (the
+paper's tables and studies)."""
+
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import sys
+from pathlib import Path
+
+from .clip import prepare
+from .paths import data_dir
+from .runner import METHODS, WITH_IDS, run
+from .variants import NOISES
+
+
+def _size(text: str) -> tuple[int, int]:
+    try:
+        w, h = (int(v) for v in text.lower().split("x"))
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected WxH, e.g. 384x288, got {text!r}") from None
+    if w < 16 or h < 16:
+        raise argparse.ArgumentTypeError(f"expected at least 16x16, got {text!r}")
+    return w, h
+
+
+def main(argv: list[str] | None = None) -> int:
+    ap = argparse.ArgumentParser(prog="python -m tracker.eval", description=__doc__)
+    sub = ap.add_subparsers(dest="cmd", required=True)
+    c = sub.add_parser("clip", help="score one method on one clip")
+    c.add_argument("--video", required=True, type=Path)
+    c.add_argument("--gt", required=True, type=Path)
+    c.add_argument("--gt-format", choices=("mot", "caviar"), default=None)
+    c.add_argument("--size", type=_size, default=None, help="resize to WxH (INTER_AREA)")
+    c.add_argument("--noise", choices=NOISES, default=None)
+    c.add_argument("--jitter", type=float, default=0.0, help="camera jitter, px")
+    c.add_argument("--method", choices=sorted(METHODS), default="proposed")
+    c.add_argument("--iou", type=float, default=0.5, help="IoU threshold of the headline rule")
+    c.add_argument(
+        "--moving-only",
+        action="store_true",
+        help="CAVIAR: drop gt boxes whose movement is 'inactive'",
+    )
+    c.add_argument("--seed", type=int, default=0)
+    c.add_argument("--json", action="store_true", help="print one JSON object")
+    p = sub.add_parser("paper", help="regenerate the paper's tables and studies")
+    p.add_argument(
+        "--data",
+        type=Path,
+        default=None,
+        help="dataset folder (default: $FLOWSENTRY_DATA or ../shared/data)",
+    )
+    p.add_argument("--out", type=Path, default=Path("out/paper"))
+    p.add_argument("--workers", type=int, default=os.cpu_count() or 1)
+    args = ap.parse_args(argv)
+
+    if args.cmd == "paper":
+        from .paper import main as paper_main
+
+        return paper_main(args.data or data_dir(), args.out, max(1, args.workers))
+
+    for path in (args.video, args.gt):
+        if not path.exists():
+            print(f"error: {path}: no such file", file=sys.stderr)
+            return 2
+    if not 0.0 < args.iou <= 1.0:
+        print(f"error: --iou must be in (0, 1], got {args.iou}", file=sys.stderr)
+        return 2
+    if args.jitter < 0:
+        print(f"error: --jitter must be >= 0, got {args.jitter}", file=sys.stderr)
+        return 2
+    try:
+        clip = prepare(
+            args.video,
+            args.gt,
+            args.gt_format,
+            args.size,
+            args.noise,
+            args.jitter,
+            args.seed,
+            moving_only=args.moving_only,
+        )
+    except ValueError as exc:
+        print(f"error: {exc}", file=sys.stderr)
+        return 2
+    res = run(METHODS[args.method](), clip, args.method, args.method in WITH_IDS, args.iou)
+    d = res.as_dict()
+    if args.json:
+        print(json.dumps(d))
+    else:
+        h = res.evaluation.hit
+        print(
+            f"{args.method} on {args.video.name} ({clip.size[0]}x{clip.size[1]}, "
+            f"{d['frames']} frames): IoU>={args.iou} P {d['precision']:.3f} R {d['recall']:.3f} "
+            f"F {d['f1']:.3f} (TP {d['tp']} FP {d['fp']} FN {d['fn']}); hit F "
+            f"{h.f1:.3f}; {d['ms_per_frame']:.2f} ms/frame"
+        )
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())

@@ -1,0 +1,265 @@
+"""``python -m tracker.eval paper``: the paper's Tables 1-3 and parameter studies, regenerated.
+
+Every run is one (method, parameters, size, noise, jitter) job on PETS 2009 S2.L1 view 1
+(and on the CAVIAR clips when their videos are present). Jobs run in a process pool (one
+process per core, each single-threaded OpenCV). Outputs: ``results.json``, ``results.md``
+and the study plots as PNG, in ``--out``.
+"""
+
+from __future__ import annotations
+
+import json
+import multiprocessing as mp
+import os
+import sys
+import time
+from collections.abc import Callable
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+import cv2
+import numpy as np
+
+from ..baselines import FarnebackBaseline, HaarBaseline, HOGBaseline, LKBaseline, MOG2Baseline
+from ..config import TrackerConfig
+from ..pipeline import Tracker
+from .clip import Clip, prepare
+from .datasets import load_video
+from .paths import pets_paths
+from .runner import Method, run, summary, time_method
+
+SMALL = (384, 288)
+LARGE = (768, 576)
+
+# The paper's figures (PAPER.md, Tables 1-3), for the PETS clip ("video 4").
+PAPER = {
+    ("table1", "proposed"): {"tp": 4028, "fp": 609, "fn": 622, "p": 0.88, "r": 0.86, "f": 0.87},
+    ("table1", "lk"): {"tp": 3736, "fp": 476, "fn": 914, "p": 0.89, "r": 0.80, "f": 0.84},
+    ("table1", "farneback"): {"tp": 3442, "fp": 417, "fn": 1208, "p": 0.89, "r": 0.74, "f": 0.81},
+    ("table2", "proposed"): {"tp": 4117, "fp": 440, "fn": 533, "p": 0.90, "r": 0.89, "f": 0.89},
+    ("table2", "hog"): {"tp": 2886, "fp": 63, "fn": 1764, "p": 0.98, "r": 0.62, "f": 0.76},
+    ("table2", "haar"): {"tp": 2912, "fp": 341, "fn": 1738, "p": 0.90, "r": 0.63, "f": 0.74},
+}
+PAPER_NOISE = {
+    "proposed": {"blur": 0.87, "poisson": 0.87, "gaussian": 0.82, "saltpepper": 0.77},
+    "lk": {"blur": 0.71, "poisson": 0.66, "gaussian": 0.62, "saltpepper": 0.50},
+    "farneback": {"blur": 0.81, "poisson": 0.77, "gaussian": 0.69, "saltpepper": 0.68},
+}
+NOISES = ("blur", "poisson", "gaussian", "saltpepper")
+
+STUDIES: dict[str, tuple[str, list[Any]]] = {
+    "window": ("window_frames", [1, 3, 5, 10, 15, 20, 30]),
+    "alpha": ("distance_threshold_px", [1.0, 2.0, 3.0, 4.0, 6.0, 8.0, 12.0]),
+    "tau": ("estimation_frames", [0, 5, 10, 20, 40, 80]),
+}
+TUNING: dict[str, tuple[str, list[Any]]] = {
+    "lk": ("threshold_px", [0.5, 1.0, 2.0, 3.0]),
+    "farneback": ("threshold_px", [0.5, 1.0, 2.0]),
+    "mog2": ("var_threshold", [16.0, 32.0, 64.0]),
+}
+
+
+def make_method(name: str, params: dict[str, Any]) -> Method:
+    if name == "proposed":
+        return Tracker(TrackerConfig().replace(**params))
+    factories: dict[str, Callable[..., Method]] = {
+        "lk": LKBaseline,
+        "farneback": FarnebackBaseline,
+        "hog": HOGBaseline,
+        "haar": HaarBaseline,
+        "mog2": MOG2Baseline,
+    }
+    return factories[name](**params)
+
+
+@dataclass(frozen=True)
+class Job:
+    group: str
+    method: str
+    params: tuple[tuple[str, Any], ...] = ()
+    size: tuple[int, int] = SMALL
+    noise: str | None = None
+    jitter: float = 0.0
+    clip: str = "PETS09-S2L1"
+
+
+@dataclass
+class _Sources:
+    raw: dict[str, list[np.ndarray]] = field(default_factory=dict)
+    gt: dict[str, Path] = field(default_factory=dict)
+    cache: dict[tuple[str, tuple[int, int], str | None, float], Clip] = field(default_factory=dict)
+
+
+_SRC = _Sources()
+
+
+def _clip(job: Job) -> Clip:
+    key = (job.clip, job.size, job.noise, job.jitter)
+    if key not in _SRC.cache:
+        if len(_SRC.cache) > 3:
+            _SRC.cache.clear()
+        _SRC.cache[key] = prepare(
+            job.clip,
+            _SRC.gt[job.clip],
+            size=job.size,
+            noise=job.noise,
+            jitter_px=job.jitter,
+            seed=0,
+            raw_frames=_SRC.raw[job.clip],
+        )
+    return _SRC.cache[key]
+
+
+def _run_job(job: Job) -> tuple[Job, dict[str, object]]:
+    cv2.setNumThreads(1)
+    clip = _clip(job)
+    res = run(make_method(job.method, dict(job.params)), clip, job.method, job.method == "proposed")
+    return job, res.as_dict()
+
+
+def _pool_map(jobs: list[Job], workers: int, label: str) -> list[tuple[Job, dict[str, object]]]:
+    out: list[tuple[Job, dict[str, object]]] = []
+    t0 = time.perf_counter()
+    # Jobs sharing a clip variant go to the same worker often enough to reuse its cache.
+    jobs = sorted(jobs, key=lambda j: (j.size, j.noise or "", j.jitter))
+    ctx = mp.get_context("fork")
+    with ctx.Pool(workers) as pool:
+        for k, item in enumerate(pool.imap_unordered(_run_job, jobs), 1):
+            out.append(item)
+            print(
+                f"\r{label}: {k}/{len(jobs)} runs, {time.perf_counter() - t0:.0f} s",
+                end="",
+                file=sys.stderr,
+                flush=True,
+            )
+    print(file=sys.stderr)
+    return out
+
+
+def _bare_lk_reference(clip: Clip, repeats: int, frames: int) -> list[float]:
+    """ms/frame of one bare calcOpticalFlowPyrLK per frame on 200 Shi-Tomasi points
+    (winSize 15x15, maxLevel 2, corners detected once): the issue's speed reference."""
+    cv2.setNumThreads(1)
+    pts = cv2.goodFeaturesToTrack(clip.frames[0], 200, 0.01, 10)
+    out = []
+    for _ in range(repeats):
+        t0 = time.perf_counter()
+        for a, b in zip(clip.frames[: frames - 1], clip.frames[1:frames], strict=True):
+            cv2.calcOpticalFlowPyrLK(a, b, pts, None, winSize=(15, 15), maxLevel=2)
+        out.append((time.perf_counter() - t0) * 1000.0 / (frames - 1))
+    return out
+
+
+def speed_table(repeats: int = 5, frames: int = 200) -> dict[str, dict[str, object]]:
+    """Per-method ms/frame at both sizes, with ratios to the bare-LK reference and to the
+    plain-LK baseline measured in the same run."""
+    out: dict[str, dict[str, object]] = {}
+    for size in (SMALL, LARGE):
+        clip = _clip(Job("speed", "proposed", size=size))
+        ref = summary(_bare_lk_reference(clip, repeats, frames))
+        row: dict[str, object] = {"bare_lk": {"mean_ms": ref[0], "sd_ms": ref[1]}}
+        methods = ["proposed", "lk", "mog2"] + (["farneback"] if size == SMALL else [])
+        lk_mean = None
+        for m in methods:
+            mean, sd = summary(
+                time_method(lambda m=m: make_method(m, {}), clip, repeats, frames)  # type: ignore[misc]
+            )
+            if m == "lk":
+                lk_mean = mean
+            row[m] = {"mean_ms": mean, "sd_ms": sd, "x_bare_lk": mean / ref[0]}
+        for m in methods:
+            cell = row[m]
+            assert isinstance(cell, dict) and lk_mean
+            cell["x_lk_baseline"] = cell["mean_ms"] / lk_mean
+        out[f"{size[0]}x{size[1]}"] = row
+    return out
+
+
+def build_jobs(tuned: dict[str, dict[str, Any]]) -> list[Job]:
+    def p(name: str) -> tuple[tuple[str, Any], ...]:
+        return tuple(sorted(tuned.get(name, {}).items()))
+
+    jobs = [Job("table1", m, p(m), SMALL) for m in ("proposed", "lk", "farneback", "mog2")]
+    jobs += [Job("table2", m, p(m), LARGE) for m in ("proposed", "hog", "haar", "mog2")]
+    for noise in NOISES:
+        jobs += [Job("table3", m, p(m), SMALL, noise) for m in ("proposed", "lk", "farneback")]
+    jobs += [Job("jitter", m, p(m), SMALL, None, 2.0) for m in ("proposed", "lk")]
+    for study, (param, values) in STUDIES.items():
+        jobs += [Job(f"study_{study}", "proposed", ((param, v),), SMALL) for v in values]
+    jobs += [
+        Job("ablation", "lk", p("lk"), SMALL),
+        Job("ablation", "proposed", (("estimation_frames", 0),), SMALL),
+        Job("ablation", "proposed", (), SMALL),
+    ]
+    jobs += [
+        Job("size_L_study_alpha", "proposed", (("distance_threshold_px", v),), LARGE)
+        for v in STUDIES["alpha"][1]
+    ]
+    return jobs
+
+
+def main(data: Path, out: Path, workers: int) -> int:
+    out.mkdir(parents=True, exist_ok=True)
+    video, gt = pets_paths(data)
+    if not video.exists() or not gt.exists():
+        print(f"error: PETS09 not found under {data} (expected {video} and {gt})", file=sys.stderr)
+        return 2
+    print(f"decoding {video} ...", file=sys.stderr)
+    _SRC.raw["PETS09-S2L1"] = load_video(video)
+    _SRC.gt["PETS09-S2L1"] = gt
+    caviar = (
+        [d for d in (data / "CAVIAR").glob("*") if any(d.glob("*.mpg"))] if data.exists() else []
+    )
+    t_start = time.perf_counter()
+
+    # 1. Baseline tuning (hit-rule F at 384x288), as the paper tuned its baselines.
+    tune_jobs = [
+        Job("tuning", m, ((param, v),), SMALL) for m, (param, vals) in TUNING.items() for v in vals
+    ]
+    tuning = _pool_map(tune_jobs, workers, "baseline tuning")
+    tuned: dict[str, dict[str, Any]] = {}
+    for m in TUNING:
+        rows = [(j, r) for j, r in tuning if j.method == m]
+        best = max(rows, key=lambda jr: jr[1]["hit"]["f1"])  # type: ignore[index]
+        tuned[m] = dict(best[0].params)
+
+    # 2. Tables and studies.
+    results = _pool_map(build_jobs(tuned), workers, "tables and studies")
+
+    # 3. Speed, in this process, single-threaded.
+    print("speed ...", file=sys.stderr)
+    speed = speed_table()
+    elapsed = time.perf_counter() - t_start
+
+    doc = {
+        "clip": "PETS09-S2L1 (PETS 2009 S2.L1 view 1, 795 frames, 4650 gt boxes)",
+        "caviar_videos_found": [str(c) for c in caviar],
+        "tuned_baselines": tuned,
+        "tracker_defaults": TrackerConfig().to_dict(),
+        "tuning": [{"job": _job_dict(j), **r} for j, r in tuning],
+        "runs": [{"job": _job_dict(j), **r} for j, r in results],
+        "speed": speed,
+        "elapsed_s": round(elapsed, 1),
+        "cpu_count": os.cpu_count(),
+        "opencv": cv2.__version__,
+    }
+    (out / "results.json").write_text(json.dumps(doc, indent=1, default=str))
+    from .report import plots, render_markdown
+
+    plots(doc, out)
+    (out / "results.md").write_text(render_markdown(doc))
+    print(f"wrote {out / 'results.md'}, results.json and plots in {elapsed:.0f} s", file=sys.stderr)
+    return 0
+
+
+def _job_dict(j: Job) -> dict[str, object]:
+    return {
+        "group": j.group,
+        "method": j.method,
+        "params": dict(j.params),
+        "size": f"{j.size[0]}x{j.size[1]}",
+        "noise": j.noise,
+        "jitter": j.jitter,
+        "clip": j.clip,
+    }

@@ -1,0 +1,197 @@
+"""Markdown tables and PNG plots from the ``paper`` command's results document."""
+
+from __future__ import annotations
+
+from pathlib import Path
+from typing import Any
+
+NAMES = {
+    "proposed": "proposed (ours)",
+    "lk": "LK (frame-to-frame threshold)",
+    "farneback": "Farneback (magnitude threshold)",
+    "hog": "HOG people detector",
+    "haar": "Haar full-body cascade",
+    "mog2": "MOG2 + connected components",
+}
+
+
+def _runs(doc: dict[str, Any], group: str) -> list[dict[str, Any]]:
+    return [r for r in doc["runs"] if r["job"]["group"] == group]
+
+
+def _row(r: dict[str, Any], paper: dict[str, Any] | None) -> str:
+    h = r["hit"]
+    pf = f"{paper['f']:.2f}" if paper else "—"
+    return (
+        f"| {NAMES[r['method']]} | {h['tp']} | {h['fp']} | {h['fn']} | {h['precision']:.2f} | "
+        f"{h['recall']:.2f} | **{h['f1']:.2f}** | {pf} | {r['precision']:.2f} | "
+        f"{r['recall']:.2f} | **{r['f1']:.2f}** | {r['iou30']['f1']:.2f} | "
+        f"{r['ms_per_frame']:.1f} |"
+    )
+
+
+HEAD = (
+    "| method | TP (hit) | FP (hit) | FN (hit) | P (hit) | R (hit) | F (hit) | F paper | "
+    "P IoU.5 | R IoU.5 | F IoU.5 | F IoU.3 | ms/frame |\n|---|---|---|---|---|---|---|---|"
+    "---|---|---|---|---|"
+)
+
+
+def render_markdown(doc: dict[str, Any]) -> str:
+    from .paper import PAPER, PAPER_NOISE
+
+    lines = [
+        "# Results: the paper's tables on PETS09-S2L1, regenerated",
+        "",
+        "Produced by `python -m tracker.eval paper --out docs` "
+        f"(OpenCV {doc['opencv']}, {doc['cpu_count']} cores, {doc['elapsed_s']} s in all).",
+        'Protocol: PAPER.md "How we measure" — Hungarian one-to-one matching per frame; '
+        "hit rule = prediction centre inside the gt box; all 4,650 gt boxes counted.",
+        "",
+        "## Table 1 — optical-flow methods, 384x288 (4_S)",
+        "",
+        HEAD,
+    ]
+    for r in _runs(doc, "table1"):
+        lines.append(_row(r, PAPER.get(("table1", r["method"]))))
+    lines += ["", "## Table 2 — against pedestrian classifiers, 768x576 (4_L)", "", HEAD]
+    for r in _runs(doc, "table2"):
+        lines.append(_row(r, PAPER.get(("table2", r["method"]))))
+    lines += [
+        "",
+        "## Table 3 — noise on every frame (384x288), F under the hit rule (IoU 0.5 in brackets)",
+        "",
+        "| method | blur | Poisson | Gaussian | salt & pepper | jitter 2 px | none |",
+        "|---|---|---|---|---|---|---|",
+    ]
+    base = {r["method"]: r for r in _runs(doc, "table1")}
+    for m in ("proposed", "lk", "farneback"):
+        cells = []
+        for n in ("blur", "poisson", "gaussian", "saltpepper"):
+            rr = [r for r in _runs(doc, "table3") if r["method"] == m and r["job"]["noise"] == n]
+            pn = PAPER_NOISE[m][n]
+            cells.append(
+                f"{rr[0]['hit']['f1']:.2f} ({rr[0]['f1']:.2f}; paper {pn:.2f})" if rr else "—"
+            )
+        jr = [r for r in _runs(doc, "jitter") if r["method"] == m]
+        cells.append(f"{jr[0]['hit']['f1']:.2f} ({jr[0]['f1']:.2f})" if jr else "—")
+        b = base.get(m)
+        cells.append(f"{b['hit']['f1']:.2f} ({b['f1']:.2f})" if b else "—")
+        lines.append(f"| {NAMES[m]} | " + " | ".join(cells) + " |")
+    lines += [
+        "",
+        "## Identity metrics (IoU 0.5)",
+        "",
+        "| run | MOTA | IDF1 | ID switches |",
+        "|---|---|---|---|",
+    ]
+    for g in ("table1", "table2"):
+        for r in _runs(doc, g):
+            if "mota" in r:
+                lines.append(
+                    f"| {g} {r['method']} | {r['mota']:.3f} | {r['idf1']:.3f} | "
+                    f"{r['id_switches']} |"
+                )
+    lines += [
+        "",
+        "## Speed (single-threaded, frames decoded beforehand, 200 frames x 5 runs)",
+        "",
+        "| size | method | ms/frame (mean ± sd) | x bare LK | x LK baseline |",
+        "|---|---|---|---|---|",
+    ]
+    for size, row in doc["speed"].items():
+        ref = row["bare_lk"]
+        lines.append(
+            f"| {size} | bare calcOpticalFlowPyrLK, 200 pts | "
+            f"{ref['mean_ms']:.2f} ± {ref['sd_ms']:.2f} | 1.00 | — |"
+        )
+        for m, c in row.items():
+            if m == "bare_lk":
+                continue
+            lines.append(
+                f"| {size} | {m} | {c['mean_ms']:.2f} ± {c['sd_ms']:.2f} | "
+                f"{c['x_bare_lk']:.2f} | {c['x_lk_baseline']:.2f} |"
+            )
+    lines += ["", "## Parameter studies (384x288; plots below)", ""]
+    for g, title in (
+        ("study_window", "window_frames"),
+        ("study_alpha", "distance_threshold_px"),
+        ("study_tau", "estimation_frames"),
+        ("size_L_study_alpha", "distance_threshold_px at 768x576"),
+    ):
+        lines += [
+            f"**{title}**",
+            "",
+            "| value | P (hit) | R (hit) | F (hit) | F IoU.5 |",
+            "|---|---|---|---|---|",
+        ]
+        for r in sorted(_runs(doc, g), key=lambda r: next(iter(r["job"]["params"].values()))):
+            v = next(iter(r["job"]["params"].values()))
+            h = r["hit"]
+            lines.append(
+                f"| {v} | {h['precision']:.3f} | {h['recall']:.3f} | {h['f1']:.3f} | "
+                f"{r['f1']:.3f} |"
+            )
+        lines.append("")
+    lines += [
+        "![window](fig12_window.png) ![alpha](fig13_alpha.png) ![tau](fig14_tau.png) "
+        "![ablation](fig15_ablation.png)",
+        "",
+        "## Baseline tuning (384x288, hit-rule F)",
+        "",
+        "| method | parameter | value | F (hit) | F IoU.5 |",
+        "|---|---|---|---|---|",
+    ]
+    for t in doc["tuning"]:
+        ((k, v),) = t["job"]["params"].items()
+        lines.append(f"| {t['method']} | {k} | {v} | {t['hit']['f1']:.3f} | {t['f1']:.3f} |")
+    lines += ["", f"Chosen: `{doc['tuned_baselines']}`.", ""]
+    return "\n".join(lines) + "\n"
+
+
+def plots(doc: dict[str, Any], out: Path) -> None:
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    for g, fname, xlabel in (
+        ("study_window", "fig12_window.png", "window size n (frames)"),
+        ("study_alpha", "fig13_alpha.png", "distance threshold alpha (px)"),
+        ("study_tau", "fig14_tau.png", "estimation time tau (frames)"),
+    ):
+        rows = sorted(_runs(doc, g), key=lambda r: next(iter(r["job"]["params"].values())))
+        xs = [next(iter(r["job"]["params"].values())) for r in rows]
+        fig, ax = plt.subplots(figsize=(5, 3.5))
+        ax.plot(xs, [r["hit"]["recall"] for r in rows], "o-", label="recall (hit)")
+        ax.plot(xs, [r["hit"]["precision"] for r in rows], "s-", label="precision (hit)")
+        ax.plot(xs, [r["hit"]["f1"] for r in rows], "^-", label="F (hit)")
+        ax.plot(xs, [r["f1"] for r in rows], "v--", label="F (IoU 0.5)")
+        ax.set_xlabel(xlabel)
+        ax.set_ylim(0, 1)
+        ax.grid(alpha=0.3)
+        ax.legend(fontsize=8)
+        ax.set_title(f"PETS09-S2L1 384x288: {xlabel}", fontsize=9)
+        fig.tight_layout()
+        fig.savefig(out / fname, dpi=90)
+        plt.close(fig)
+    rows = _runs(doc, "ablation")
+    labels = []
+    for r in rows:
+        if r["method"] == "lk":
+            labels.append("LK")
+        elif r["job"]["params"].get("estimation_frames") == 0:
+            labels.append("MW")
+        else:
+            labels.append("MW+Est")
+    fig, ax = plt.subplots(figsize=(5, 3.5))
+    x = range(len(rows))
+    ax.bar([i - 0.2 for i in x], [r["hit"]["f1"] for r in rows], 0.4, label="F (hit)")
+    ax.bar([i + 0.2 for i in x], [r["f1"] for r in rows], 0.4, label="F (IoU 0.5)")
+    ax.set_xticks(list(x), labels)
+    ax.set_ylim(0, 1)
+    ax.legend(fontsize=8)
+    ax.set_title("Ablation, PETS09-S2L1 384x288", fontsize=9)
+    fig.tight_layout()
+    fig.savefig(out / "fig15_ablation.png", dpi=90)
+    plt.close(fig)

@@ -1,0 +1,93 @@
+"""Running a method over a prepared clip: predictions, scores and timing."""
+
+from __future__ import annotations
+
+import statistics
+import time
+from collections.abc import Callable
+from dataclasses import dataclass
+from typing import Any, Protocol
+
+import cv2
+
+from ..baselines import FarnebackBaseline, HaarBaseline, HOGBaseline, LKBaseline, MOG2Baseline
+from ..config import TrackerConfig
+from ..pipeline import Tracker
+from ..types import FrameResult
+from .clip import Clip
+from .metrics import Evaluation, TrackedBox, evaluate
+
+
+class Method(Protocol):
+    def step(self, frame: Any) -> FrameResult: ...
+
+    def reset(self) -> None: ...
+
+
+METHODS: dict[str, Callable[[], Method]] = {
+    "proposed": lambda: Tracker(TrackerConfig()),
+    "lk": lambda: LKBaseline(),
+    "farneback": lambda: FarnebackBaseline(),
+    "hog": lambda: HOGBaseline(),
+    "haar": lambda: HaarBaseline(),
+    "mog2": lambda: MOG2Baseline(),
+}
+WITH_IDS = {"proposed", "lk"}
+
+
+@dataclass
+class RunResult:
+    method: str
+    evaluation: Evaluation
+    ms_per_frame: float
+
+    def as_dict(self) -> dict[str, object]:
+        e = self.evaluation
+        d: dict[str, object] = {
+            "method": self.method,
+            "frames": e.frames,
+            "iou_threshold": e.iou_threshold,
+        }
+        d.update(e.iou50.as_dict())
+        d["ms_per_frame"] = round(self.ms_per_frame, 3)
+        d["iou30"] = e.iou30.as_dict()
+        d["hit"] = e.hit.as_dict()
+        if e.mota is not None:
+            d["mota"] = round(e.mota, 4)
+            d["idf1"] = round(e.idf1 or 0.0, 4)
+            d["id_switches"] = e.id_switches
+        return d
+
+
+def run(
+    method: Method, clip: Clip, name: str, with_ids: bool, iou_threshold: float = 0.5
+) -> RunResult:
+    """Run ``method`` on every frame of ``clip`` (single-threaded OpenCV) and score it."""
+    cv2.setNumThreads(1)
+    method.reset()
+    pred: dict[int, list[TrackedBox]] = {}
+    t0 = time.perf_counter()
+    for i, frame in enumerate(clip.frames):
+        r = method.step(frame)
+        pred[i] = [TrackedBox(t.box, t.id) for t in r.tracks]
+    ms = (time.perf_counter() - t0) * 1000.0 / len(clip.frames)
+    ev = evaluate(clip.gt, pred, list(range(len(clip.frames))), with_ids, iou_threshold)
+    return RunResult(name, ev, ms)
+
+
+def time_method(make: Callable[[], Method], clip: Clip, repeats: int, frames: int) -> list[float]:
+    """ms/frame of ``repeats`` runs over the first ``frames`` frames, single-threaded."""
+    cv2.setNumThreads(1)
+    out = []
+    subset = clip.frames[:frames]
+    for _ in range(repeats):
+        m = make()
+        t0 = time.perf_counter()
+        for f in subset:
+            m.step(f)
+        out.append((time.perf_counter() - t0) * 1000.0 / len(subset))
+    return out
+
+
+def summary(values: list[float]) -> tuple[float, float]:
+    return statistics.fmean(values), (statistics.stdev(values) if len(values) > 1 else 0.0)
