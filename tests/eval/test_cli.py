@@ -1,0 +1,66 @@
+"""The evaluation CLI on real footage, and its errors."""
+
+from __future__ import annotations
+
+import json
+import subprocess
+import sys
+from pathlib import Path
+
+import cv2
+import numpy as np
+
+
+def _cli(*args: str) -> subprocess.CompletedProcess[str]:
+    return subprocess.run(
+        [sys.executable, "-m", "tracker.eval", *args], capture_output=True, text=True, timeout=600
+    )
+
+
+def test_clip_json_on_a_written_video(tmp_path: Path) -> None:
+    from tracker.synth import demo_scene
+
+    scene = demo_scene(frames=60)
+    video = tmp_path / "demo.avi"
+    w = cv2.VideoWriter(str(video), cv2.VideoWriter.fourcc(*"MJPG"), 25, (320, 240))
+    gt_lines = []
+    for i in range(len(scene)):
+        w.write(cv2.cvtColor(scene.frame(i), cv2.COLOR_GRAY2BGR))
+        for g in scene.ground_truth(i):
+            x1, y1, x2, y2 = g.box
+            gt_lines.append(f"{i + 1},{g.id},{x1},{y1},{x2 - x1},{y2 - y1},1,-1,-1,-1")
+    w.release()
+    gt = tmp_path / "gt.txt"
+    gt.write_text("\n".join(gt_lines) + "\n")
+    for method in ("proposed", "mog2"):
+        r = _cli("clip", "--video", str(video), "--gt", str(gt), "--method", method, "--json")
+        assert r.returncode == 0, r.stderr
+        d = json.loads(r.stdout)
+        for k in (
+            "method",
+            "frames",
+            "tp",
+            "fp",
+            "fn",
+            "precision",
+            "recall",
+            "f1",
+            "ms_per_frame",
+        ):
+            assert k in d
+        assert d["frames"] == 60 and d["method"] == method
+        assert d["tp"] + d["fn"] == 120
+    assert d["hit"]["tp"] > 0
+
+
+def test_clip_errors_are_clear(tmp_path: Path) -> None:
+    r = _cli("clip", "--video", str(tmp_path / "none.avi"), "--gt", str(tmp_path / "g.txt"))
+    assert r.returncode == 2 and "no such file" in r.stderr
+    bad = tmp_path / "bad.avi"
+    bad.write_bytes(np.random.default_rng(0).bytes(1000))
+    gt = tmp_path / "g.txt"
+    gt.write_text("1,1,1,1,5,5\n")
+    r = _cli("clip", "--video", str(bad), "--gt", str(gt))
+    assert r.returncode == 2 and "error:" in r.stderr
+    r = _cli("clip", "--video", str(bad), "--gt", str(gt), "--size", "big")
+    assert r.returncode == 2 and "WxH" in r.stderr

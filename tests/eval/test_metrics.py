@@ -1,0 +1,99 @@
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from tracker.eval.datasets import read_mot
+from tracker.eval.metrics import TrackedBox, count, evaluate, iou_matrix, match
+
+
+def test_iou_hand_computed() -> None:
+    m = iou_matrix([(0, 0, 10, 10)], [(5, 0, 15, 10), (0, 0, 10, 10), (20, 20, 30, 30)])
+    np.testing.assert_allclose(m, [[50 / 150, 1.0, 0.0]])
+
+
+def test_hungarian_is_one_to_one_and_maximises_total_iou() -> None:
+    gt = [(0, 0, 10, 10), (8, 0, 18, 10)]
+    # p0 overlaps gt0 best; p1 lies between: greedy on p1 first would steal gt0
+    pred = [(0, 0, 10, 10), (6, 0, 16, 10)]
+    assert sorted(match(gt, pred, "iou", 0.5)) == [(0, 0), (1, 1)]
+    # one prediction, two gt: only one TP
+    c = count({0: gt}, {0: [(0, 0, 10, 10)]}, [0])
+    assert (c.tp, c.fp, c.fn) == (1, 0, 1)
+
+
+def test_hit_rule_counts_centres_inside_one_to_one() -> None:
+    gt = [(0, 0, 10, 20), (100, 0, 110, 20)]
+    pred = [(2, 2, 6, 30), (3, 3, 5, 5), (50, 50, 60, 60)]  # two centres in gt0
+    c = count({0: gt}, {0: pred}, [0], "hit")
+    assert (c.tp, c.fp, c.fn) == (1, 2, 1)
+    assert c.precision == pytest.approx(1 / 3) and c.recall == pytest.approx(0.5)
+    assert c.f1 == pytest.approx(2 * (1 / 3) * 0.5 / (1 / 3 + 0.5))
+
+
+def test_threshold_is_inclusive_and_empty_frames_count() -> None:
+    gt = [(0, 0, 10, 10)]
+    half = [(0, 0, 10, 5)]  # IoU exactly 0.5
+    assert count({0: gt}, {0: half}, [0]).tp == 1
+    c = count({0: gt}, {}, [0, 1])
+    assert (c.tp, c.fp, c.fn) == (0, 0, 1)
+
+
+def _mm() -> object:
+    mm = pytest.importorskip("motmetrics")
+    if not hasattr(np, "asfarray"):  # motmetrics 1.4.0 still calls it; NumPy 2 removed it
+        setattr(np, "asfarray", lambda a, dtype=float: np.asarray(a, dtype=dtype))  # noqa: B010
+    return mm
+
+
+def test_counts_and_mota_match_motmetrics(data_root: Path) -> None:
+    mm = _mm()
+    gt_all = read_mot(data_root / "PETS2009/S2L1_View001/gt.txt")
+    rng = np.random.default_rng(0)
+    frames = list(range(0, 795, 3))
+    gt = {f: [(g.track_id, g.box) for g in gt_all.get(f, [])] for f in frames}
+    # Predictions: gt boxes jittered, some dropped, some false ones, ids partly swapped.
+    pred: dict[int, list[TrackedBox]] = {}
+    for f in frames:
+        out = []
+        for tid, b in gt[f]:
+            if rng.random() < 0.15:
+                continue
+            d = rng.normal(0, 4, 4)
+            pid = tid + 100 if f > 400 and tid % 3 == 0 else tid
+            out.append(TrackedBox(tuple(float(v) for v in np.add(b, d)), pid))  # type: ignore[arg-type]
+        if rng.random() < 0.3:
+            out.append(TrackedBox((10.0, 10.0, 40.0, 90.0), 999))
+        pred[f] = out
+    ours = evaluate(gt, pred, frames, with_ids=True)
+
+    acc = mm.MOTAccumulator(auto_id=True)  # type: ignore[attr-defined]
+    for f in frames:
+        g = gt[f]
+        p = pred[f]
+        to_xywh = lambda b: [b[0], b[1], b[2] - b[0], b[3] - b[1]]  # noqa: E731
+        dist = mm.distances.iou_matrix(  # type: ignore[attr-defined]
+            [to_xywh(b) for _, b in g], [to_xywh(t.box) for t in p], max_iou=0.5
+        )
+        acc.update([i for i, _ in g], [t.track_id for t in p], dist)
+    mh = mm.metrics.create()  # type: ignore[attr-defined]
+    s = mh.compute(
+        acc,
+        metrics=[
+            "num_detections",
+            "num_false_positives",
+            "num_misses",
+            "mota",
+            "idf1",
+            "num_switches",
+        ],
+        name="x",
+    )
+    assert int(s["num_detections"].iloc[0]) == ours.iou50.tp
+    assert int(s["num_false_positives"].iloc[0]) == ours.iou50.fp
+    assert int(s["num_misses"].iloc[0]) == ours.iou50.fn
+    assert int(s["num_switches"].iloc[0]) == ours.id_switches
+    assert float(s["mota"].iloc[0]) == pytest.approx(ours.mota, abs=1e-9)
+    assert float(s["idf1"].iloc[0]) == pytest.approx(ours.idf1, abs=0.01)

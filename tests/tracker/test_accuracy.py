@@ -1,0 +1,45 @@
+"""Accuracy regression: stored figures, with a tolerance, on a synthetic scene and on PETS09.
+
+The stored values are what the current defaults score (see docs/results.md); a change that
+moves them by more than the tolerance must update them here, on purpose.
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import pytest
+
+from tracker import Tracker
+from tracker.eval.clip import prepare
+from tracker.eval.metrics import TrackedBox, evaluate
+from tracker.synth import demo_scene
+
+TOL = 0.03
+
+
+def test_demo_scene_accuracy() -> None:
+    scene = demo_scene()
+    tracker = Tracker()
+    pred = {}
+    gt = {}
+    for i in range(len(scene)):
+        r = tracker.step(scene.frame(i))
+        pred[i] = [TrackedBox(t.box, t.id) for t in r.tracks]
+        gt[i] = [(g.id, g.box) for g in scene.ground_truth(i)]
+    ev = evaluate(gt, pred, list(range(len(scene))), with_ids=True)
+    assert ev.hit.f1 == pytest.approx(0.849, abs=TOL)
+    assert ev.iou50.f1 == pytest.approx(0.810, abs=TOL)
+
+
+def test_pets09_small_accuracy(pets: tuple[Path, Path]) -> None:
+    video, gt = pets
+    clip = prepare(video, gt, size=(384, 288))
+    assert sum(len(v) for v in clip.gt.values()) == 4650
+    tracker = Tracker()
+    pred = {}
+    for i, f in enumerate(clip.frames):
+        pred[i] = [TrackedBox(t.box, t.id) for t in tracker.step(f).tracks]
+    ev = evaluate(clip.gt, pred, list(range(len(clip.frames))), with_ids=False)
+    assert ev.hit.f1 == pytest.approx(0.700, abs=TOL)
+    assert ev.iou50.f1 == pytest.approx(0.376, abs=TOL)
