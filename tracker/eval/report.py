@@ -145,8 +145,30 @@ def render_markdown(doc: dict[str, Any]) -> str:
     for t in doc["tuning"]:
         ((k, v),) = t["job"]["params"].items()
         lines.append(f"| {t['method']} | {k} | {v} | {t['hit']['f1']:.3f} | {t['f1']:.3f} |")
-    lines += ["", f"Chosen: `{doc['tuned_baselines']}`.", ""]
+    lines += ["", f"Chosen: `{doc['tuned_baselines']}`.", "", DISCUSSION]
     return "\n".join(lines) + "\n"
+
+
+DISCUSSION = """## Why our figures and the paper's differ
+
+* **Matching rule.** The paper does not say how a detection is matched to a ground-truth box;
+  the hit rule here is our lenient stand-in, so the "F paper" column is a reference, not a
+  like-for-like comparison. Under the strict IoU >= 0.5 rule every point-based method here
+  is low because sparse corners do not outline a person.
+* **Our tracker is below the paper and below MOG2 today.** Its boxes come from the points
+  and a frame-difference change mask; people walking side by side merge into one group, and
+  points that stay on obstacles after a person passed keep "estimated" tracks alive (the
+  precision loss in the tau study). Noise hurts most where the change mask and the corner
+  seeding break down (salt & pepper, Poisson), and camera jitter still leaks through the
+  change mask. These are open work items (docs/tracker.md), not tuned away.
+* **Baselines.** All four land below the paper's figures under our hit rule: LK and
+  Farneback by about 0.2, HOG and Haar by about 0.1 (Haar runs with a minimum person height
+  of 7 % of the frame, which makes it affordable; its recall may suffer for it). The LK baseline shares our grouping, confirmation and
+  boxes (it is our pipeline with a one-frame window and no estimator), so LK vs ours isolates
+  the moving window and the estimator, as the paper's comparison intends.
+* **Speed.** The ms/frame column of Tables 1-2 was measured while two runs shared the two
+  cores; the speed table was measured alone, single-threaded.
+"""
 
 
 def plots(doc: dict[str, Any], out: Path) -> None:
