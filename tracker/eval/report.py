@@ -163,9 +163,10 @@ DISCUSSION = """## Why our figures and the paper's differ
   change mask. These are open work items (docs/tracker.md), not tuned away.
 * **Baselines.** All four land below the paper's figures under our hit rule: LK and
   Farneback by about 0.2, HOG and Haar by about 0.1 (Haar runs with a minimum person height
-  of 7 % of the frame, which makes it affordable; its recall may suffer for it). The LK baseline shares our grouping, confirmation and
-  boxes (it is our pipeline with a one-frame window and no estimator), so LK vs ours isolates
-  the moving window and the estimator, as the paper's comparison intends.
+  of 7 % of the frame, which makes it affordable; its recall may suffer for it). The LK
+  baseline shares our grouping, confirmation and boxes (it is our pipeline with a one-frame
+  window and no estimator), so LK vs ours isolates the moving window and the estimator, as
+  the paper's comparison intends.
 * **Speed.** The ms/frame column of Tables 1-2 was measured while two runs shared the two
   cores; the speed table was measured alone, single-threaded.
 """
