@@ -67,7 +67,7 @@ class TrackerConfig:
     # Grouping reported points into objects.
     group_link_px: float = 0.0  # 0 = automatic: group_link_fraction * frame diagonal
     group_link_fraction: float = 0.03
-    group_velocity_px: float = 0.0  # 0 = automatic: half the link distance per window
+    group_velocity_px: float = 0.0  # 0 = automatic: a tenth of the link distance, px/frame
     min_group_points: int = 3
     box_margin_fraction: float = 0.25
     box_min_aspect: float = 0.0  # height/width lower bound, 0 = none
