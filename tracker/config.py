@@ -36,8 +36,8 @@ class TrackerConfig:
     refill_below_fraction: float = 0.5
 
     # Change mask (camera-compensated frame difference at ~192 px wide): corners are seeded
-    # inside its blobs every ``motion_seed_frames`` frames (0 = never), and boxes grow to
-    # the blobs under their moving points when ``box_from_change``.
+    # inside its blobs every ``motion_seed_frames`` frames (0 = never), and, when
+    # ``box_from_change``, a track's size comes from the blobs that only its points touch.
     change_lag_frames: int = 1
     motion_seed_frames: int = 2
     points_per_blob: int = 10

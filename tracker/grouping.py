@@ -290,8 +290,6 @@ class TrackSet:
                 renamed[tid] = best_id
         if renamed:
             assigned = [renamed.get(a, a) for a in assigned]
-            # points of the idle track that was taken over no longer belong to a track
-            assigned = [a if a in self.tracks else -1 for a in assigned]
         reported = tuple(
             Track(
                 id=t.id,

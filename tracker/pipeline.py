@@ -28,7 +28,7 @@ from .estimator import update_estimator
 from .flow import track_points
 from .grouping import Group, TrackSet, group_points, points_box
 from .motion import ChangeMask
-from .types import Box, FrameFlag, FrameResult, GlobalMotion, PointSet, frozen_array
+from .types import FrameFlag, FrameResult, GlobalMotion, PointSet, Track, frozen_array
 from .window import MovingWindow
 
 _SIZE_SMOOTHING = 0.7
@@ -165,13 +165,13 @@ class Tracker:
         reported = moving | (self._estimator > 0)
 
         # 6. Groups and tracks.
-        groups, members = self._groups(reported, moving, (w, h))
+        groups = self._groups(reported, moving, (w, h))
         assigned, tracks = self._tracks.update(
             groups, self._track_of, allow_new=not flags, camera=matrix
         )
         self._track_of = np.full(len(self._xy), -1, np.int32)
-        for idx, tid in zip(members, assigned, strict=True):
-            self._track_of[idx] = tid
+        for g, tid in zip(groups, assigned, strict=True):
+            self._track_of[g.members] = tid
 
         self._prev, self._prev_level = gray, level
         result = self._result(w, h, tracks, motion, tuple(flags))
@@ -195,16 +195,15 @@ class Tracker:
 
     def _groups(
         self, reported: npt.NDArray[np.bool_], moving: npt.NDArray[np.bool_], wh: tuple[int, int]
-    ) -> tuple[list[Group], list[npt.NDArray[np.int64]]]:
+    ) -> list[Group]:
         cfg = self.config
         idx = np.flatnonzero(reported)
         if idx.size == 0:
-            return [], []
+            return []
         link = self._link_px(*wh)
         vel_px = cfg.group_velocity_px or link / 10.0
         labels = group_points(self._xy[idx], self._window.velocity()[idx], link, vel_px)
         groups: list[Group] = []
-        members: list[npt.NDArray[np.int64]] = []
         for k in range(int(labels.max()) + 1):
             sel = idx[labels == k]
             if sel.size < cfg.min_group_points:
@@ -212,34 +211,28 @@ class Tracker:
             box = points_box(self._xy[sel], cfg.box_margin_fraction, link, cfg.box_min_aspect, wh)
             centroid = (float(self._xy[sel, 0].mean()), float(self._xy[sel, 1].mean()))
             groups.append(Group(box, None, centroid, sel, bool(moving[sel].any()), int(sel.size)))
-            members.append(sel)
-        if cfg.box_from_change and groups:
-            seen = self._observe_boxes(members, [g.box for g in groups])
-            for g, b in zip(groups, seen, strict=True):
-                g.observed = b
-        return groups, members
+        if cfg.box_from_change:
+            self._observe_boxes(groups)
+        return groups
 
-    def _observe_boxes(
-        self, sels: list[npt.NDArray[np.int64]], fallback: list[Box]
-    ) -> list[Box | None]:
-        """Per group, the box seen in the change mask: the union of the blobs under its
-        points that no other group's points touch ("clean" blobs), with its points; None
-        where the group has no clean blob (its box then comes from the track's memory)."""
+    def _observe_boxes(self, groups: list[Group]) -> None:
+        """Set each group's ``observed`` box, the box seen in the change mask: the union of
+        the blobs under its points that no other group's points touch ("clean" blobs), with
+        its points; left None where the group has no clean blob (its box then comes from
+        the track's memory)."""
         owner: dict[int, set[int]] = {}
         per_group: list[npt.NDArray[np.int32]] = []
-        for gi, sel in enumerate(sels):
-            ids = np.unique(self._change.blob_of(self._xy[sel]))
+        for gi, g in enumerate(groups):
+            ids = np.unique(self._change.blob_of(self._xy[g.members]))
             ids = ids[ids >= 0]
             per_group.append(ids)
             for b in ids:
                 owner.setdefault(int(b), set()).add(gi)
-        out: list[Box | None] = []
-        for gi, sel in enumerate(sels):
+        for gi, g in enumerate(groups):
             clean = [int(b) for b in per_group[gi] if owner[int(b)] == {gi}]
             if not clean:
-                out.append(None)
                 continue
-            pts = self._xy[sel]
+            pts = self._xy[g.members]
             bs = [self._change.blobs[b].box for b in clean]
             box = (
                 float(min(min(b[0] for b in bs), pts[:, 0].min())),
@@ -247,13 +240,10 @@ class Tracker:
                 float(max(max(b[2] for b in bs), pts[:, 0].max())),
                 float(max(max(b[3] for b in bs), pts[:, 1].max())),
             )
-            fb = fallback[gi]
+            fb = g.box
             # A blob much larger than the group's own extent is several objects merged.
-            if (box[2] - box[0]) * (box[3] - box[1]) > 16 * (fb[2] - fb[0]) * (fb[3] - fb[1]):
-                out.append(None)
-                continue
-            out.append(box)
-        return out
+            if (box[2] - box[0]) * (box[3] - box[1]) <= 16 * (fb[2] - fb[0]) * (fb[3] - fb[1]):
+                g.observed = box
 
     def _seed_in_blobs(self, gray: npt.NDArray[np.uint8]) -> None:
         """New corners inside change blobs that have few points, so that moving objects get
@@ -335,7 +325,7 @@ class Tracker:
         self,
         w: int,
         h: int,
-        tracks: tuple[object, ...],
+        tracks: tuple[Track, ...],
         motion: GlobalMotion,
         flags: tuple[FrameFlag, ...],
     ) -> FrameResult:
@@ -350,7 +340,7 @@ class Tracker:
             frame_index=self._frame_index,
             width=w,
             height=h,
-            tracks=tracks,  # type: ignore[arg-type]
+            tracks=tracks,
             points=points,
             global_motion=motion,
             flags=flags,

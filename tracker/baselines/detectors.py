@@ -109,11 +109,38 @@ class MOG2Baseline:
         return _detections(self._index, w, h, boxes)
 
 
+class _ImageDetector:
+    """Shared frame handling of the two pedestrian classifiers: validation, frame index,
+    optional upscaling, and ``(x, y, w, h)`` rectangles back to boxes in frame pixels."""
+
+    upscale: float = 1.0
+    _index: int = -1
+
+    def reset(self) -> None:
+        self._index = -1
+
+    def _rects(self, img: npt.NDArray[np.uint8]) -> npt.NDArray[np.int32]:
+        raise NotImplementedError
+
+    def step(self, frame: npt.NDArray[np.uint8]) -> FrameResult:
+        gray = as_gray(frame)
+        self._index += 1
+        h, w = gray.shape
+        img = gray
+        if self.upscale != 1.0:
+            img = cv2.resize(gray, None, fx=self.upscale, fy=self.upscale)
+        k = 1.0 / self.upscale
+        boxes = [
+            (float(x * k), float(y * k), float((x + bw) * k), float((y + bh) * k))
+            for x, y, bw, bh in np.asarray(self._rects(img)).reshape(-1, 4)
+        ]
+        return _detections(self._index, w, h, boxes)
+
+
 @dataclass
-class HOGBaseline:
-    """OpenCV's HOG people detector (``HOGDescriptor_getDefaultPeopleDetector``, 64x128
-    window). Frames smaller than twice the window are upscaled first so that people of
-    half the window's height can be found."""
+class HOGBaseline(_ImageDetector):
+    """OpenCV's HOG people detector (``HOGDescriptor.getDefaultPeopleDetector``, 64x128
+    window); ``upscale`` > 1 lets it find people smaller than the window."""
 
     hit_threshold: float = 0.0
     win_stride: int = 8
@@ -125,32 +152,18 @@ class HOGBaseline:
         self._hog.setSVMDetector(cv2.HOGDescriptor.getDefaultPeopleDetector())
         self._index = -1
 
-    def reset(self) -> None:
-        self._index = -1
-
-    def step(self, frame: npt.NDArray[np.uint8]) -> FrameResult:
-        gray = as_gray(frame)
-        self._index += 1
-        h, w = gray.shape
-        img = gray
-        if self.upscale != 1.0:
-            img = cv2.resize(gray, None, fx=self.upscale, fy=self.upscale)
+    def _rects(self, img: npt.NDArray[np.uint8]) -> npt.NDArray[np.int32]:
         rects, _weights = self._hog.detectMultiScale(
             img,
             hitThreshold=self.hit_threshold,
             winStride=(self.win_stride, self.win_stride),
             scale=self.scale,
         )
-        k = 1.0 / self.upscale
-        boxes = [
-            (x * k, y * k, (x + bw) * k, (y + bh) * k)
-            for x, y, bw, bh in np.asarray(rects).reshape(-1, 4)
-        ]
-        return _detections(self._index, w, h, [tuple(float(v) for v in b) for b in boxes])  # type: ignore[misc]
+        return np.asarray(rects, np.int32)
 
 
 @dataclass
-class HaarBaseline:
+class HaarBaseline(_ImageDetector):
     """OpenCV's full-body Haar cascade (``haarcascade_fullbody.xml``)."""
 
     scale_factor: float = 1.1
@@ -165,16 +178,7 @@ class HaarBaseline:
             raise RuntimeError(f"cannot load the Haar cascade {path}")
         self._index = -1
 
-    def reset(self) -> None:
-        self._index = -1
-
-    def step(self, frame: npt.NDArray[np.uint8]) -> FrameResult:
-        gray = as_gray(frame)
-        self._index += 1
-        h, w = gray.shape
-        img = gray
-        if self.upscale != 1.0:
-            img = cv2.resize(gray, None, fx=self.upscale, fy=self.upscale)
+    def _rects(self, img: npt.NDArray[np.uint8]) -> npt.NDArray[np.int32]:
         mh = max(28, int(self.min_height_fraction * img.shape[0]))
         rects = self._cascade.detectMultiScale(
             img,
@@ -182,9 +186,4 @@ class HaarBaseline:
             minNeighbors=self.min_neighbors,
             minSize=(mh // 2, mh),
         )
-        k = 1.0 / self.upscale
-        boxes = [
-            (float(x * k), float(y * k), float((x + bw) * k), float((y + bh) * k))
-            for x, y, bw, bh in np.asarray(rects).reshape(-1, 4)
-        ]
-        return _detections(self._index, w, h, boxes)
+        return np.asarray(rects, np.int32)
