@@ -13,6 +13,7 @@ import pytest
 from tracker import Tracker
 from tracker.eval.clip import prepare
 from tracker.eval.metrics import TrackedBox, evaluate
+from tracker.eval.runner import run
 from tracker.synth import demo_scene
 
 TOL = 0.03
@@ -36,10 +37,6 @@ def test_pets09_small_accuracy(pets: tuple[Path, Path]) -> None:
     video, gt = pets
     clip = prepare(video, gt, size=(384, 288))
     assert sum(len(v) for v in clip.gt.values()) == 4650
-    tracker = Tracker()
-    pred = {}
-    for i, f in enumerate(clip.frames):
-        pred[i] = [TrackedBox(t.box, t.id) for t in tracker.step(f).tracks]
-    ev = evaluate(clip.gt, pred, list(range(len(clip.frames))), with_ids=False)
+    ev = run(Tracker(), clip, "proposed", with_ids=False).evaluation
     assert ev.hit.f1 == pytest.approx(0.700, abs=TOL)
     assert ev.iou50.f1 == pytest.approx(0.376, abs=TOL)

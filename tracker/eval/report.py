@@ -145,7 +145,15 @@ def render_markdown(doc: dict[str, Any]) -> str:
     for t in doc["tuning"]:
         ((k, v),) = t["job"]["params"].items()
         lines.append(f"| {t['method']} | {k} | {v} | {t['hit']['f1']:.3f} | {t['f1']:.3f} |")
-    lines += ["", f"Chosen: `{doc['tuned_baselines']}`.", "", DISCUSSION]
+    gaps = []
+    for (table, m), paper in PAPER.items():
+        if m == "proposed":
+            continue
+        for r in _runs(doc, table):
+            if r["method"] == m:
+                gaps.append(f"{m} {r['hit']['f1'] - paper['f']:+.2f}")
+    lines += ["", f"Chosen: `{doc['tuned_baselines']}`.", ""]
+    lines.append(DISCUSSION.format(baseline_gaps=", ".join(gaps)))
     return "\n".join(lines) + "\n"
 
 
@@ -161,12 +169,12 @@ DISCUSSION = """## Why our figures and the paper's differ
   precision loss in the tau study). Noise hurts most where the change mask and the corner
   seeding break down (salt & pepper, Poisson), and camera jitter still leaks through the
   change mask. These are open work items (docs/tracker.md), not tuned away.
-* **Baselines.** All four land below the paper's figures under our hit rule: LK and
-  Farneback by about 0.2, HOG and Haar by about 0.1 (Haar runs with a minimum person height
-  of 7 % of the frame, which makes it affordable; its recall may suffer for it). The LK
-  baseline shares our grouping, confirmation and boxes (it is our pipeline with a one-frame
-  window and no estimator), so LK vs ours isolates the moving window and the estimator, as
-  the paper's comparison intends.
+* **Baselines.** Hit-rule F minus the paper's F:
+  {baseline_gaps}.
+  Haar runs with a minimum person height of 7 % of the frame, which makes it affordable;
+  its recall may suffer for it. The LK baseline shares our grouping, confirmation and boxes
+  (it is our pipeline with a one-frame window and no estimator), so LK vs ours isolates the
+  moving window and the estimator, as the paper's comparison intends.
 * **Speed.** The ms/frame column of Tables 1-2 was measured while two runs shared the two
   cores; the speed table was measured alone, single-threaded.
 """
