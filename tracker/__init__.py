@@ -7,8 +7,18 @@ guard. Pure: stdlib, numpy and OpenCV only.
 """
 
 from .config import TrackerConfig
+from .draw import draw_result
 from .pipeline import Tracker
 from .types import Box, FrameResult, GlobalMotion, PointSet, Track
 
-__all__ = ["Box", "FrameResult", "GlobalMotion", "PointSet", "Track", "Tracker", "TrackerConfig"]
+__all__ = [
+    "Box",
+    "FrameResult",
+    "GlobalMotion",
+    "PointSet",
+    "Track",
+    "Tracker",
+    "TrackerConfig",
+    "draw_result",
+]
 __version__ = "0.1.0"

@@ -1,0 +1,63 @@
+"""Dependencies shared by the routers (``Annotated`` aliases).
+
+The manager and the settings live in the lifespan state (``request.state``), set by
+``create_app``'s lifespan: no module globals.
+"""
+
+from __future__ import annotations
+
+import hmac
+from typing import Annotated, cast
+
+from fastapi import Depends, HTTPException, status
+from starlette.requests import HTTPConnection
+
+from ..manager import Manager
+from ..settings import Settings
+from ..worker import Worker
+
+
+def get_manager(conn: HTTPConnection) -> Manager:
+    return cast(Manager, conn.state.manager)
+
+
+def get_settings(conn: HTTPConnection) -> Settings:
+    return cast(Settings, conn.state.settings)
+
+
+ManagerDep = Annotated[Manager, Depends(get_manager)]
+SettingsDep = Annotated[Settings, Depends(get_settings)]
+
+
+def key_ok(conn: HTTPConnection, settings: Settings) -> bool:
+    """True if no key is configured or the connection presents it (``Authorization:
+    Bearer KEY``, or ``?token=KEY`` for browsers, which cannot set headers on WebSockets)."""
+    if settings.api_key is None:
+        return True
+    expected = settings.api_key.get_secret_value().encode()
+    auth = conn.headers.get("authorization", "")
+    scheme, _, given = auth.partition(" ")
+    if scheme.lower() == "bearer" and hmac.compare_digest(given.strip().encode(), expected):
+        return True
+    token = conn.query_params.get("token")
+    return token is not None and hmac.compare_digest(token.encode(), expected)
+
+
+def require_key(conn: HTTPConnection, settings: SettingsDep) -> None:
+    if not key_ok(conn, settings):
+        raise HTTPException(
+            status.HTTP_401_UNAUTHORIZED,
+            "missing or wrong API key: send 'Authorization: Bearer <FLOWSENTRY_API_KEY>' "
+            "or ?token=<key>",
+            headers={"WWW-Authenticate": "Bearer"},
+        )
+
+
+def get_worker(stream_id: str, manager: ManagerDep) -> Worker:
+    w = manager.workers.get(stream_id)
+    if w is None:
+        raise HTTPException(status.HTTP_404_NOT_FOUND, f"no stream with id {stream_id!r}")
+    return w
+
+
+WorkerDep = Annotated[Worker, Depends(get_worker)]

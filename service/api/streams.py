@@ -1,0 +1,148 @@
+"""REST: /v1/streams (create, list, read, update, delete) and the snapshot."""
+
+from __future__ import annotations
+
+from datetime import UTC, datetime
+from typing import Any
+
+import cv2
+import numpy as np
+import numpy.typing as npt
+from fastapi import APIRouter, HTTPException, Query, Response, status
+from fastapi.concurrency import run_in_threadpool
+
+from tracker import FrameResult, draw_result
+
+from ..manager import LimitError, Manager
+from ..schemas import Counters, ErrorBody, StreamCreate, StreamList, StreamOut, StreamUpdate
+from ..urls import UrlError, redact
+from ..worker import Worker
+from .deps import ManagerDep, SettingsDep, WorkerDep
+
+router = APIRouter(prefix="/v1/streams", tags=["streams"])
+
+_ERRORS: dict[int | str, dict[str, Any]] = {
+    401: {"model": ErrorBody, "description": "Missing or wrong API key"},
+    404: {"model": ErrorBody, "description": "No such stream"},
+}
+
+
+def stream_out(w: Worker, manager: Manager) -> StreamOut:
+    s = w.spec
+    counters = w.counters()
+    counters["subscribers"] = manager.hub.count(s.id)
+    return StreamOut(
+        id=s.id,
+        name=s.name,
+        url=redact(s.url),
+        loop=s.loop,
+        realtime=s.realtime,
+        rtsp_transport="udp" if s.rtsp_transport == "udp" else "tcp",
+        state=w.state.value,
+        detail=w.detail,
+        created_at=datetime.fromtimestamp(s.created_at, UTC),
+        tracker=dict(s.tracker),
+        tracker_config=w.config.to_dict(),
+        counters=Counters(**counters),
+    )
+
+
+@router.post(
+    "",
+    status_code=status.HTTP_201_CREATED,
+    responses={
+        409: {"model": ErrorBody, "description": "Too many streams"},
+        422: {"description": "Bad URL, scheme, field or tracker parameter"},
+        **_ERRORS,
+    },
+)
+async def create_stream(body: StreamCreate, manager: ManagerDep, response: Response) -> StreamOut:
+    """Start tracking a stream. A well-formed URL that cannot be opened still creates the
+    stream: it shows ``reconnecting`` (network) or ``failed`` (file) with the reason."""
+    try:
+        w = await manager.create(
+            body.url,
+            name=body.name,
+            loop=body.loop,
+            realtime=body.realtime,
+            rtsp_transport=body.rtsp_transport,
+            tracker=body.tracker.overrides(),
+        )
+    except UrlError as e:
+        raise HTTPException(status.HTTP_422_UNPROCESSABLE_CONTENT, f"url: {e}") from None
+    except LimitError as e:
+        raise HTTPException(status.HTTP_409_CONFLICT, str(e)) from None
+    except (ValueError, TypeError) as e:
+        raise HTTPException(status.HTTP_422_UNPROCESSABLE_CONTENT, f"tracker: {e}") from None
+    response.headers["Location"] = f"/v1/streams/{w.spec.id}"
+    return stream_out(w, manager)
+
+
+@router.get("", responses=_ERRORS)
+async def list_streams(manager: ManagerDep) -> StreamList:
+    return StreamList(streams=[stream_out(w, manager) for w in list(manager.workers.values())])
+
+
+@router.get("/{stream_id}", responses=_ERRORS)
+async def get_stream(w: WorkerDep, manager: ManagerDep) -> StreamOut:
+    return stream_out(w, manager)
+
+
+@router.patch("/{stream_id}", responses={422: {"description": "Bad field"}, **_ERRORS})
+async def update_stream(body: StreamUpdate, w: WorkerDep, manager: ManagerDep) -> StreamOut:
+    """Rename, or change tracker parameters live (the stream's tracker restarts)."""
+    tracker = body.tracker.overrides() if body.tracker is not None else None
+    try:
+        await manager.update(w.spec.id, body.name, tracker)
+    except (ValueError, TypeError) as e:
+        raise HTTPException(status.HTTP_422_UNPROCESSABLE_CONTENT, f"tracker: {e}") from None
+    return stream_out(w, manager)
+
+
+@router.delete("/{stream_id}", status_code=status.HTTP_204_NO_CONTENT, responses=_ERRORS)
+async def delete_stream(w: WorkerDep, manager: ManagerDep) -> Response:
+    """Stop the stream's worker and forget the stream. Returns promptly even while the
+    source is connecting or hung."""
+    await manager.delete(w.spec.id)
+    return Response(status_code=status.HTTP_204_NO_CONTENT)
+
+
+@router.get(
+    "/{stream_id}/snapshot.jpg",
+    response_class=Response,
+    responses={
+        200: {"content": {"image/jpeg": {}}, "description": "The latest frame"},
+        503: {"model": ErrorBody, "description": "No frame received yet"},
+        **_ERRORS,
+    },
+)
+async def snapshot(
+    w: WorkerDep,
+    settings: SettingsDep,
+    overlay: bool = Query(False, description="Draw the boxes, ids and estimator states"),
+) -> Response:
+    latest = w.latest()
+    if latest is None:
+        raise HTTPException(
+            status.HTTP_503_SERVICE_UNAVAILABLE,
+            f"no frame received yet (stream is {w.state.value}"
+            + (f": {w.detail})" if w.detail else ")"),
+        )
+    image, result, frame = latest
+    jpeg = await run_in_threadpool(
+        _encode, image, result if overlay else None, settings.jpeg_quality
+    )
+    return Response(
+        jpeg,
+        media_type="image/jpeg",
+        headers={"Cache-Control": "no-store", "X-Frame-Index": str(frame.index)},
+    )
+
+
+def _encode(image: npt.NDArray[np.uint8], result: FrameResult | None, quality: int) -> bytes:
+    if result is not None:
+        image = draw_result(image, result)
+    ok, buf = cv2.imencode(".jpg", image, [cv2.IMWRITE_JPEG_QUALITY, quality])
+    if not ok:
+        raise HTTPException(status.HTTP_500_INTERNAL_SERVER_ERROR, "JPEG encoding failed")
+    return bytes(buf)

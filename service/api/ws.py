@@ -1,0 +1,82 @@
+"""WebSocket: /v1/streams/{id}/ws, every frame's tracks, status changes and track events.
+
+Close codes: 4401 wrong or missing API key, 4404 no such stream, 4429 too many subscribers,
+1000 stream deleted, 1001 server shutting down.
+"""
+
+from __future__ import annotations
+
+import asyncio
+import contextlib
+import json
+import time
+
+from fastapi import APIRouter, Query, WebSocket, WebSocketDisconnect
+
+from ..hub import Subscriber
+from .deps import ManagerDep, SettingsDep, key_ok
+
+router = APIRouter(tags=["websocket"])
+
+
+@router.websocket("/v1/streams/{stream_id}/ws")
+async def stream_ws(
+    websocket: WebSocket,
+    stream_id: str,
+    manager: ManagerDep,
+    settings: SettingsDep,
+    max_fps: float | None = Query(None, gt=0, le=1000),
+    points: bool = Query(False),
+) -> None:
+    await websocket.accept()
+    if not key_ok(websocket, settings):
+        await websocket.close(4401, "missing or wrong API key (?token=...)")
+        return
+    w = manager.workers.get(stream_id)
+    if w is None:
+        await websocket.close(4404, f"no stream with id {stream_id}")
+        return
+    if manager.hub.count(stream_id) >= settings.max_subscribers:
+        await websocket.close(4429, f"too many subscribers (limit {settings.max_subscribers})")
+        return
+    sub = Subscriber(maxlen=settings.subscriber_queue, max_fps=max_fps, points=points)
+    manager.hub.subscribe(stream_id, sub)
+    sub.offer(
+        "status",
+        json.dumps(
+            {"type": "status", "state": w.state.value, "detail": w.detail, "ts": time.time()}
+        ),
+    )
+    receiver = asyncio.create_task(_drain(websocket))
+    try:
+        while True:
+            getter = asyncio.create_task(sub.next_items())
+            done, _ = await asyncio.wait({getter, receiver}, return_when=asyncio.FIRST_COMPLETED)
+            if receiver in done:
+                getter.cancel()
+                return
+            for kind, text in getter.result():
+                if kind == "close":
+                    await websocket.close(1000, text)
+                    return
+                await websocket.send_text(text)
+    except (WebSocketDisconnect, RuntimeError, ConnectionError):
+        return
+    except asyncio.CancelledError:
+        with contextlib.suppress(Exception):
+            await websocket.close(1001, "server shutting down")
+        raise
+    finally:
+        receiver.cancel()
+        manager.hub.unsubscribe(stream_id, sub)
+
+
+async def _drain(websocket: WebSocket) -> None:
+    """Read (and ignore) client messages until it disconnects."""
+    try:
+        while True:
+            msg = await websocket.receive()
+            if msg["type"] == "websocket.disconnect":
+                return
+    except (WebSocketDisconnect, RuntimeError):
+        return

@@ -1,0 +1,134 @@
+"""REST request and response models (the WebSocket messages are documented in
+``docs/service.md`` and built in :mod:`service.worker`)."""
+
+from __future__ import annotations
+
+import dataclasses
+import typing
+from datetime import datetime
+from typing import TYPE_CHECKING, Any, Literal
+
+from pydantic import BaseModel, ConfigDict, Field, create_model, model_validator
+
+from tracker import TrackerConfig
+
+StateName = Literal["starting", "running", "reconnecting", "stopped", "failed"]
+
+
+class _OverridesBase(BaseModel):
+    model_config = ConfigDict(extra="forbid")
+
+    @model_validator(mode="after")
+    def _valid_config(self) -> _OverridesBase:
+        # Ranges live in TrackerConfig (one source of truth); its message names the field.
+        TrackerConfig().replace(**self.model_dump(exclude_none=True))
+        return self
+
+    def overrides(self) -> dict[str, Any]:
+        return self.model_dump(exclude_unset=True)
+
+
+def _overrides_model() -> type[_OverridesBase]:
+    hints = typing.get_type_hints(TrackerConfig)
+    defaults = TrackerConfig()
+    fields: dict[str, Any] = {
+        f.name: (hints[f.name] | None, Field(default=None, examples=[getattr(defaults, f.name)]))
+        for f in dataclasses.fields(TrackerConfig)
+    }
+    return create_model(
+        "TrackerOverrides",
+        __base__=_OverridesBase,
+        __doc__="Optional overrides of TrackerConfig; ranges as in tracker/config.py.",
+        **fields,
+    )
+
+
+if TYPE_CHECKING:
+    TrackerOverrides = _OverridesBase
+else:
+    TrackerOverrides = _overrides_model()
+
+
+class StreamCreate(BaseModel):
+    model_config = ConfigDict(extra="forbid")
+
+    url: str = Field(
+        ...,
+        min_length=1,
+        max_length=4096,
+        description="rtsp(s)://, http(s):// (MJPEG), file:///path or file:name (inside the "
+        "media folder), device:///dev/videoN, or synthetic://demo",
+        examples=["rtsp://user:secret@camera.local:554/stream1"],
+    )
+    name: str | None = Field(default=None, min_length=1, max_length=100)
+    loop: bool = Field(
+        False, description="Replay a file (or synthetic scene) from the start at its end"
+    )
+    realtime: bool = Field(
+        default=True,
+        description="Files and synthetic scenes: play at their frame rate, dropping frames "
+        "the tracker cannot keep up with (like a camera). False: read as fast as the tracker "
+        "goes and drop nothing (analysis of recorded footage). Live sources are always real time.",
+    )
+    rtsp_transport: Literal["tcp", "udp"] = "tcp"
+    tracker: TrackerOverrides = Field(default_factory=TrackerOverrides)
+
+
+class StreamUpdate(BaseModel):
+    model_config = ConfigDict(extra="forbid")
+
+    name: str | None = Field(default=None, min_length=1, max_length=100)
+    tracker: TrackerOverrides | None = Field(
+        None,
+        description="Merged into the stream's overrides (null removes one); applied live, "
+        "the tracker restarts with the new parameters",
+    )
+
+
+class Counters(BaseModel):
+    frames_in: int
+    frames_processed: int
+    frames_dropped: int
+    errors: int
+    reconnects: int
+    fps_in: float
+    fps_out: float
+    decode_ms: float
+    track_ms: float
+    latency_ms: float
+    tracks: int
+    subscribers: int
+    last_frame_at: float | None = Field(description="Capture time of the last frame, epoch s")
+
+
+class StreamOut(BaseModel):
+    id: str
+    name: str
+    url: str = Field(description="The stream URL with any password replaced by ***")
+    loop: bool
+    realtime: bool
+    rtsp_transport: Literal["tcp", "udp"]
+    state: StateName
+    detail: str = Field(description="Why the stream is in its state (empty when running)")
+    created_at: datetime
+    tracker: dict[str, Any] = Field(description="This stream's overrides")
+    tracker_config: dict[str, Any] = Field(description="The effective configuration")
+    counters: Counters
+
+
+class StreamList(BaseModel):
+    streams: list[StreamOut]
+
+
+class Health(BaseModel):
+    status: Literal["ok"]
+
+
+class Readiness(BaseModel):
+    ready: bool
+    store: bool
+    workers: dict[str, bool]
+
+
+class ErrorBody(BaseModel):
+    detail: str

@@ -1,0 +1,78 @@
+"""Service settings: environment variables with the ``FLOWSENTRY_`` prefix.
+
+The names are a public contract (deployments and the Docker image use them). Settings are
+built in ``service.__main__`` (or by a test) and passed to ``create_app``; nothing reads the
+environment at import time.
+"""
+
+from __future__ import annotations
+
+import os
+from pathlib import Path
+from typing import Any
+
+from pydantic import Field, SecretStr, field_validator
+from pydantic_settings import BaseSettings, SettingsConfigDict
+
+from tracker import TrackerConfig
+
+
+def default_data_dir() -> Path:
+    """``$XDG_DATA_HOME/flowsentry``, else ``~/.local/share/flowsentry``."""
+    base = os.environ.get("XDG_DATA_HOME") or str(Path.home() / ".local" / "share")
+    return Path(base) / "flowsentry"
+
+
+class Settings(BaseSettings):
+    """Every knob of the service. Environment: ``FLOWSENTRY_<NAME>`` (case-insensitive);
+    ``FLOWSENTRY_TRACKER`` and ``FLOWSENTRY_ALLOWED_HOSTS`` take JSON."""
+
+    model_config = SettingsConfigDict(env_prefix="FLOWSENTRY_", extra="ignore")
+
+    host: str = "127.0.0.1"
+    port: int = Field(default=8000, ge=0, le=65535)
+    db: Path = Field(default_factory=lambda: default_data_dir() / "streams.db")
+    media_dir: Path = Field(default_factory=lambda: default_data_dir() / "media")
+    api_key: SecretStr | None = None
+    demo: bool = True
+    log_level: str = "info"
+
+    # Limits.
+    max_streams: int = Field(default=16, ge=1, le=1024)
+    max_subscribers: int = Field(default=32, ge=1, le=10_000)
+    subscriber_queue: int = Field(default=32, ge=1, le=10_000)
+    # Hosts that network URLs may name (exact, or "*.example.com"); empty = any host.
+    allowed_hosts: list[str] = Field(default_factory=list)
+
+    # Sources: every open and read has a deadline; reconnects back off exponentially.
+    open_timeout_s: float = Field(default=10.0, gt=0, le=300)
+    read_timeout_s: float = Field(default=5.0, gt=0, le=300)
+    reconnect_initial_s: float = Field(default=0.5, gt=0, le=600)
+    reconnect_max_s: float = Field(default=30.0, gt=0, le=3600)
+
+    # OpenCV's internal threads (per process); 1 lets streams run side by side instead.
+    opencv_threads: int = Field(default=1, ge=0, le=256)
+
+    # Snapshot and preview encoding.
+    jpeg_quality: int = Field(default=80, ge=10, le=100)
+    preview_max_fps: float = Field(default=10.0, gt=0, le=60)
+
+    # Overrides of TrackerConfig applied to every stream (a stream's own overrides win).
+    tracker: dict[str, Any] = Field(default_factory=dict)
+
+    @field_validator("tracker")
+    @classmethod
+    def _tracker_valid(cls, v: dict[str, Any]) -> dict[str, Any]:
+        try:
+            TrackerConfig().replace(**v)
+        except (TypeError, ValueError) as e:
+            raise ValueError(str(e)) from e
+        return v
+
+    @field_validator("api_key")
+    @classmethod
+    def _key_not_blank(cls, v: SecretStr | None) -> SecretStr | None:
+        return None if v is None or not v.get_secret_value() else v
+
+    def tracker_config(self, overrides: dict[str, Any] | None = None) -> TrackerConfig:
+        return TrackerConfig().replace(**{**self.tracker, **(overrides or {})})

@@ -1,0 +1,408 @@
+"""One stream: source -> tracker -> messages, with its state machine.
+
+Two threads per stream. The *reader* opens the source, reads frames into a one-frame slot
+and handles reconnection (capped exponential backoff with jitter). The *processor* takes the
+newest frame from the slot, runs ``Tracker.step`` and hands messages to ``publish`` (which
+must be thread-safe). A frame that arrives while the processor is busy replaces the one
+waiting in the slot and is counted as dropped: nothing is queued without bound.
+
+States: ``starting`` -> ``running`` <-> ``reconnecting``; ``stopped`` at the end of a
+non-looping file (or when the stream is deleted), ``failed`` when retrying cannot help.
+"""
+
+from __future__ import annotations
+
+import logging
+import random
+import threading
+import time
+from collections import deque
+from collections.abc import Callable
+from dataclasses import dataclass, field, replace
+from enum import StrEnum
+from typing import Any
+
+import numpy as np
+import numpy.typing as npt
+
+from tracker import FrameResult, Track, Tracker, TrackerConfig
+
+from .sources import Frame, Pacer, Source, SourceError, make_source
+from .urls import ParsedUrl, redact
+
+log = logging.getLogger("flowsentry.worker")
+
+
+class State(StrEnum):
+    STARTING = "starting"
+    RUNNING = "running"
+    RECONNECTING = "reconnecting"
+    STOPPED = "stopped"
+    FAILED = "failed"
+
+
+@dataclass(frozen=True)
+class StreamSpec:
+    """A stream's persisted definition. ``url`` may hold credentials: show ``redact(url)``."""
+
+    id: str
+    name: str
+    url: str
+    loop: bool = False
+    realtime: bool = True
+    rtsp_transport: str = "tcp"
+    tracker: dict[str, Any] = field(default_factory=dict)
+    created_at: float = 0.0
+
+
+@dataclass(frozen=True)
+class WorkerTiming:
+    """Source timeouts and reconnect backoff, seconds."""
+
+    open_timeout_s: float = 10.0
+    read_timeout_s: float = 5.0
+    reconnect_initial_s: float = 0.5
+    reconnect_max_s: float = 30.0
+
+
+class Rate:
+    """Events per second over the last ``span_s`` seconds."""
+
+    def __init__(self, span_s: float = 2.0) -> None:
+        self.span_s = span_s
+        self.times: deque[float] = deque()
+
+    def tick(self, now: float) -> None:
+        self.times.append(now)
+        while self.times and now - self.times[0] > self.span_s:
+            self.times.popleft()
+
+    def value(self, now: float) -> float:
+        while self.times and now - self.times[0] > self.span_s:
+            self.times.popleft()
+        if len(self.times) < 2:
+            return 0.0
+        return (len(self.times) - 1) / max(now - self.times[0], 1e-6)
+
+
+def track_json(t: Track) -> dict[str, Any]:
+    return {
+        "id": t.id,
+        "box": [round(v, 1) for v in t.box],
+        "state": t.state,
+        "estimator_frames_left": t.estimator_frames_left,
+        "n_points": t.n_points,
+        "age": t.age,
+    }
+
+
+def _points_json(r: FrameResult) -> dict[str, Any]:
+    p = r.points
+    return {
+        "xy": np.round(p.xy, 1).tolist(),
+        "moving": p.moving.tolist(),
+        "estimator": p.estimator.tolist(),
+        "track_id": p.track_id.tolist(),
+    }
+
+
+class Worker:
+    """Runs one stream until :meth:`stop`. Thread-safe accessors for the API."""
+
+    def __init__(
+        self,
+        spec: StreamSpec,
+        parsed: ParsedUrl | None,
+        config: TrackerConfig,
+        timing: WorkerTiming,
+        publish: Callable[[dict[str, Any]], None],
+        wants_points: Callable[[], bool] = lambda: False,
+        failure: str | None = None,
+    ) -> None:
+        self.spec = spec
+        self.parsed = parsed
+        self.timing = timing
+        self._publish = publish
+        self._wants_points = wants_points
+        self._config = config
+        self._pending_config: TrackerConfig | None = None
+        self._stop = threading.Event()
+        self._cond = threading.Condition()
+        self._slot: tuple[Frame, float] | None = None
+        self._lock = threading.Lock()
+        self.state = State.FAILED if failure else State.STARTING
+        self.detail = failure or ""
+        self._latest: tuple[npt.NDArray[np.uint8], FrameResult, Frame] | None = None
+        self._seq = 0
+        self._prev_tracks: dict[int, Track] = {}
+        # Counters (written by the worker threads, read by the API).
+        self.frames_in = 0
+        self.frames_processed = 0
+        self.frames_dropped = 0
+        self.errors = 0
+        self.reconnects = 0
+        self.decode_ms = 0.0
+        self.track_ms = 0.0
+        self.latency_ms = 0.0
+        self.n_tracks = 0
+        self.last_frame_t: float | None = None
+        self._last_frame_mono = time.monotonic()
+        self._fps_in = Rate()
+        self._fps_out = Rate()
+        self._threads: list[threading.Thread] = []
+        self._reader_done = threading.Event()
+        self._end_state: tuple[State, str] | None = None
+
+    # --- lifecycle -------------------------------------------------------------------
+
+    def start(self) -> None:
+        if self.state is State.FAILED:
+            return
+        for target, role in ((self._read_loop, "read"), (self._process_loop, "track")):
+            th = threading.Thread(target=target, name=f"{role}-{self.spec.id[:8]}", daemon=True)
+            self._threads.append(th)
+            th.start()
+
+    def request_stop(self) -> None:
+        self._stop.set()
+        with self._cond:
+            self._cond.notify_all()
+
+    def join(self, timeout_s: float) -> bool:
+        """Wait up to ``timeout_s`` for both threads; False if one is still inside a
+        blocking call (it exits by itself when the call returns: the threads are daemons)."""
+        deadline = time.monotonic() + timeout_s
+        for th in self._threads:
+            th.join(max(0.0, deadline - time.monotonic()))
+        return not any(th.is_alive() for th in self._threads)
+
+    def stop(self, timeout_s: float = 1.5) -> bool:
+        self.request_stop()
+        return self.join(timeout_s)
+
+    def healthy(self) -> bool:
+        """False if a thread died while the stream should be running."""
+        if self.state in (State.STOPPED, State.FAILED) or self._stop.is_set():
+            return True
+        return all(th.is_alive() for th in self._threads)
+
+    # --- API-side accessors ----------------------------------------------------------
+
+    def rename(self, name: str) -> None:
+        self.spec = replace(self.spec, name=name)
+
+    def set_tracker(self, overrides: dict[str, Any], config: TrackerConfig) -> None:
+        """Applied by the processor before its next frame (the tracker restarts: ids and
+        windows do not carry over to a new configuration)."""
+        self.spec = replace(self.spec, tracker=overrides)
+        with self._lock:
+            self._config = config
+            self._pending_config = config
+
+    @property
+    def config(self) -> TrackerConfig:
+        return self._config
+
+    def latest(self) -> tuple[npt.NDArray[np.uint8], FrameResult, Frame] | None:
+        with self._lock:
+            return self._latest
+
+    def fps(self) -> tuple[float, float]:
+        now = time.monotonic()
+        with self._lock:
+            return self._fps_in.value(now), self._fps_out.value(now)
+
+    def counters(self) -> dict[str, Any]:
+        fps_in, fps_out = self.fps()
+        return {
+            "frames_in": self.frames_in,
+            "frames_processed": self.frames_processed,
+            "frames_dropped": self.frames_dropped,
+            "errors": self.errors,
+            "reconnects": self.reconnects,
+            "fps_in": round(fps_in, 2),
+            "fps_out": round(fps_out, 2),
+            "decode_ms": round(self.decode_ms, 3),
+            "track_ms": round(self.track_ms, 3),
+            "latency_ms": round(self.latency_ms, 3),
+            "tracks": self.n_tracks,
+            "last_frame_at": self.last_frame_t,
+        }
+
+    def record_latency(self, ms: float) -> None:
+        self.latency_ms = ms if self.latency_ms == 0.0 else 0.9 * self.latency_ms + 0.1 * ms
+
+    # --- internals -------------------------------------------------------------------
+
+    def _set_state(self, state: State, detail: str = "") -> None:
+        with self._lock:
+            if self.state is state and self.detail == detail:
+                return
+            self.state, self.detail = state, detail
+        log.info("stream %s (%s): %s %s", self.spec.id, redact(self.spec.url), state, detail)
+        self._publish({"type": "status", "state": str(state), "detail": detail})
+
+    def _source(self) -> Source:
+        assert self.parsed is not None
+        return make_source(
+            self.parsed,
+            loop=self.spec.loop,
+            rtsp_transport=self.spec.rtsp_transport,
+            open_timeout_s=self.timing.open_timeout_s,
+            read_timeout_s=self.timing.read_timeout_s,
+        )
+
+    def _read_loop(self) -> None:
+        try:
+            self._read_until_done()
+        finally:
+            self._reader_done.set()
+            with self._cond:
+                self._cond.notify_all()
+
+    def _read_until_done(self) -> None:
+        backoff = self.timing.reconnect_initial_s
+        source = self._source()
+        while not self._stop.is_set():
+            reason = ""
+            try:
+                source.open()
+                if self._stop.is_set():
+                    break
+                paced = source.pace_fps is not None and self.spec.realtime
+                pacer = Pacer(source.pace_fps or 25.0, self._stop)
+                while not self._stop.is_set():
+                    t0 = time.perf_counter()
+                    frame = source.read()
+                    decode_ms = (time.perf_counter() - t0) * 1000.0
+                    if frame is None:
+                        # Announced by the processor once it has tracked the last frame.
+                        self._end_state = (State.STOPPED, "end of file")
+                        return
+                    if paced:
+                        pacer.wait()
+                        frame = replace(frame, t=time.time())
+                    elif source.pace_fps is not None:
+                        self._wait_slot_free()  # not real time: lose nothing
+                    self._deliver(frame, decode_ms)
+                    backoff = self.timing.reconnect_initial_s
+            except SourceError as e:
+                if e.fatal:
+                    self._set_state(State.FAILED, str(e))
+                    return
+                reason = str(e)
+            except Exception as e:  # a broken source must not kill the worker
+                log.exception("stream %s: source error", self.spec.id)
+                reason = f"source error: {type(e).__name__}: {e}"
+            finally:
+                source.close()
+            if self._stop.is_set():
+                break
+            self.reconnects += 1
+            delay = backoff * random.uniform(0.8, 1.2)
+            self._set_state(State.RECONNECTING, f"{reason}; retrying in {delay:.1f} s")
+            self._stop.wait(delay)
+            backoff = min(backoff * 2.0, self.timing.reconnect_max_s)
+
+    def _wait_slot_free(self) -> None:
+        with self._cond:
+            while self._slot is not None and not self._stop.is_set():
+                self._cond.wait(0.25)
+
+    def _deliver(self, frame: Frame, decode_ms: float) -> None:
+        now = time.monotonic()
+        self._last_frame_mono = now
+        self.frames_in += 1
+        self.decode_ms = (
+            decode_ms if self.frames_in == 1 else 0.9 * self.decode_ms + 0.1 * decode_ms
+        )
+        with self._lock:
+            self._fps_in.tick(now)
+        if self.state is not State.RUNNING:
+            self._set_state(State.RUNNING)
+        with self._cond:
+            if self._slot is not None:
+                self.frames_dropped += 1
+            self._slot = (frame, decode_ms)
+            self._cond.notify()
+
+    def _process_loop(self) -> None:
+        tracker = Tracker(self._config)
+        stall_s = self.timing.read_timeout_s + 1.0
+        while not self._stop.is_set():
+            with self._cond:
+                if self._slot is None:
+                    self._cond.wait(0.25)
+                item, self._slot = self._slot, None
+                self._cond.notify_all()
+            if self._stop.is_set():
+                break
+            if item is None:
+                if self._reader_done.is_set():
+                    # The source finished (end of file, failure): nothing more to track.
+                    if self._end_state is not None:
+                        self._set_state(*self._end_state)
+                    break
+                idle = time.monotonic() - self._last_frame_mono
+                if self.state is State.RUNNING and idle > stall_s:
+                    self._set_state(State.RECONNECTING, f"stalled: no frame for {idle:.1f} s")
+                continue
+            with self._lock:
+                pending, self._pending_config = self._pending_config, None
+            if pending is not None:
+                tracker = Tracker(pending)
+                self._prev_tracks = {}
+            frame, _ = item
+            t0 = time.perf_counter()
+            try:
+                result = tracker.step(frame.image)
+            except Exception:
+                self.errors += 1
+                log.exception("stream %s: tracker failed on frame %d", self.spec.id, frame.index)
+                tracker = Tracker(self._config)
+                continue
+            track_ms = (time.perf_counter() - t0) * 1000.0
+            self.track_ms = (
+                track_ms if self.frames_processed == 0 else 0.9 * self.track_ms + 0.1 * track_ms
+            )
+            self.frames_processed += 1
+            self.n_tracks = len(result.tracks)
+            self.last_frame_t = frame.t
+            with self._lock:
+                self._latest = (frame.image, result, frame)
+                self._fps_out.tick(time.monotonic())
+            self._emit(frame, result)
+
+    def _emit(self, frame: Frame, result: FrameResult) -> None:
+        current = {t.id: t for t in result.tracks}
+        for tid, t in current.items():
+            if tid not in self._prev_tracks:
+                self._publish({"type": "event", "kind": "new", "track": track_json(t)})
+        for tid, t in self._prev_tracks.items():
+            if tid not in current:
+                self._publish({"type": "event", "kind": "end", "track": track_json(t)})
+        self._prev_tracks = current
+        gm = result.global_motion
+        msg: dict[str, Any] = {
+            "type": "frame",
+            "stream_id": self.spec.id,
+            "seq": self._seq,
+            "frame_index": frame.index,
+            "ts": frame.t,
+            "width": result.width,
+            "height": result.height,
+            "tracks": [track_json(t) for t in result.tracks],
+            "global_motion": {
+                "dx": round(gm.dx, 3),
+                "dy": round(gm.dy, 3),
+                "rotation_deg": round(gm.rotation_deg, 4),
+                "scale": round(gm.scale, 5),
+                "valid": gm.valid,
+            },
+            "flags": list(result.flags),
+            "latency_ms": None,
+        }
+        if self._wants_points():
+            msg["points"] = _points_json(result)
+        self._seq += 1
+        self._publish(msg)

@@ -1,0 +1,148 @@
+"""``python -m service`` as a user runs it: the demo with nothing configured, streams
+restored after a restart, a clean shutdown, and clear errors for bad settings."""
+
+from __future__ import annotations
+
+import json
+import os
+import signal
+import subprocess
+import sys
+from collections.abc import Iterator
+from pathlib import Path
+
+import httpx
+import pytest
+from websockets.sync.client import connect
+
+from .conftest import collect, free_port, wait_until
+
+
+class Proc:
+    def __init__(self, env: dict[str, str], port: int) -> None:
+        self.port = port
+        self.base = f"http://127.0.0.1:{port}"
+        self.proc = subprocess.Popen(
+            [sys.executable, "-m", "service"],
+            env=env,
+            stdout=subprocess.PIPE,
+            stderr=subprocess.STDOUT,
+            text=True,
+        )
+
+        def up() -> bool:
+            if self.proc.poll() is not None:
+                raise AssertionError(
+                    f"service exited: {self.proc.stdout.read() if self.proc.stdout else ''}"
+                )
+            try:
+                return httpx.get(self.base + "/healthz", timeout=1).status_code == 200
+            except httpx.HTTPError:
+                return False
+
+        wait_until(up, 30, "python -m service to answer /healthz")
+
+    def stop(self) -> str:
+        self.proc.send_signal(signal.SIGTERM)
+        out, _ = self.proc.communicate(timeout=20)
+        return out
+
+
+@pytest.fixture
+def env(tmp_path: Path) -> Iterator[dict[str, str]]:
+    e = {k: v for k, v in os.environ.items() if not k.startswith("FLOWSENTRY_")}
+    e.update(
+        FLOWSENTRY_DB=str(tmp_path / "state" / "streams.db"),
+        FLOWSENTRY_MEDIA_DIR=str(tmp_path / "media"),
+        FLOWSENTRY_PORT=str(free_port()),
+    )
+    yield e
+
+
+def test_demo_with_no_configuration(env: dict[str, str]) -> None:
+    p = Proc(env, int(env["FLOWSENTRY_PORT"]))
+    try:
+        streams = httpx.get(p.base + "/v1/streams").json()["streams"]
+        assert [(s["name"], s["url"], s["loop"]) for s in streams] == [
+            ("demo", "synthetic://demo", True)
+        ]
+        sid = streams[0]["id"]
+        with connect(f"ws://127.0.0.1:{p.port}/v1/streams/{sid}/ws") as ws:
+            m = collect(ws, lambda m: m["type"] == "frame" and len(m["tracks"]) > 0, 30)[-1]
+        assert m["tracks"][0]["state"] in ("moving", "estimated")
+    finally:
+        out = p.stop()
+    # uvicorn re-raises the signal it handled once shutdown is complete.
+    assert p.proc.returncode in (0, -signal.SIGTERM), out
+    assert "Application shutdown complete" in out
+
+
+def test_restart_restores_streams(env: dict[str, str], tmp_path: Path) -> None:
+    env["FLOWSENTRY_DEMO"] = "0"
+    port = int(env["FLOWSENTRY_PORT"])
+    p = Proc(env, port)
+    try:
+        assert httpx.get(p.base + "/v1/streams").json()["streams"] == []  # demo off
+        body = {
+            "url": "rtsp://user:pw123@127.0.0.1:9/cam",
+            "name": "yard",
+            "tracker": {"window_frames": 7},
+        }
+        created = httpx.post(p.base + "/v1/streams", json=body).json()
+        created2 = httpx.post(
+            p.base + "/v1/streams", json={"url": "synthetic://demo", "loop": True}
+        ).json()
+        httpx.patch(p.base + f"/v1/streams/{created2['id']}", json={"name": "renamed"})
+    finally:
+        out = p.stop()
+    assert "pw123" not in out
+    p = Proc(env, port)
+    try:
+        streams = {s["id"]: s for s in httpx.get(p.base + "/v1/streams").json()["streams"]}
+        assert set(streams) == {created["id"], created2["id"]}
+        yard = streams[created["id"]]
+        assert yard["name"] == "yard" and yard["url"] == "rtsp://user:***@127.0.0.1:9/cam"
+        assert (
+            yard["tracker"] == {"window_frames": 7} and yard["created_at"] == created["created_at"]
+        )
+        assert streams[created2["id"]]["name"] == "renamed"
+        wait_until(
+            lambda: (
+                httpx.get(p.base + f"/v1/streams/{created2['id']}").json()["state"] == "running"
+            ),
+            what="restored stream running",
+        )
+        httpx.delete(p.base + f"/v1/streams/{created['id']}")
+    finally:
+        out = p.stop()
+    p = Proc(env, port)
+    try:
+        ids = [s["id"] for s in httpx.get(p.base + "/v1/streams").json()["streams"]]
+        assert ids == [created2["id"]]
+    finally:
+        out = p.stop()
+    assert "pw123" not in out
+
+
+@pytest.mark.parametrize(
+    ("name", "value", "needle"),
+    [
+        ("FLOWSENTRY_PORT", "http", "port"),
+        ("FLOWSENTRY_TRACKER", '{"window_frames": -3}', "window_frames"),
+        ("FLOWSENTRY_TRACKER", "not json", "tracker"),
+        ("FLOWSENTRY_MAX_STREAMS", "0", "max_streams"),
+    ],
+)
+def test_bad_settings_are_reported(env: dict[str, str], name: str, value: str, needle: str) -> None:
+    env[name] = value
+    r = subprocess.run(
+        [sys.executable, "-m", "service"], env=env, capture_output=True, text=True, timeout=60
+    )
+    assert r.returncode == 2, r.stdout + r.stderr
+    assert "invalid settings" in r.stderr and needle in r.stderr
+
+
+def test_openapi_flag_writes_the_spec(tmp_path: Path) -> None:
+    out = tmp_path / "spec.json"
+    subprocess.run([sys.executable, "-m", "service", "--openapi", str(out)], check=True, timeout=60)
+    assert json.loads(out.read_text())["info"]["title"] == "flowsentry"
