@@ -39,12 +39,12 @@ def create_app(settings: Settings | None = None) -> FastAPI:
 
         def on_latency(stream_id: str, ms: float) -> None:
             metrics.observe_latency(stream_id, ms)
-            if manager is not None and (w := manager.workers.get(stream_id)) is not None:
-                w.record_latency(ms)
+            if manager is not None and (h := manager.streams.get(stream_id)) is not None:
+                h.record_latency(ms)
 
         hub = Hub(on_latency=on_latency)
         manager = Manager(settings, store, hub, metrics)
-        metrics.bind(lambda: manager.workers, hub.count)
+        metrics.bind(lambda: manager.streams, hub.count)
         settings.media_dir.mkdir(parents=True, exist_ok=True)
         await manager.start()
         try:

@@ -1,4 +1,4 @@
-"""Prometheus metrics: per-stream gauges and counters read from the workers at scrape
+"""Prometheus metrics: per-stream gauges and counters read from the streams at scrape
 time, and a frame -> publish latency histogram observed by the hub.
 
 Each app has its own registry (no process-global state), so several apps (tests) coexist.
@@ -15,7 +15,7 @@ from prometheus_client.core import CounterMetricFamily, GaugeMetricFamily, Metri
 from prometheus_client.registry import Collector
 
 if TYPE_CHECKING:
-    from .worker import Worker
+    from .pool import StreamHandle
 
 STATES = ("starting", "running", "reconnecting", "stopped", "failed")
 LATENCY_BUCKETS_MS = (1, 2, 5, 10, 20, 35, 50, 75, 100, 200, 500, 1000, 5000)
@@ -23,9 +23,9 @@ LATENCY_BUCKETS_MS = (1, 2, 5, 10, 20, 35, 50, 75, 100, 200, 500, 1000, 5000)
 
 class _StreamCollector(Collector):
     def __init__(
-        self, workers: Callable[[], Mapping[str, Worker]], subscribers: Callable[[str], int]
+        self, streams: Callable[[], Mapping[str, StreamHandle]], subscribers: Callable[[str], int]
     ) -> None:
-        self.workers = workers
+        self.streams = streams
         self.subscribers = subscribers
 
     def collect(self) -> Iterable[Metric]:
@@ -66,21 +66,21 @@ class _StreamCollector(Collector):
         state = GaugeMetricFamily(
             "flowsentry_stream_state", "1 for the stream's current state", labels=[*lab, "state"]
         )
-        for sid, w in list(self.workers().items()):
-            f_in, f_out = w.fps()
-            fps_in.add_metric([sid], f_in)
-            fps_out.add_metric([sid], f_out)
-            frames.add_metric([sid], w.frames_in)
-            processed.add_metric([sid], w.frames_processed)
-            dropped.add_metric([sid], w.frames_dropped)
-            reconnects.add_metric([sid], w.reconnects)
-            errors.add_metric([sid], w.errors)
-            decode.add_metric([sid], w.decode_ms)
-            track.add_metric([sid], w.track_ms)
+        for sid, h in list(self.streams().items()):
+            c = h.counters()
+            fps_in.add_metric([sid], c["fps_in"])
+            fps_out.add_metric([sid], c["fps_out"])
+            frames.add_metric([sid], c["frames_in"])
+            processed.add_metric([sid], c["frames_processed"])
+            dropped.add_metric([sid], c["frames_dropped"])
+            reconnects.add_metric([sid], c["reconnects"])
+            errors.add_metric([sid], c["errors"])
+            decode.add_metric([sid], c["decode_ms"])
+            track.add_metric([sid], c["track_ms"])
             subs.add_metric([sid], self.subscribers(sid))
-            tracks.add_metric([sid], w.n_tracks)
+            tracks.add_metric([sid], c["tracks"])
             for s in STATES:
-                state.add_metric([sid, s], 1.0 if str(w.state) == s else 0.0)
+                state.add_metric([sid, s], 1.0 if h.state.value == s else 0.0)
         yield from (fps_in, fps_out, frames, processed, dropped, reconnects, errors)
         yield from (decode, track, subs, tracks, state)
 
@@ -97,9 +97,9 @@ class Metrics:
         )
 
     def bind(
-        self, workers: Callable[[], Mapping[str, Worker]], subscribers: Callable[[str], int]
+        self, streams: Callable[[], Mapping[str, StreamHandle]], subscribers: Callable[[str], int]
     ) -> None:
-        self.registry.register(_StreamCollector(workers, subscribers))
+        self.registry.register(_StreamCollector(streams, subscribers))
 
     def observe_latency(self, stream_id: str, ms: float) -> None:
         self.latency.labels(stream_id).observe(ms)

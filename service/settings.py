@@ -50,8 +50,8 @@ class Settings(BaseSettings):
     reconnect_initial_s: float = Field(default=0.5, gt=0, le=600)
     reconnect_max_s: float = Field(default=30.0, gt=0, le=3600)
 
-    # OpenCV's internal threads (per process); 1 lets streams run side by side instead.
-    opencv_threads: int = Field(default=1, ge=0, le=256)
+    # Streams run in this many worker processes (0 = one per CPU); see service/pool.py.
+    worker_processes: int = Field(default=0, ge=0, le=256)
 
     # Snapshot and preview encoding.
     jpeg_quality: int = Field(default=80, ge=10, le=100)

@@ -107,7 +107,8 @@ def _points_json(r: FrameResult) -> dict[str, Any]:
 
 
 class Worker:
-    """Runs one stream until :meth:`stop`. Thread-safe accessors for the API."""
+    """Runs one stream until :meth:`request_stop`, inside a worker process
+    (:mod:`service.pool`); its accessors may be called from any thread."""
 
     def __init__(
         self,
@@ -143,7 +144,6 @@ class Worker:
         self.reconnects = 0
         self.decode_ms = 0.0
         self.track_ms = 0.0
-        self.latency_ms = 0.0
         self.n_tracks = 0
         self.last_frame_t: float | None = None
         self._last_frame_mono = time.monotonic()
@@ -176,20 +176,7 @@ class Worker:
             th.join(max(0.0, deadline - time.monotonic()))
         return not any(th.is_alive() for th in self._threads)
 
-    def stop(self, timeout_s: float = 1.5) -> bool:
-        self.request_stop()
-        return self.join(timeout_s)
-
-    def healthy(self) -> bool:
-        """False if a thread died while the stream should be running."""
-        if self.state in (State.STOPPED, State.FAILED) or self._stop.is_set():
-            return True
-        return all(th.is_alive() for th in self._threads)
-
-    # --- API-side accessors ----------------------------------------------------------
-
-    def rename(self, name: str) -> None:
-        self.spec = replace(self.spec, name=name)
+    # --- accessors for the host process (any thread) ----------------------------------
 
     def set_tracker(self, overrides: dict[str, Any], config: TrackerConfig) -> None:
         """Applied by the processor before its next frame (the tracker restarts: ids and
@@ -198,10 +185,6 @@ class Worker:
         with self._lock:
             self._config = config
             self._pending_config = config
-
-    @property
-    def config(self) -> TrackerConfig:
-        return self._config
 
     def latest(self) -> tuple[npt.NDArray[np.uint8], FrameResult, Frame] | None:
         with self._lock:
@@ -224,13 +207,9 @@ class Worker:
             "fps_out": round(fps_out, 2),
             "decode_ms": round(self.decode_ms, 3),
             "track_ms": round(self.track_ms, 3),
-            "latency_ms": round(self.latency_ms, 3),
             "tracks": self.n_tracks,
             "last_frame_at": self.last_frame_t,
         }
-
-    def record_latency(self, ms: float) -> None:
-        self.latency_ms = ms if self.latency_ms == 0.0 else 0.9 * self.latency_ms + 0.1 * ms
 
     # --- internals -------------------------------------------------------------------
 

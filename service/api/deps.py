@@ -13,8 +13,8 @@ from fastapi import Depends, HTTPException, status
 from starlette.requests import HTTPConnection
 
 from ..manager import Manager
+from ..pool import StreamHandle
 from ..settings import Settings
-from ..worker import Worker
 
 
 def get_manager(conn: HTTPConnection) -> Manager:
@@ -53,11 +53,11 @@ def require_key(conn: HTTPConnection, settings: SettingsDep) -> None:
         )
 
 
-def get_worker(stream_id: str, manager: ManagerDep) -> Worker:
-    w = manager.workers.get(stream_id)
-    if w is None:
+def get_stream(stream_id: str, manager: ManagerDep) -> StreamHandle:
+    h = manager.streams.get(stream_id)
+    if h is None:
         raise HTTPException(status.HTTP_404_NOT_FOUND, f"no stream with id {stream_id!r}")
-    return w
+    return h
 
 
-WorkerDep = Annotated[Worker, Depends(get_worker)]
+StreamDep = Annotated[StreamHandle, Depends(get_stream)]

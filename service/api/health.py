@@ -20,9 +20,9 @@ async def healthz() -> Health:
 
 @router.get("/readyz", responses={503: {"model": Readiness, "description": "Not ready"}})
 async def readyz(manager: ManagerDep, response: Response) -> Readiness:
-    """The store answers and every worker that should run has its threads alive."""
+    """The store answers and every stream that should run has a live worker process."""
     store_ok = await run_in_threadpool(manager.store.ping)
-    workers = {sid: w.healthy() for sid, w in list(manager.workers.items())}
+    workers = {sid: h.healthy() for sid, h in list(manager.streams.items())}
     body = Readiness(ready=store_ok and all(workers.values()), store=store_ok, workers=workers)
     if not body.ready:
         response.status_code = status.HTTP_503_SERVICE_UNAVAILABLE

@@ -5,19 +5,13 @@ from __future__ import annotations
 from datetime import UTC, datetime
 from typing import Any
 
-import cv2
-import numpy as np
-import numpy.typing as npt
 from fastapi import APIRouter, HTTPException, Query, Response, status
-from fastapi.concurrency import run_in_threadpool
-
-from tracker import FrameResult, draw_result
 
 from ..manager import LimitError, Manager
+from ..pool import StreamHandle
 from ..schemas import Counters, ErrorBody, StreamCreate, StreamList, StreamOut, StreamUpdate
 from ..urls import UrlError, redact
-from ..worker import Worker
-from .deps import ManagerDep, SettingsDep, WorkerDep
+from .deps import ManagerDep, SettingsDep, StreamDep
 
 router = APIRouter(prefix="/v1/streams", tags=["streams"])
 
@@ -27,7 +21,7 @@ _ERRORS: dict[int | str, dict[str, Any]] = {
 }
 
 
-def stream_out(w: Worker, manager: Manager) -> StreamOut:
+def stream_out(w: StreamHandle, manager: Manager) -> StreamOut:
     s = w.spec
     counters = w.counters()
     counters["subscribers"] = manager.hub.count(s.id)
@@ -80,16 +74,16 @@ async def create_stream(body: StreamCreate, manager: ManagerDep, response: Respo
 
 @router.get("", responses=_ERRORS)
 async def list_streams(manager: ManagerDep) -> StreamList:
-    return StreamList(streams=[stream_out(w, manager) for w in list(manager.workers.values())])
+    return StreamList(streams=[stream_out(w, manager) for w in list(manager.streams.values())])
 
 
 @router.get("/{stream_id}", responses=_ERRORS)
-async def get_stream(w: WorkerDep, manager: ManagerDep) -> StreamOut:
+async def get_stream(w: StreamDep, manager: ManagerDep) -> StreamOut:
     return stream_out(w, manager)
 
 
 @router.patch("/{stream_id}", responses={422: {"description": "Bad field"}, **_ERRORS})
-async def update_stream(body: StreamUpdate, w: WorkerDep, manager: ManagerDep) -> StreamOut:
+async def update_stream(body: StreamUpdate, w: StreamDep, manager: ManagerDep) -> StreamOut:
     """Rename, or change tracker parameters live (the stream's tracker restarts)."""
     tracker = body.tracker.overrides() if body.tracker is not None else None
     try:
@@ -100,7 +94,7 @@ async def update_stream(body: StreamUpdate, w: WorkerDep, manager: ManagerDep) -
 
 
 @router.delete("/{stream_id}", status_code=status.HTTP_204_NO_CONTENT, responses=_ERRORS)
-async def delete_stream(w: WorkerDep, manager: ManagerDep) -> Response:
+async def delete_stream(w: StreamDep, manager: ManagerDep) -> Response:
     """Stop the stream's worker and forget the stream. Returns promptly even while the
     source is connecting or hung."""
     await manager.delete(w.spec.id)
@@ -117,32 +111,20 @@ async def delete_stream(w: WorkerDep, manager: ManagerDep) -> Response:
     },
 )
 async def snapshot(
-    w: WorkerDep,
+    w: StreamDep,
+    manager: ManagerDep,
     settings: SettingsDep,
     overlay: bool = Query(False, description="Draw the boxes, ids and estimator states"),
 ) -> Response:
-    latest = w.latest()
-    if latest is None:
+    jpeg, info = await manager.pool.snapshot(w, overlay, settings.jpeg_quality)
+    if jpeg is None:
         raise HTTPException(
             status.HTTP_503_SERVICE_UNAVAILABLE,
-            f"no frame received yet (stream is {w.state.value}"
+            f"no snapshot: {info} (stream is {w.state.value}"
             + (f": {w.detail})" if w.detail else ")"),
         )
-    image, result, frame = latest
-    jpeg = await run_in_threadpool(
-        _encode, image, result if overlay else None, settings.jpeg_quality
-    )
     return Response(
         jpeg,
         media_type="image/jpeg",
-        headers={"Cache-Control": "no-store", "X-Frame-Index": str(frame.index)},
+        headers={"Cache-Control": "no-store", "X-Frame-Index": info},
     )
-
-
-def _encode(image: npt.NDArray[np.uint8], result: FrameResult | None, quality: int) -> bytes:
-    if result is not None:
-        image = draw_result(image, result)
-    ok, buf = cv2.imencode(".jpg", image, [cv2.IMWRITE_JPEG_QUALITY, quality])
-    if not ok:
-        raise HTTPException(status.HTTP_500_INTERNAL_SERVER_ERROR, "JPEG encoding failed")
-    return bytes(buf)

@@ -32,7 +32,7 @@ async def stream_ws(
     if not key_ok(websocket, settings):
         await websocket.close(4401, "missing or wrong API key (?token=...)")
         return
-    w = manager.workers.get(stream_id)
+    w = manager.streams.get(stream_id)
     if w is None:
         await websocket.close(4404, f"no stream with id {stream_id}")
         return
@@ -41,6 +41,8 @@ async def stream_ws(
         return
     sub = Subscriber(maxlen=settings.subscriber_queue, max_fps=max_fps, points=points)
     manager.hub.subscribe(stream_id, sub)
+    if points:
+        manager.subscribers_changed(stream_id)
     sub.offer(
         "status",
         json.dumps(
@@ -69,6 +71,8 @@ async def stream_ws(
     finally:
         receiver.cancel()
         manager.hub.unsubscribe(stream_id, sub)
+        if points and stream_id in manager.streams:
+            manager.subscribers_changed(stream_id)
 
 
 async def _drain(websocket: WebSocket) -> None:

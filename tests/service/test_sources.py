@@ -3,8 +3,11 @@ with SIGSTOP; HTTP MJPEG (ffmpeg)."""
 
 from __future__ import annotations
 
+import os
+import signal
 import time
 from collections.abc import Callable
+from pathlib import Path
 
 from .conftest import RtspServer, Server, collect, wait_until
 
@@ -71,3 +74,39 @@ def test_http_mjpeg(server: Server, mjpeg: str) -> None:
         # The clip's walkers are tracked through the MJPEG stream.
         m = collect(ws, lambda m: m["type"] == "frame" and len(m["tracks"]) > 0, 30)[-1]
     assert (m["width"], m["height"]) == (320, 240)
+
+
+def _worker_pids() -> list[int]:
+    """The service's worker processes: children of this (test) process started by
+    multiprocessing's spawn."""
+    pids = []
+    for d in Path("/proc").iterdir():
+        if not d.name.isdigit():
+            continue
+        try:
+            ppid = int((d / "stat").read_text().rsplit(")", 1)[1].split()[1])
+            cmd = (d / "cmdline").read_bytes()
+        except (OSError, IndexError, ValueError):
+            continue
+        if ppid == os.getpid() and b"spawn_main" in cmd:
+            pids.append(int(d.name))
+    return pids
+
+
+def test_a_crashed_worker_process_is_restarted(make_server: Callable[..., Server]) -> None:
+    server = make_server(worker_processes=1)
+    sid = server.http.post("/v1/streams", json={"url": "synthetic://demo", "loop": True}).json()[
+        "id"
+    ]
+    server.wait_state(sid, "running")
+    (pid,) = wait_until(_worker_pids, what="the worker process")
+    with server.ws(f"/v1/streams/{sid}/ws") as ws:
+        collect(ws, lambda m: m["type"] == "frame")
+        os.kill(pid, signal.SIGKILL)  # as if a decoder had crashed
+        down = collect(ws, lambda m: m["type"] == "status" and m["state"] == "reconnecting")[-1]
+        assert "worker process exited" in down["detail"]
+        collect(ws, lambda m: m["type"] == "status" and m["state"] == "running", 30)
+        collect(ws, lambda m: m["type"] == "frame")
+    assert server.http.get("/healthz").status_code == 200
+    assert server.http.get("/readyz").json()["ready"] is True
+    assert wait_until(_worker_pids, what="a new worker process") != [pid]

@@ -1,0 +1,399 @@
+"""Worker processes: streams run in a few child processes, not in the API's process.
+
+Measured on the 2-core development machine (docs/service.md): with every stream as threads
+in one process, the interpreter lock capped the service at about one core and 8 PETS09
+streams fell to ~17 fps. Child processes (``worker_processes``, default one per CPU) each
+host several streams (each stream: a :class:`~service.worker.Worker` with its two threads),
+so streams run in parallel on all cores; a crash inside a decoder takes down one child, which
+is restarted with its streams, never the API.
+
+Protocol over one ``multiprocessing`` pipe per child (pickled tuples):
+
+- parent -> child: ``("start", spec, parsed, config, timing)``, ``("stop", id)``,
+  ``("config", id, overrides, config)``, ``("points", id, bool)``,
+  ``("snapshot", id, overlay, quality, request)``, ``("exit",)``
+- child -> parent: ``("msg", id, message)`` (frame, status and event messages),
+  ``("stats", {id: counters})`` twice a second, ``("snapshot", request, jpeg | None, info)``
+"""
+
+from __future__ import annotations
+
+import asyncio
+import contextlib
+import logging
+import multiprocessing as mp
+import os
+import signal
+import threading
+import time
+from collections.abc import Callable
+from dataclasses import dataclass, field, replace
+from multiprocessing.connection import Connection
+from typing import Any
+
+from tracker import TrackerConfig
+
+from .urls import ParsedUrl
+from .worker import State, StreamSpec, WorkerTiming
+
+log = logging.getLogger("flowsentry.pool")
+
+STATS_PERIOD_S = 0.5
+_CTX = mp.get_context("spawn")  # fork is unsafe in a process that runs threads
+
+
+_CUMULATIVE = ("frames_in", "frames_processed", "frames_dropped", "errors", "reconnects")
+
+
+def _zero_counters() -> dict[str, Any]:
+    return {
+        "frames_in": 0,
+        "frames_processed": 0,
+        "frames_dropped": 0,
+        "errors": 0,
+        "reconnects": 0,
+        "fps_in": 0.0,
+        "fps_out": 0.0,
+        "decode_ms": 0.0,
+        "track_ms": 0.0,
+        "latency_ms": 0.0,
+        "tracks": 0,
+        "last_frame_at": None,
+    }
+
+
+@dataclass
+class StreamHandle:
+    """The API's view of one stream: definition, last known state and counters."""
+
+    spec: StreamSpec
+    parsed: ParsedUrl | None
+    config: TrackerConfig
+    state: State = State.STARTING
+    detail: str = ""
+    stats: dict[str, Any] = field(default_factory=_zero_counters)
+    latency_ms: float = 0.0
+    host: HostProcess | None = None
+    # Counters carried over from earlier child processes (after a restart).
+    base: dict[str, int] = field(default_factory=dict)
+
+    @property
+    def id(self) -> str:
+        return self.spec.id
+
+    def counters(self) -> dict[str, Any]:
+        c = dict(self.stats)
+        for k, v in self.base.items():
+            c[k] = c.get(k, 0) + v
+        c["latency_ms"] = round(self.latency_ms, 3)
+        return c
+
+    def record_latency(self, ms: float) -> None:
+        self.latency_ms = ms if self.latency_ms == 0.0 else 0.9 * self.latency_ms + 0.1 * ms
+
+    def healthy(self) -> bool:
+        if self.state in (State.STOPPED, State.FAILED):
+            return True
+        return self.host is not None and self.host.alive()
+
+
+class HostProcess:
+    """One child process and the thread that reads its pipe."""
+
+    def __init__(self, index: int, pool: WorkerPool) -> None:
+        self.index = index
+        self.pool = pool
+        parent, child = _CTX.Pipe()
+        self.conn: Connection = parent
+        self.proc = _CTX.Process(
+            target=host_main, args=(child,), name=f"flowsentry-worker-{index}", daemon=True
+        )
+        self.proc.start()
+        child.close()
+        self._send_lock = threading.Lock()
+        self.streams: set[str] = set()
+        self.closing = False
+        self.reader = threading.Thread(target=self._read, name=f"pool-read-{index}", daemon=True)
+        self.reader.start()
+
+    def alive(self) -> bool:
+        return self.proc.is_alive()
+
+    def send(self, *cmd: Any) -> None:
+        try:
+            with self._send_lock:
+                self.conn.send(cmd)
+        except (OSError, ValueError):  # child gone: the reader thread restarts it
+            pass
+
+    def _read(self) -> None:
+        while True:
+            try:
+                item = self.conn.recv()
+            except (EOFError, OSError):
+                break
+            try:
+                self.pool._on_child(self, item)
+            except Exception:
+                log.exception("worker process %d: bad message", self.index)
+        self.proc.join(2.0)
+        if not self.closing:
+            self.pool._on_death(self)
+
+
+class WorkerPool:
+    """Starts streams in child processes and relays their messages to ``deliver``
+    (thread-safe; the manager hands them to the event loop)."""
+
+    def __init__(
+        self,
+        processes: int,
+        timing: WorkerTiming,
+        deliver: Callable[[str, dict[str, Any]], None],
+    ) -> None:
+        self.n = max(1, processes or (os.cpu_count() or 1))
+        self.timing = timing
+        self.deliver = deliver
+        self.hosts: list[HostProcess] = []
+        self.handles: dict[str, StreamHandle] = {}
+        self._lock = threading.Lock()
+        self._requests: dict[int, tuple[asyncio.AbstractEventLoop, asyncio.Future[Any]]] = {}
+        self._next_request = 0
+        self._closing = False
+        self._restart_delay = [0.5] * self.n
+
+    def start(self) -> None:
+        self.hosts = [HostProcess(i, self) for i in range(self.n)]
+
+    def shutdown(self, timeout_s: float = 2.0) -> None:
+        self._closing = True
+        for h in self.hosts:
+            h.closing = True
+            h.send("exit")
+        deadline = time.monotonic() + timeout_s
+        for h in self.hosts:
+            h.proc.join(max(0.0, deadline - time.monotonic()))
+        for h in self.hosts:
+            if h.proc.is_alive():
+                h.proc.kill()
+                h.proc.join(1.0)
+            h.conn.close()
+
+    # --- operations (called on the event loop) ---------------------------------------
+
+    def launch(self, handle: StreamHandle) -> None:
+        self.handles[handle.id] = handle
+        if handle.state is State.FAILED or handle.parsed is None:
+            return
+        host = min(self.hosts, key=lambda h: len(h.streams))
+        self._start_on(host, handle)
+
+    def _start_on(self, host: HostProcess, handle: StreamHandle) -> None:
+        handle.host = host
+        host.streams.add(handle.id)
+        host.send("start", handle.spec, handle.parsed, handle.config, self.timing)
+
+    def stop(self, handle: StreamHandle) -> None:
+        self.handles.pop(handle.id, None)
+        if handle.host is not None:
+            handle.host.streams.discard(handle.id)
+            handle.host.send("stop", handle.id)
+
+    def set_tracker(
+        self, handle: StreamHandle, overrides: dict[str, Any], config: TrackerConfig
+    ) -> None:
+        handle.spec = replace(handle.spec, tracker=overrides)
+        handle.config = config
+        if handle.host is not None:
+            handle.host.send("config", handle.id, overrides, config)
+
+    def set_points(self, stream_id: str, on: bool) -> None:
+        h = self.handles.get(stream_id)
+        if h is not None and h.host is not None:
+            h.host.send("points", stream_id, on)
+
+    async def snapshot(
+        self, handle: StreamHandle, overlay: bool, quality: int, timeout_s: float = 3.0
+    ) -> tuple[bytes | None, str]:
+        """The latest frame as JPEG (``None`` and the reason if there is none)."""
+        if handle.host is None:
+            return None, "the stream is not running"
+        loop = asyncio.get_running_loop()
+        fut: asyncio.Future[Any] = loop.create_future()
+        with self._lock:
+            self._next_request += 1
+            req = self._next_request
+            self._requests[req] = (loop, fut)
+        handle.host.send("snapshot", handle.id, overlay, quality, req)
+        try:
+            jpeg, info = await asyncio.wait_for(fut, timeout_s)
+        except TimeoutError:
+            return None, "the worker did not answer in time"
+        finally:
+            with self._lock:
+                self._requests.pop(req, None)
+        return jpeg, info
+
+    # --- from the reader threads -----------------------------------------------------
+
+    def _on_child(self, host: HostProcess, item: tuple[Any, ...]) -> None:
+        kind = item[0]
+        if kind == "msg":
+            _, sid, msg = item
+            h = self.handles.get(sid)
+            if h is None or h.host is not host:
+                return
+            if msg["type"] == "status":
+                h.state, h.detail = State(msg["state"]), msg["detail"]
+            self.deliver(sid, msg)
+        elif kind == "stats":
+            for sid, counters in item[1].items():
+                h = self.handles.get(sid)
+                if h is not None and h.host is host:
+                    h.stats = counters
+        elif kind == "snapshot":
+            _, req, jpeg, info = item
+            with self._lock:
+                waiting = self._requests.get(req)
+            if waiting is not None:
+                loop, fut = waiting
+                with contextlib.suppress(RuntimeError):
+                    loop.call_soon_threadsafe(_resolve, fut, (jpeg, info))
+
+    def _on_death(self, host: HostProcess) -> None:
+        """A child died (crash, OOM kill): its streams go to reconnecting and the child is
+        restarted with them, with a growing delay if it keeps dying."""
+        if self._closing:
+            return
+        code = host.proc.exitcode
+        delay = self._restart_delay[host.index]
+        self._restart_delay[host.index] = min(delay * 2, 30.0)
+        log.error(
+            "worker process %d exited (code %s); restarting in %.1f s", host.index, code, delay
+        )
+        orphans = [h for h in self.handles.values() if h.host is host]
+        for h in orphans:
+            h.host = None
+            h.base = {k: h.base.get(k, 0) + int(h.stats.get(k, 0)) for k in _CUMULATIVE}
+            h.stats = _zero_counters()
+            h.state, h.detail = (
+                State.RECONNECTING,
+                f"worker process exited (code {code}); restarting",
+            )
+            self.deliver(h.id, {"type": "status", "state": h.state.value, "detail": h.detail})
+        time.sleep(delay)
+        if self._closing:
+            return
+        new = HostProcess(host.index, self)
+        self.hosts[host.index] = new
+        for h in orphans:
+            if h.id in self.handles:
+                self._start_on(new, h)
+        threading.Timer(60.0, self._reset_delay, args=(host.index, new)).start()
+
+    def _reset_delay(self, index: int, host: HostProcess) -> None:
+        if host.alive():
+            self._restart_delay[index] = 0.5
+
+
+def _resolve(fut: asyncio.Future[Any], value: Any) -> None:
+    if not fut.done():
+        fut.set_result(value)
+
+
+# --- the child process ---------------------------------------------------------------
+
+
+def host_main(conn: Connection) -> None:
+    """Entry point of a worker process: runs streams until told to exit or until the
+    parent goes away (the pipe closes)."""
+    signal.signal(signal.SIGINT, signal.SIG_IGN)  # Ctrl+C is the parent's to handle
+    import cv2
+
+    from tracker import FrameResult, draw_result
+
+    from .worker import Worker
+
+    cv2.setNumThreads(1)  # parallelism comes from the streams, not from OpenCV's pool
+    send_lock = threading.Lock()
+    workers: dict[str, Worker] = {}
+    points: dict[str, bool] = {}
+    done = threading.Event()
+
+    def send(*item: Any) -> None:
+        try:
+            with send_lock:
+                conn.send(item)
+        except (OSError, ValueError):
+            done.set()
+
+    def stats_loop() -> None:
+        while not done.wait(STATS_PERIOD_S):
+            send("stats", {sid: w.counters() for sid, w in list(workers.items())})
+
+    threading.Thread(target=stats_loop, name="stats", daemon=True).start()
+
+    def encode(w: Worker, overlay: bool, quality: int) -> tuple[bytes | None, str]:
+        latest = w.latest()
+        if latest is None:
+            return None, "no frame received yet"
+        image, result, frame = latest
+        if overlay and isinstance(result, FrameResult):
+            image = draw_result(image, result)
+        ok, buf = cv2.imencode(".jpg", image, [cv2.IMWRITE_JPEG_QUALITY, quality])
+        return (bytes(buf), str(frame.index)) if ok else (None, "JPEG encoding failed")
+
+    while not done.is_set():
+        try:
+            cmd = conn.recv()
+        except (EOFError, OSError):
+            break
+        op = cmd[0]
+        if op == "start":
+            _, spec, parsed, config, timing = cmd
+            sid = spec.id
+
+            def publish(msg: dict[str, Any], sid: str = sid) -> None:
+                if msg["type"] == "status" and (w_now := workers.get(sid)) is not None:
+                    send("stats", {sid: w_now.counters()})  # counters as of the change
+                send("msg", sid, msg)
+
+            def wants(sid: str = sid) -> bool:
+                return points.get(sid, False)
+
+            w = Worker(spec, parsed, config, timing, publish=publish, wants_points=wants)
+            workers[sid] = w
+            w.start()
+        elif op == "stop":
+            w_old = workers.pop(cmd[1], None)
+            points.pop(cmd[1], None)
+            if w_old is not None:
+                w_old.request_stop()  # its daemon threads end when their current call does
+        elif op == "config":
+            _, sid, overrides, config = cmd
+            if sid in workers:
+                workers[sid].set_tracker(overrides, config)
+        elif op == "points":
+            points[cmd[1]] = bool(cmd[2])
+        elif op == "snapshot":
+            _, sid, overlay, quality, req = cmd
+            w_snap = workers.get(sid)
+            if w_snap is None:
+                send("snapshot", req, None, "the stream is not running")
+            else:
+                # Encoding takes a few ms: off the command loop.
+                def answer(
+                    w: Worker = w_snap, o: bool = overlay, q: int = quality, r: int = req
+                ) -> None:
+                    jpeg, info = encode(w, o, q)
+                    send("snapshot", r, jpeg, info)
+
+                threading.Thread(target=answer, daemon=True).start()
+        elif op == "exit":
+            break
+    done.set()
+    for w in workers.values():
+        w.request_stop()
+    deadline = time.monotonic() + 1.5
+    for w in workers.values():
+        w.join(max(0.0, deadline - time.monotonic()))
