@@ -307,7 +307,10 @@ def _resolve(fut: asyncio.Future[Any], value: Any) -> None:
 def host_main(conn: Connection) -> None:
     """Entry point of a worker process: runs streams until told to exit or until the
     parent goes away (the pipe closes)."""
-    signal.signal(signal.SIGINT, signal.SIG_IGN)  # Ctrl+C is the parent's to handle
+    # Ctrl+C, systemd and `timeout` signal the whole process group: shutting down is the
+    # parent's job (it sends "exit"); if the parent dies, the pipe closes and we exit too.
+    signal.signal(signal.SIGINT, signal.SIG_IGN)
+    signal.signal(signal.SIGTERM, signal.SIG_IGN)
     import cv2
 
     from tracker import FrameResult, draw_result

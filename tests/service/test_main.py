@@ -28,6 +28,7 @@ class Proc:
             stdout=subprocess.PIPE,
             stderr=subprocess.STDOUT,
             text=True,
+            start_new_session=True,
         )
 
         def up() -> bool:
@@ -43,7 +44,8 @@ class Proc:
         wait_until(up, 30, "python -m service to answer /healthz")
 
     def stop(self) -> str:
-        self.proc.send_signal(signal.SIGTERM)
+        """SIGTERM to the whole process group, as systemd or `timeout` do."""
+        os.killpg(self.proc.pid, signal.SIGTERM)
         out, _ = self.proc.communicate(timeout=20)
         return out
 
@@ -75,6 +77,7 @@ def test_demo_with_no_configuration(env: dict[str, str]) -> None:
     # uvicorn re-raises the signal it handled once shutdown is complete.
     assert p.proc.returncode in (0, -signal.SIGTERM), out
     assert "Application shutdown complete" in out
+    assert "ERROR" not in out and "Traceback" not in out, out
 
 
 def test_restart_restores_streams(env: dict[str, str], tmp_path: Path) -> None:
