@@ -5,9 +5,11 @@ from __future__ import annotations
 import logging
 from collections.abc import AsyncIterator
 from contextlib import asynccontextmanager
+from pathlib import Path
 from typing import Any
 
 from fastapi import Depends, FastAPI
+from fastapi.staticfiles import StaticFiles
 
 import tracker
 
@@ -20,6 +22,8 @@ from .settings import Settings
 from .store import Store
 
 log = logging.getLogger("flowsentry.app")
+
+STATIC_DIR = Path(__file__).parent / "static"
 
 DESCRIPTION = """Moving-object tracking on camera streams (sparse optical flow with a moving
 window and a memorized estimator). POST a stream URL, then read its tracks from the
@@ -62,4 +66,6 @@ def create_app(settings: Settings | None = None) -> FastAPI:
     app.include_router(health.router)
     app.include_router(streams.router, dependencies=[Depends(require_key)])
     app.include_router(ws.router)
+    # The dashboard: static files, no build step. Mounted last so the API routes win.
+    app.mount("/", StaticFiles(directory=STATIC_DIR, html=True), name="dashboard")
     return app

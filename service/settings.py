@@ -55,6 +55,7 @@ class Settings(BaseSettings):
 
     # Snapshot and preview encoding.
     jpeg_quality: int = Field(default=80, ge=10, le=100)
+    preview_quality: int = Field(default=70, ge=10, le=95)
     preview_max_fps: float = Field(default=10.0, gt=0, le=60)
 
     # Overrides of TrackerConfig applied to every stream (a stream's own overrides win).

@@ -2,10 +2,13 @@
 
 from __future__ import annotations
 
+import asyncio
+from collections.abc import AsyncIterator
 from datetime import UTC, datetime
 from typing import Any
 
-from fastapi import APIRouter, HTTPException, Query, Response, status
+from fastapi import APIRouter, HTTPException, Query, Request, Response, status
+from fastapi.responses import StreamingResponse
 
 from ..manager import LimitError, Manager
 from ..pool import StreamHandle
@@ -127,4 +130,51 @@ async def snapshot(
         jpeg,
         media_type="image/jpeg",
         headers={"Cache-Control": "no-store", "X-Frame-Index": info},
+    )
+
+
+@router.get(
+    "/{stream_id}/preview.mjpg",
+    response_class=StreamingResponse,
+    responses={
+        200: {
+            "content": {"multipart/x-mixed-replace; boundary=frame": {}},
+            "description": "MJPEG frames (no overlay), at most FLOWSENTRY_PREVIEW_MAX_FPS",
+        },
+        **_ERRORS,
+    },
+)
+async def preview(
+    w: StreamDep,
+    manager: ManagerDep,
+    settings: SettingsDep,
+    request: Request,
+    fps: float | None = Query(None, gt=0, le=60, description="Capped at the configured maximum"),
+    quality: int | None = Query(None, ge=10, le=95, description="JPEG quality"),
+) -> StreamingResponse:
+    """A live preview for browsers (``<img src=...>``); boxes are drawn by the client
+    from the WebSocket messages. A frame is sent only when a new one was tracked, so the
+    picture stops, rather than repeats, while the source is down."""
+    period = 1.0 / min(fps or settings.preview_max_fps, settings.preview_max_fps)
+    q = quality or settings.preview_quality
+
+    async def parts() -> AsyncIterator[bytes]:
+        last = None
+        loop = asyncio.get_running_loop()
+        while w.id in manager.streams and not await request.is_disconnected():
+            t0 = loop.time()
+            jpeg, info = await manager.pool.snapshot(w, False, q)
+            if jpeg is not None and info != last:
+                last = info
+                head = (
+                    "--frame\r\nContent-Type: image/jpeg\r\n"
+                    f"Content-Length: {len(jpeg)}\r\nX-Frame-Index: {info}\r\n\r\n"
+                )
+                yield head.encode() + jpeg + b"\r\n"
+            await asyncio.sleep(max(0.0, period - (loop.time() - t0)))
+
+    return StreamingResponse(
+        parts(),
+        media_type="multipart/x-mixed-replace; boundary=frame",
+        headers={"Cache-Control": "no-store"},
     )

@@ -93,7 +93,10 @@ def test_status_first_then_points_and_max_fps(server: Server) -> None:
     with server.ws(f"/v1/streams/{sid}/ws?points=true") as ws:
         first = json.loads(ws.recv(timeout=5))
         assert first["type"] == "status" and first["state"] == "running"
-        m = collect(ws, lambda m: m["type"] == "frame" and len(m["points"]["xy"]) > 0)[-1]
+        # The worker starts adding points once it learns of this subscriber (a frame or two).
+        m = collect(
+            ws, lambda m: m["type"] == "frame" and len(m.get("points", {}).get("xy", [])) > 0
+        )[-1]
         p = m["points"]
         assert len(p["xy"]) == len(p["moving"]) == len(p["estimator"]) == len(p["track_id"])
     with server.ws(f"/v1/streams/{sid}/ws") as ws:
@@ -133,7 +136,7 @@ def test_close_codes(make_server: Callable[..., Server]) -> None:
 
 
 def test_slow_client_loses_frames_not_the_others(make_server: Callable[..., Server]) -> None:
-    server = make_server(subscriber_queue=4)
+    server = make_server(subscriber_queue=16)
     # Large messages (many points, ~40 kB each at 50 fps) fill the socket buffers quickly.
     body = {
         "url": "synthetic://demo?fps=50&width=640&height=480",

@@ -1,0 +1,160 @@
+"""The dashboard in a real browser against a real server with real streams."""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+from pathlib import Path
+
+from playwright.sync_api import Browser, Page, expect
+
+from tests.service.conftest import Server
+
+REPO = Path(__file__).resolve().parents[2]
+
+# Pixels of the overlay canvas in the box colours (moving: #00c800, estimated: #ffa500).
+COUNT_BOX_PIXELS = """() => {
+  const c = document.getElementById('overlay');
+  const d = c.getContext('2d').getImageData(0, 0, c.width, c.height).data;
+  let moving = 0, estimated = 0;
+  for (let i = 0; i < d.length; i += 4) {
+    if (d[i + 3] < 200) continue;
+    if (d[i] < 40 && d[i + 1] > 170 && d[i + 2] < 40) moving++;
+    else if (d[i] > 220 && d[i + 1] > 140 && d[i + 1] < 190 && d[i + 2] < 40) estimated++;
+  }
+  return {moving, estimated, width: c.width, height: c.height};
+}"""
+
+
+def test_lists_streams_and_draws_boxes(
+    make_server: Callable[..., Server], page: Page, artifacts: Path
+) -> None:
+    server = make_server()
+    sid = server.http.post(
+        "/v1/streams", json={"url": "synthetic://demo", "loop": True, "name": "yard"}
+    ).json()["id"]
+    page.goto(server.base + "/")
+    row = page.locator(f'tr[data-id="{sid}"]')
+    expect(row).to_contain_text("yard")
+    expect(row.locator(".badge")).to_have_text("running")
+    expect(page.locator("#live-title")).to_have_text("yard")
+    # The overlay draws the tracks of the WebSocket messages...
+    page.wait_for_function("window.flowsentry.overlay.drawn > 0", timeout=20000)
+    overlay = page.evaluate("window.flowsentry.overlay")
+    assert overlay["drawn"] == overlay["tracks"] > 0
+    # ...as real pixels in the box colours, over a live (not greyed) picture.
+    page.wait_for_function(f"({COUNT_BOX_PIXELS})().moving > 50", timeout=20000)
+    expect(page.locator("#viewer")).not_to_have_class("viewer stale")
+    expect(page.locator("#banner")).to_be_hidden()
+    # The MJPEG preview is showing frames.
+    page.wait_for_function("document.getElementById('video').naturalWidth === 320", timeout=20000)
+    page.wait_for_timeout(1500)  # let the chart collect a few points
+    page.screenshot(path=str(artifacts / "dashboard.png"))
+
+
+def test_add_a_stream_through_the_form(
+    make_server: Callable[..., Server], page: Page, demo_video: Path
+) -> None:
+    server = make_server()
+    page.goto(server.base + "/")
+    form = page.locator("#add-form")
+    form.locator('input[name="url"]').fill("file:demo.mp4")
+    form.locator('input[name="name"]').fill("from the form")
+    form.locator('input[name="loop"]').check()
+    form.locator('input[name="window_frames"]').fill("8")
+    form.locator('button[type="submit"]').click()
+    expect(page.locator("#live-title")).to_have_text("from the form")
+    streams = server.http.get("/v1/streams").json()["streams"]
+    assert [(s["name"], s["loop"], s["tracker"]) for s in streams] == [
+        ("from the form", True, {"window_frames": 8})
+    ]
+    expect(page.locator(f'tr[data-id="{streams[0]["id"]}"]')).to_contain_text("from the form")
+    # A bad URL is refused with the service's reason.
+    form.locator('input[name="url"]').fill("ftp://nowhere/x")
+    form.locator('button[type="submit"]').click()
+    expect(page.locator("#add-error")).to_contain_text("unsupported url scheme")
+
+
+def test_reconnecting_stream_is_shown_as_such(
+    make_server: Callable[..., Server], page: Page
+) -> None:
+    server = make_server()
+    sid = server.http.post(
+        "/v1/streams", json={"url": "rtsp://127.0.0.1:9/offline", "name": "dead cam"}
+    ).json()["id"]
+    page.goto(server.base + f"/#{sid}")
+    expect(page.locator(f'tr[data-id="{sid}"] .badge')).to_have_text("reconnecting", timeout=20000)
+    expect(page.locator(f'tr[data-detail-for="{sid}"]')).to_contain_text("could not connect")
+    expect(page.locator("#viewer")).to_have_class("viewer stale")
+    expect(page.locator("#banner")).to_contain_text("reconnecting")
+
+
+def test_stream_that_goes_down_is_greyed(
+    make_server: Callable[..., Server], page: Page, demo_video: Path
+) -> None:
+    server = make_server()
+    sid = server.http.post("/v1/streams", json={"url": "file:demo.mp4"}).json()["id"]
+    page.goto(server.base + f"/#{sid}")
+    page.wait_for_function("window.flowsentry.overlay.frame_index > 0", timeout=20000)
+    # The file ends (12 s at 25 fps): the last picture must not look live.
+    expect(page.locator("#banner")).to_contain_text("stopped", timeout=30000)
+    expect(page.locator("#viewer")).to_have_class("viewer stale")
+
+
+def test_api_key(make_server: Callable[..., Server], page: Page) -> None:
+    server = make_server(api_key="s3cret")
+    sid = server.http.post("/v1/streams", json={"url": "synthetic://demo", "loop": True}).json()[
+        "id"
+    ]
+    page.goto(server.base + "/")
+    expect(page.locator("#notice")).to_contain_text("requires an API key")
+    page.fill("#api-key", "wrong")
+    page.click('#key-form button[type="submit"]')
+    expect(page.locator("#notice")).to_contain_text("Wrong API key")
+    page.fill("#api-key", "s3cret")
+    page.click('#key-form button[type="submit"]')
+    expect(page.locator(f'tr[data-id="{sid}"]')).to_be_visible()
+    expect(page.locator("#notice")).to_be_hidden()
+    page.wait_for_function("window.flowsentry.overlay.drawn > 0", timeout=20000)
+    # The key is kept in the browser for the next visit.
+    page.reload()
+    expect(page.locator(f'tr[data-id="{sid}"]')).to_be_visible()
+
+
+def test_phone_screen(
+    make_server: Callable[..., Server], browser: Browser, artifacts: Path
+) -> None:
+    server = make_server()
+    server.http.post("/v1/streams", json={"url": "synthetic://demo", "loop": True, "name": "yard"})
+    ctx = browser.new_context(
+        viewport={"width": 390, "height": 844}, is_mobile=True, has_touch=True
+    )
+    page = ctx.new_page()
+    page.goto(server.base + "/")
+    page.wait_for_function("window.flowsentry.overlay.drawn > 0", timeout=20000)
+    # Nothing wider than the screen: the live view fits and the page does not scroll sideways.
+    assert page.evaluate("document.documentElement.scrollWidth") <= 390
+    box = page.locator("#viewer").bounding_box()
+    assert box is not None and box["width"] <= 390
+    page.screenshot(path=str(artifacts / "dashboard-phone.png"), full_page=True)
+    ctx.close()
+
+
+def test_readme_shows_a_screenshot() -> None:
+    """docs/dashboard.png is a copy of the artifact saved by the first test above."""
+    shot = REPO / "docs" / "dashboard.png"
+    assert shot.exists() and "docs/dashboard.png" in (REPO / "README.md").read_text()
+
+
+def test_select_and_delete_from_the_table(make_server: Callable[..., Server], page: Page) -> None:
+    server = make_server()
+    server.http.post("/v1/streams", json={"url": "synthetic://demo", "loop": True, "name": "a"})
+    b = server.http.post("/v1/streams", json={"url": "synthetic://demo", "loop": True, "name": "b"})
+    page.goto(server.base + "/")
+    expect(page.locator("#live-title")).to_have_text("a")
+    page.locator(f'tr[data-id="{b.json()["id"]}"]').click()
+    expect(page.locator("#live-title")).to_have_text("b")
+    page.on("dialog", lambda d: d.accept())
+    page.locator(f'tr[data-id="{b.json()["id"]}"] button.delete').click()
+    expect(page.locator(f'tr[data-id="{b.json()["id"]}"]')).to_have_count(0)
+    expect(page.locator("#live-title")).to_have_text("a")
+    assert [s["name"] for s in server.http.get("/v1/streams").json()["streams"]] == ["a"]
