@@ -1,7 +1,10 @@
 """``python -m service`` (console script ``flowsentry``): run the service with uvicorn.
 
 With no configuration it listens on 127.0.0.1:8000 and starts the synthetic demo stream.
-``--openapi PATH`` writes the OpenAPI spec instead (``-`` for stdout).
+``--openapi PATH`` writes the OpenAPI spec instead (``-`` for stdout); ``--healthcheck``
+asks a running service's ``/healthz`` (the Docker HEALTHCHECK); ``--write-demo-clip PATH``
+writes the synthetic demo scene as a video file (the compose file's camera simulator plays
+it).
 """
 
 from __future__ import annotations
@@ -10,18 +13,52 @@ import argparse
 import json
 import logging
 import sys
+import urllib.request
 from pathlib import Path
 
 from pydantic import ValidationError
 from pydantic_settings import SettingsError
 
+from .settings import Settings
+
 
 def openapi_json() -> str:
     from .app import create_app
-    from .settings import Settings
 
     spec = create_app(Settings(demo=False)).openapi()
     return json.dumps(spec, indent=2, sort_keys=True) + "\n"
+
+
+def healthcheck(settings: Settings) -> int:
+    host = "127.0.0.1" if settings.host in ("0.0.0.0", "::", "") else settings.host
+    url = f"http://{host}:{settings.port}/healthz"
+    try:
+        with urllib.request.urlopen(url, timeout=3) as r:
+            ok = r.status == 200
+    except (OSError, ValueError) as e:
+        print(f"flowsentry: {url}: {e}", file=sys.stderr)
+        return 1
+    return 0 if ok else 1
+
+
+def write_demo_clip(path: Path, fps: float = 25.0) -> int:
+    import cv2
+
+    from tracker.synth import demo_scene
+
+    scene = demo_scene()
+    path.parent.mkdir(parents=True, exist_ok=True)
+    writer = cv2.VideoWriter(
+        str(path), cv2.VideoWriter.fourcc(*"mp4v"), fps, (scene.width, scene.height)
+    )
+    if not writer.isOpened():
+        print(f"flowsentry: cannot write {path}", file=sys.stderr)
+        return 1
+    for i in range(len(scene)):
+        writer.write(cv2.cvtColor(scene.frame(i), cv2.COLOR_GRAY2BGR))
+    writer.release()
+    print(f"wrote {path} ({len(scene)} frames, {scene.width}x{scene.height}, {fps:g} fps)")
+    return 0
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -29,7 +66,13 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--host", help="overrides FLOWSENTRY_HOST (default 127.0.0.1)")
     ap.add_argument("--port", type=int, help="overrides FLOWSENTRY_PORT (default 8000)")
     ap.add_argument("--openapi", metavar="PATH", help="write the OpenAPI spec and exit")
+    ap.add_argument(
+        "--healthcheck", action="store_true", help="exit 0 if the service answers /healthz"
+    )
+    ap.add_argument("--write-demo-clip", metavar="PATH", help="write the demo scene as MPEG-4")
     args = ap.parse_args(argv)
+    if args.write_demo_clip:
+        return write_demo_clip(Path(args.write_demo_clip))
     if args.openapi:
         text = openapi_json()
         if args.openapi == "-":
@@ -41,7 +84,6 @@ def main(argv: list[str] | None = None) -> int:
     import uvicorn
 
     from .app import create_app
-    from .settings import Settings
 
     overrides = {k: v for k, v in (("host", args.host), ("port", args.port)) if v is not None}
     try:
@@ -49,6 +91,8 @@ def main(argv: list[str] | None = None) -> int:
     except (ValidationError, SettingsError) as e:
         print(f"flowsentry: invalid settings (FLOWSENTRY_* environment):\n{e}", file=sys.stderr)
         return 2
+    if args.healthcheck:
+        return healthcheck(settings)
     logging.basicConfig(
         level=settings.log_level.upper(),
         format="%(asctime)s %(levelname)s %(name)s: %(message)s",

@@ -19,6 +19,7 @@ from urllib.parse import urlsplit
 from .hub import Hub
 from .metrics import Metrics
 from .pool import StreamHandle, WorkerPool
+from .schemas import StreamCreate
 from .settings import Settings
 from .store import Store
 from .urls import ParsedUrl, UrlError, check_url, redact
@@ -60,7 +61,21 @@ class Manager:
         specs = await asyncio.to_thread(self.store.list)
         for spec in specs:
             self._launch(spec)
-        if not specs and self.settings.demo:
+        if not specs and self.settings.streams:
+            for body in self.settings.streams:
+                req = StreamCreate.model_validate(body)
+                try:
+                    await self.create(
+                        req.url,
+                        name=req.name,
+                        loop=req.loop,
+                        realtime=req.realtime,
+                        rtsp_transport=req.rtsp_transport,
+                        tracker=req.tracker.overrides(),
+                    )
+                except (UrlError, LimitError, ValueError) as e:
+                    log.error("FLOWSENTRY_STREAMS: %s not created: %s", redact(req.url), e)
+        elif not specs and self.settings.demo:
             await self.create(DEMO_URL, name="demo", loop=True)
         log.info("%d stream(s), %d worker process(es)", len(self.streams), self.pool.n)
 

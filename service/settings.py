@@ -35,6 +35,9 @@ class Settings(BaseSettings):
     media_dir: Path = Field(default_factory=lambda: default_data_dir() / "media")
     api_key: SecretStr | None = None
     demo: bool = True
+    # Streams to create when the store is empty (first start of a deployment): a JSON list
+    # of POST /v1/streams bodies. Later starts restore what is stored instead.
+    streams: list[dict[str, Any]] = Field(default_factory=list)
     log_level: str = "info"
 
     # Limits.
@@ -68,6 +71,18 @@ class Settings(BaseSettings):
             TrackerConfig().replace(**v)
         except (TypeError, ValueError) as e:
             raise ValueError(str(e)) from e
+        return v
+
+    @field_validator("streams")
+    @classmethod
+    def _streams_valid(cls, v: list[dict[str, Any]]) -> list[dict[str, Any]]:
+        from .schemas import StreamCreate  # schemas import tracker only; no cycle at runtime
+
+        for i, body in enumerate(v):
+            try:
+                StreamCreate.model_validate(body)
+            except ValueError as e:
+                raise ValueError(f"stream {i}: {e}") from e
         return v
 
     @field_validator("api_key")

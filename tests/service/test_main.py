@@ -149,3 +149,54 @@ def test_openapi_flag_writes_the_spec(tmp_path: Path) -> None:
     out = tmp_path / "spec.json"
     subprocess.run([sys.executable, "-m", "service", "--openapi", str(out)], check=True, timeout=60)
     assert json.loads(out.read_text())["info"]["title"] == "flowsentry"
+
+
+def test_streams_setting_seeds_an_empty_store(env: dict[str, str]) -> None:
+    env["FLOWSENTRY_STREAMS"] = json.dumps(
+        [{"url": "synthetic://demo", "name": "seeded", "loop": True}, {"url": "ftp://nope/x"}]
+    )
+    port = int(env["FLOWSENTRY_PORT"])
+    p = Proc(env, port)
+    try:
+        first = httpx.get(p.base + "/v1/streams").json()["streams"]
+        assert [s["name"] for s in first] == ["seeded"]  # no demo: streams were given
+    finally:
+        out = p.stop()
+    assert "FLOWSENTRY_STREAMS: ftp://nope/x not created: unsupported url scheme" in out
+    p = Proc(env, port)
+    try:  # the second start restores; it does not add the seed again
+        again = httpx.get(p.base + "/v1/streams").json()["streams"]
+        assert [s["id"] for s in again] == [first[0]["id"]]
+    finally:
+        p.stop()
+
+
+def test_healthcheck_flag(env: dict[str, str]) -> None:
+    def check() -> int:
+        return subprocess.run(
+            [sys.executable, "-m", "service", "--healthcheck"],
+            env=env,
+            capture_output=True,
+            timeout=60,
+        ).returncode
+
+    p = Proc(env, int(env["FLOWSENTRY_PORT"]))
+    try:
+        assert check() == 0
+    finally:
+        p.stop()
+    assert check() == 1
+
+
+def test_write_demo_clip(tmp_path: Path) -> None:
+    import cv2
+
+    out = tmp_path / "clip.mp4"
+    subprocess.run(
+        [sys.executable, "-m", "service", "--write-demo-clip", str(out)], check=True, timeout=120
+    )
+    cap = cv2.VideoCapture(str(out))
+    n = 0
+    while cap.read()[0]:
+        n += 1
+    assert n == 300 and int(cap.get(cv2.CAP_PROP_FRAME_WIDTH)) == 320

@@ -1,0 +1,87 @@
+#!/usr/bin/env bash
+# Builds the arm64 (Raspberry Pi 4) image from docker/Dockerfile on a Debian 12 machine with
+# no Docker engine and no registry, and smoke-tests it under qemu:
+#   1. debootstrap a Debian bookworm arm64 root with python3 (cached in $CACHE and as the
+#      podman image $BASE_TAG, so later runs skip it),
+#   2. podman build --arch arm64 with BASE=$BASE_TAG,
+#   3. podman run it; docker/smoke.py checks /healthz, the demo stream and its WebSocket.
+# Needs root (apt-get, mount, chroot). Prints the image size and the start-up time.
+#   docker/build-local.sh            # arm64
+#   ARCH=amd64 docker/build-local.sh # native, faster
+set -euo pipefail
+cd "$(dirname "$0")/.."
+
+ARCH=${ARCH:-arm64}
+CACHE=${FLOWSENTRY_BUILD_CACHE:-/var/cache/flowsentry-build}
+ROOT="$CACHE/debian-$ARCH"
+BASE_TAG="localhost/debian-$ARCH:bookworm-python3"
+IMAGE="localhost/flowsentry:$ARCH"
+PORT=${SMOKE_PORT:-18080}
+PODMAN=(podman --storage-driver vfs)
+step() { printf '\n== %s (%(%H:%M:%S)T)\n' "$*" -1; }
+
+[ "$(id -u)" -eq 0 ] || { echo "build-local.sh needs root" >&2; exit 2; }
+
+step "host packages"
+need=()
+for p in podman buildah qemu-user-static binfmt-support debootstrap uidmap; do
+  dpkg-query -W -f='${Status}' "$p" 2>/dev/null | grep -q "ok installed" || need+=("$p")
+done
+if ((${#need[@]})); then
+  apt-get update -qq
+  DEBIAN_FRONTEND=noninteractive apt-get install -y -qq "${need[@]}" >/dev/null
+fi
+podman --version
+
+if [ "$ARCH" != "$(dpkg --print-architecture)" ]; then
+  step "binfmt for $ARCH"
+  mountpoint -q /proc/sys/fs/binfmt_misc || mount -t binfmt_misc binfmt_misc /proc/sys/fs/binfmt_misc
+  qemu=qemu-aarch64; [ "$ARCH" = arm64 ] || qemu="qemu-$ARCH"
+  update-binfmts --enable "$qemu" || true
+  grep -q enabled "/proc/sys/fs/binfmt_misc/$qemu"
+fi
+
+if ! "${PODMAN[@]}" image exists "$BASE_TAG"; then
+  step "debootstrap bookworm $ARCH into $ROOT"
+  if [ ! -x "$ROOT/usr/bin/python3" ]; then
+    rm -rf "$ROOT"
+    mkdir -p "$ROOT"
+    debootstrap --arch="$ARCH" --variant=minbase --foreign bookworm "$ROOT" http://deb.debian.org/debian
+    chroot "$ROOT" /debootstrap/debootstrap --second-stage
+    chroot "$ROOT" apt-get update -qq
+    DEBIAN_FRONTEND=noninteractive chroot "$ROOT" apt-get install -y -qq --no-install-recommends \
+      python3 python3-venv ca-certificates >/dev/null
+    chroot "$ROOT" apt-get clean
+    rm -rf "$ROOT"/var/lib/apt/lists/*
+  fi
+  tar -C "$ROOT" -c . | "${PODMAN[@]}" import --arch "$ARCH" - "$BASE_TAG"
+fi
+
+step "build $IMAGE from docker/Dockerfile"
+t0=$(date +%s)
+"${PODMAN[@]}" build --arch "$ARCH" --isolation chroot --network host \
+  --build-arg BASE="$BASE_TAG" -f docker/Dockerfile -t "$IMAGE" .
+echo "build took $(( $(date +%s) - t0 )) s"
+size=$("${PODMAN[@]}" image inspect "$IMAGE" --format '{{.Size}}')
+base_size=$("${PODMAN[@]}" image inspect "$BASE_TAG" --format '{{.Size}}')
+echo "image $IMAGE: $((size / 1000000)) MB ($((base_size / 1000000)) MB of it the base)"
+
+step "smoke test (container on 127.0.0.1:$PORT)"
+# Inside a private mount namespace, without the cgroup v1 'unified' mount podman trips on.
+unshare --mount --propagation private bash -euo pipefail -c '
+  umount /sys/fs/cgroup/unified 2>/dev/null || true
+  podman=(podman --storage-driver vfs)
+  "${podman[@]}" rm -f fs-smoke >/dev/null 2>&1 || true
+  t0=$(date +%s%N)
+  "${podman[@]}" run -d --name fs-smoke --network host --ulimit nofile=1024:1024 \
+    --ulimit nproc=1024:1024 -e FLOWSENTRY_PORT='"$PORT"' '"$IMAGE"' >/dev/null
+  status=0
+  python3 docker/smoke.py http://127.0.0.1:'"$PORT"' --timeout 300 || status=$?
+  echo "podman run -> smoke test done: $(( ($(date +%s%N) - t0) / 1000000 )) ms (under qemu if cross-arch)"
+  "${podman[@]}" exec fs-smoke flowsentry --healthcheck && echo "HEALTHCHECK command: ok"
+  "${podman[@]}" exec fs-smoke id
+  "${podman[@]}" logs fs-smoke 2>&1 | tail -5
+  "${podman[@]}" rm -f fs-smoke >/dev/null
+  exit $status
+'
+step "done: $IMAGE built and smoke-tested"
