@@ -1,3 +1,4 @@
+# syntax=docker/dockerfile:1
 # flowsentry service image, linux/arm64 (Raspberry Pi 4) and linux/amd64.
 #   docker buildx build --platform linux/arm64,linux/amd64 -f docker/Dockerfile -t flowsentry .
 # BASE must provide python3 (>= 3.11) with the venv module; docker/build-local.sh builds it
@@ -13,8 +14,12 @@ COPY pyproject.toml README.md ./
 COPY tracker ./tracker
 COPY service ./service
 # Only the service's runtime dependencies (numpy, OpenCV headless, FastAPI stack); wheels
-# exist for both architectures, so nothing is compiled.
-RUN python3 -m venv /opt/flowsentry \
+# exist for both architectures, so nothing is compiled. Behind a TLS-intercepting proxy, pass
+# its CA bundle as a build secret (it stays out of the image):
+#   --secret id=ca,src=/etc/ssl/certs/ca-certificates.crt
+RUN --mount=type=secret,id=ca \
+    python3 -m venv /opt/flowsentry \
+ && if [ -s /run/secrets/ca ]; then export PIP_CERT=/run/secrets/ca; fi \
  && /opt/flowsentry/bin/pip install --no-cache-dir ".[service]" \
  && find /opt/flowsentry -name '__pycache__' -prune -exec rm -rf {} + \
  && rm -rf /opt/flowsentry/lib/python3*/site-packages/pip \

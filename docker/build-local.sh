@@ -59,7 +59,12 @@ fi
 
 step "build $IMAGE from docker/Dockerfile"
 t0=$(date +%s)
-"${PODMAN[@]}" build --arch "$ARCH" --isolation chroot --network host \
+# The host's CA bundle goes in as a build secret: it holds the CA of a TLS-intercepting
+# proxy where there is one (as on the development machines), and is never stored in a layer.
+CA_BUNDLE=${CA_BUNDLE:-/etc/ssl/certs/ca-certificates.crt}
+secret=(); [ -s "$CA_BUNDLE" ] && secret=(--secret "id=ca,src=$CA_BUNDLE")
+# --format docker: the OCI format has no HEALTHCHECK.
+"${PODMAN[@]}" build --format docker --arch "$ARCH" --isolation chroot --network host "${secret[@]}" \
   --build-arg BASE="$BASE_TAG" -f docker/Dockerfile -t "$IMAGE" .
 echo "build took $(( $(date +%s) - t0 )) s"
 size=$("${PODMAN[@]}" image inspect "$IMAGE" --format '{{.Size}}')
@@ -79,8 +84,12 @@ unshare --mount --propagation private bash -euo pipefail -c '
   python3 docker/smoke.py http://127.0.0.1:'"$PORT"' --timeout 300 || status=$?
   echo "podman run -> smoke test done: $(( ($(date +%s%N) - t0) / 1000000 )) ms (under qemu if cross-arch)"
   "${podman[@]}" exec fs-smoke flowsentry --healthcheck && echo "HEALTHCHECK command: ok"
+  "${podman[@]}" inspect fs-smoke --format "healthcheck in image: {{.Config.Healthcheck.Test}}"
   "${podman[@]}" exec fs-smoke id
-  "${podman[@]}" logs fs-smoke 2>&1 | tail -5
+  t0=$(date +%s%N)
+  "${podman[@]}" stop -t 30 fs-smoke >/dev/null
+  echo "podman stop (SIGTERM -> exit): $(( ($(date +%s%N) - t0) / 1000000 )) ms"
+  "${podman[@]}" logs fs-smoke 2>&1 | tail -4
   "${podman[@]}" rm -f fs-smoke >/dev/null
   exit $status
 '

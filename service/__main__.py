@@ -15,7 +15,9 @@ import logging
 import sys
 import urllib.request
 from pathlib import Path
+from types import FrameType
 
+import uvicorn
 from pydantic import ValidationError
 from pydantic_settings import SettingsError
 
@@ -81,8 +83,6 @@ def main(argv: list[str] | None = None) -> int:
             Path(args.openapi).write_text(text)
         return 0
 
-    import uvicorn
-
     from .app import create_app
 
     overrides = {k: v for k, v in (("host", args.host), ("port", args.port)) if v is not None}
@@ -97,14 +97,30 @@ def main(argv: list[str] | None = None) -> int:
         level=settings.log_level.upper(),
         format="%(asctime)s %(levelname)s %(name)s: %(message)s",
     )
-    uvicorn.run(
+    config = uvicorn.Config(
         create_app(settings),
         host=settings.host,
         port=settings.port,
         log_level=settings.log_level,
         timeout_graceful_shutdown=3,
+        # Compressing every frame message for every client costs CPU a Pi needs for tracking.
+        ws_per_message_deflate=False,
     )
+    _Server(config).run()
     return 0
+
+
+class _Server(uvicorn.Server):
+    """uvicorn re-raises SIGTERM/SIGINT after a graceful shutdown, to exit with the signal's
+    status. As PID 1 in a container the kernel ignores that signal, and under qemu-user (the
+    arm64 build check) the process then waits forever (measured: `podman stop` needed
+    SIGKILL). Exit normally instead."""
+
+    def handle_exit(self, sig: int, frame: FrameType | None) -> None:
+        super().handle_exit(sig, frame)
+        captured = getattr(self, "_captured_signals", None)
+        if isinstance(captured, list):
+            captured.clear()
 
 
 if __name__ == "__main__":

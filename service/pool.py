@@ -136,8 +136,8 @@ class HostProcess:
                 self.pool._on_child(self, item)
             except Exception:
                 log.exception("worker process %d: bad message", self.index)
-        self.proc.join(2.0)
-        if not self.closing:
+        if not self.closing:  # at shutdown the pool joins the process itself
+            self.proc.join(2.0)
             self.pool._on_death(self)
 
 

@@ -158,3 +158,17 @@ def test_select_and_delete_from_the_table(make_server: Callable[..., Server], pa
     expect(page.locator(f'tr[data-id="{b.json()["id"]}"]')).to_have_count(0)
     expect(page.locator("#live-title")).to_have_text("a")
     assert [s["name"] for s in server.http.get("/v1/streams").json()["streams"]] == ["a"]
+
+
+def test_points_are_drawn_on_request(make_server: Callable[..., Server], page: Page) -> None:
+    server = make_server()
+    server.http.post("/v1/streams", json={"url": "synthetic://demo", "loop": True})
+    page.goto(server.base + "/")
+    page.wait_for_function("window.flowsentry.overlay.drawn > 0", timeout=20000)
+    assert page.evaluate("window.flowsentry.state.lastFrame.points") is None
+    page.check("#show-points")
+    page.wait_for_function(
+        "(window.flowsentry.state.lastFrame || {}).points && "
+        "window.flowsentry.state.lastFrame.points.xy.length > 0",
+        timeout=20000,
+    )

@@ -74,8 +74,8 @@ def test_demo_with_no_configuration(env: dict[str, str]) -> None:
         assert m["tracks"][0]["state"] in ("moving", "estimated")
     finally:
         out = p.stop()
-    # uvicorn re-raises the signal it handled once shutdown is complete.
-    assert p.proc.returncode in (0, -signal.SIGTERM), out
+    # A clean exit, not uvicorn's re-raised signal (which hangs a container's PID 1 under qemu).
+    assert p.proc.returncode == 0, out
     assert "Application shutdown complete" in out
     assert "ERROR" not in out and "Traceback" not in out, out
 
