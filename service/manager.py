@@ -77,7 +77,7 @@ class Manager:
                     log.error("FLOWSENTRY_STREAMS: %s not created: %s", redact(req.url), e)
         elif not specs and self.settings.demo:
             await self.create(DEMO_URL, name="demo", loop=True)
-        log.info("%d stream(s), %d worker process(es)", len(self.streams), self.pool.n)
+        log.info("%d stream(s); up to %d worker process(es)", len(self.streams), self.pool.n)
 
     async def shutdown(self) -> None:
         self.streams.clear()

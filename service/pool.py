@@ -5,7 +5,8 @@ in one process, the interpreter lock capped the service at about one core and 8 
 streams fell to ~17 fps. Child processes (``worker_processes``, default one per CPU) each
 host several streams (each stream: a :class:`~service.worker.Worker` with its two threads),
 so streams run in parallel on all cores; a crash inside a decoder takes down one child, which
-is restarted with its streams, never the API.
+is restarted with its streams, never the API. Processes start with the streams that need
+them (one stream, one process).
 
 Protocol over one ``multiprocessing`` pipe per child (pickled tuples):
 
@@ -163,7 +164,7 @@ class WorkerPool:
         self._restart_delay = [0.5] * self.n
 
     def start(self) -> None:
-        self.hosts = [HostProcess(i, self) for i in range(self.n)]
+        """Nothing to do yet: processes start with the streams that need them."""
 
     def shutdown(self, timeout_s: float = 2.0) -> None:
         self._closing = True
@@ -185,8 +186,18 @@ class WorkerPool:
         self.handles[handle.id] = handle
         if handle.state is State.FAILED or handle.parsed is None:
             return
-        host = min(self.hosts, key=lambda h: len(h.streams))
-        self._start_on(host, handle)
+        self._start_on(self._pick_host(), handle)
+
+    def _pick_host(self) -> HostProcess:
+        """An idle process, else a new one while fewer than ``n`` run, else the least
+        loaded: one camera costs one worker process, not one per CPU."""
+        idle = [h for h in self.hosts if not h.streams]
+        if idle:
+            return idle[0]
+        if len(self.hosts) < self.n:
+            self.hosts.append(HostProcess(len(self.hosts), self))
+            return self.hosts[-1]
+        return min(self.hosts, key=lambda h: len(h.streams))
 
     def _start_on(self, host: HostProcess, handle: StreamHandle) -> None:
         handle.host = host

@@ -9,7 +9,6 @@ from __future__ import annotations
 import asyncio
 import contextlib
 import json
-import time
 
 from fastapi import APIRouter, Query, WebSocket, WebSocketDisconnect
 
@@ -43,12 +42,7 @@ async def stream_ws(
     manager.hub.subscribe(stream_id, sub)
     if points:
         manager.subscribers_changed(stream_id)
-    sub.offer(
-        "status",
-        json.dumps(
-            {"type": "status", "state": w.state.value, "detail": w.detail, "ts": time.time()}
-        ),
-    )
+    sub.offer("status", json.dumps({"type": "status", "state": w.state.value, "detail": w.detail}))
     receiver = asyncio.create_task(_drain(websocket))
     try:
         while True:
