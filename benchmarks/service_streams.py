@@ -12,6 +12,7 @@ client per stream, and after a warm-up measures for ``--seconds``:
   stream (RSS: above the idle service).
 
 Usage: python benchmarks/service_streams.py [--streams 1,2,4,8,12] [--seconds 10]
+       [--worker-processes N]
 The data folder comes from FLOWSENTRY_DATA (default ../shared/data). Prints a markdown table.
 """
 
@@ -172,6 +173,7 @@ def main() -> None:
     ap.add_argument("--streams", default="1,2,4,8,12", help="comma-separated N values")
     ap.add_argument("--seconds", type=float, default=10.0)
     ap.add_argument("--warmup", type=float, default=3.0)
+    ap.add_argument("--worker-processes", type=int, default=0, help="0 = the service default")
     ap.add_argument("--json", action="store_true")
     args = ap.parse_args()
     levels = [int(v) for v in args.streams.split(",")]
@@ -189,6 +191,7 @@ def main() -> None:
             FLOWSENTRY_DEMO="0",
             FLOWSENTRY_MAX_STREAMS="256",
             FLOWSENTRY_LOG_LEVEL="warning",
+            FLOWSENTRY_WORKER_PROCESSES=str(args.worker_processes),
         )
         server = subprocess.Popen([sys.executable, "-m", "service"], env=env)
         base = f"http://127.0.0.1:{port}"
