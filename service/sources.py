@@ -82,7 +82,24 @@ _FFMPEG_OPTIONS = "OPENCV_FFMPEG_CAPTURE_OPTIONS"
 _env_lock = threading.Lock()
 
 
-class CaptureSource:
+class _OpenCvSource:
+    """What the ``cv2.VideoCapture`` sources share: the capture, the frame count, closing."""
+
+    cap: cv2.VideoCapture | None = None
+    index = 0
+
+    def _frame(self, image: npt.NDArray[np.uint8]) -> Frame:
+        frame = Frame(self.index, time.time(), image)
+        self.index += 1
+        return frame
+
+    def close(self) -> None:
+        if self.cap is not None:
+            self.cap.release()
+            self.cap = None
+
+
+class CaptureSource(_OpenCvSource):
     """RTSP, HTTP MJPEG and V4L2 devices through ``cv2.VideoCapture``."""
 
     def __init__(
@@ -134,17 +151,10 @@ class CaptureSource:
         ok, image = self.cap.read()
         if not ok or image is None:
             raise SourceError(f"no frame within {self.read_timeout_ms / 1000:g} s or stream ended")
-        frame = Frame(self.index, time.time(), image)
-        self.index += 1
-        return frame
-
-    def close(self) -> None:
-        if self.cap is not None:
-            self.cap.release()
-            self.cap = None
+        return self._frame(image)
 
 
-class FileSource:
+class FileSource(_OpenCvSource):
     """A video file, looped when ``loop``; ``pace_fps`` is its frame rate (25 if the file
     does not say)."""
 
@@ -184,14 +194,7 @@ class FileSource:
             ok, image = self.cap.read()
         if not ok:
             return None
-        frame = Frame(self.index, time.time(), image)
-        self.index += 1
-        return frame
-
-    def close(self) -> None:
-        if self.cap is not None:
-            self.cap.release()
-            self.cap = None
+        return self._frame(image)
 
 
 class SyntheticSource:
