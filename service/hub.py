@@ -97,7 +97,7 @@ class Hub:
         return len(self._subs.get(stream_id, ()))
 
     def wants_points(self, stream_id: str) -> bool:
-        """Read from worker threads: a stale answer only costs one frame's points."""
+        """Whether any subscriber of ``stream_id`` asked for the points."""
         return any(s.points for s in list(self._subs.get(stream_id, ())))
 
     def close_stream(self, stream_id: str) -> set[Subscriber]:
