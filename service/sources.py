@@ -13,6 +13,8 @@ import math
 import os
 import threading
 import time
+from collections.abc import Iterator
+from contextlib import contextmanager
 from dataclasses import dataclass
 from typing import Protocol
 
@@ -76,10 +78,48 @@ class Pacer:
 
 
 # OpenCV reads RTSP options from this variable when a capture is opened; UDP is selected by
-# setting it, under a lock, around the open (the default is TCP: OpenCV asks FFmpeg for
-# "prefer_tcp" when the variable is unset).
+# setting it around the open (the default is TCP: OpenCV asks FFmpeg for "prefer_tcp" when
+# the variable is unset). The variable is process-wide, hence the gate below.
 _FFMPEG_OPTIONS = "OPENCV_FFMPEG_CAPTURE_OPTIONS"
-_env_lock = threading.Lock()
+
+
+class _OptionsGate:
+    """RTSP opens with the default options run side by side (``shared``); an open that sets
+    the variable runs alone (``exclusive``), so that no other open sees its options."""
+
+    def __init__(self) -> None:
+        self._cond = threading.Condition()
+        self._shared = 0
+        self._exclusive = False
+
+    @contextmanager
+    def shared(self) -> Iterator[None]:
+        with self._cond:
+            while self._exclusive:
+                self._cond.wait()
+            self._shared += 1
+        try:
+            yield
+        finally:
+            with self._cond:
+                self._shared -= 1
+                self._cond.notify_all()
+
+    @contextmanager
+    def exclusive(self) -> Iterator[None]:
+        with self._cond:
+            while self._exclusive or self._shared:
+                self._cond.wait()
+            self._exclusive = True
+        try:
+            yield
+        finally:
+            with self._cond:
+                self._exclusive = False
+                self._cond.notify_all()
+
+
+_rtsp_gate = _OptionsGate()
 
 
 class _OpenCvSource:
@@ -131,12 +171,15 @@ class CaptureSource(_OpenCvSource):
                 raise SourceError(f"device {self.parsed.path} does not exist")
             cap = cv2.VideoCapture(str(self.parsed.path), cv2.CAP_V4L2)
         elif self.parsed.scheme.startswith("rtsp") and self.rtsp_transport == "udp":
-            with _env_lock:
+            with _rtsp_gate.exclusive():
                 os.environ[_FFMPEG_OPTIONS] = "rtsp_transport;udp"
                 try:
                     cap = cv2.VideoCapture(self.parsed.url, cv2.CAP_FFMPEG, timeouts)
                 finally:
                     del os.environ[_FFMPEG_OPTIONS]
+        elif self.parsed.scheme.startswith("rtsp"):
+            with _rtsp_gate.shared():
+                cap = cv2.VideoCapture(self.parsed.url, cv2.CAP_FFMPEG, timeouts)
         else:
             cap = cv2.VideoCapture(self.parsed.url, cv2.CAP_FFMPEG, timeouts)
         if not cap.isOpened():

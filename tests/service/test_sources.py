@@ -5,9 +5,12 @@ from __future__ import annotations
 
 import os
 import signal
+import threading
 import time
 from collections.abc import Callable
 from pathlib import Path
+
+from service.sources import _OptionsGate
 
 from .conftest import RtspServer, Server, collect, wait_until
 
@@ -110,3 +113,49 @@ def test_a_crashed_worker_process_is_restarted(make_server: Callable[..., Server
     assert server.http.get("/healthz").status_code == 200
     assert server.http.get("/readyz").json()["ready"] is True
     assert wait_until(_worker_pids, what="a new worker process") != [pid]
+
+
+def test_tcp_and_udp_cameras_side_by_side(server: Server, rtsp: Callable[..., RtspServer]) -> None:
+    """Both kinds open at once through the options gate (no deadlock, all run). Which
+    transport FFmpeg used is not visible from here; the gate itself is tested below."""
+    cam = rtsp()
+    ids = [
+        server.http.post("/v1/streams", json={"url": cam.url, "rtsp_transport": t}).json()["id"]
+        for t in ("udp", "tcp", "udp", "tcp")
+    ]
+    for sid in ids:
+        server.wait_state(sid, "running", timeout_s=40)
+    assert [server.stream(s)["rtsp_transport"] for s in ids] == ["udp", "tcp", "udp", "tcp"]
+
+
+def test_options_gate_keeps_udp_opens_alone() -> None:
+    gate = _OptionsGate()
+    log: list[str] = []
+    in_shared = threading.Event()
+    release_shared = threading.Event()
+
+    def tcp_open() -> None:
+        with gate.shared():
+            log.append("tcp in")
+            in_shared.set()
+            release_shared.wait(5)
+            log.append("tcp out")
+
+    def udp_open() -> None:
+        with gate.exclusive():
+            log.append("udp in")
+            log.append("udp out")
+
+    t1 = threading.Thread(target=tcp_open)
+    t1.start()
+    assert in_shared.wait(5)
+    t2 = threading.Thread(target=udp_open)
+    t2.start()
+    t2.join(0.3)
+    assert t2.is_alive() and log == ["tcp in"]  # the UDP open waits for the TCP one
+    release_shared.set()
+    t1.join(5)
+    t2.join(5)
+    assert log == ["tcp in", "tcp out", "udp in", "udp out"]
+    with gate.shared(), gate.shared():  # TCP opens do not wait for each other
+        pass
