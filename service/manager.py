@@ -81,7 +81,9 @@ class Manager:
 
     async def shutdown(self) -> None:
         self.streams.clear()
-        await asyncio.to_thread(self.pool.shutdown, 2.0)
+        # Shutdown must be prompt (< 2 s) even with a source hung in a read: the pool waits
+        # 1 s for its processes, then kills them.
+        await asyncio.to_thread(self.pool.shutdown, 1.0)
 
     # --- operations ------------------------------------------------------------------
 

@@ -408,6 +408,7 @@ def host_main(conn: Connection) -> None:
     done.set()
     for w in workers.values():
         w.request_stop()
-    deadline = time.monotonic() + 1.5
+    # Brief: a thread inside a blocking read holds nothing worth waiting for (daemon threads).
+    deadline = time.monotonic() + 0.5
     for w in workers.values():
         w.join(max(0.0, deadline - time.monotonic()))

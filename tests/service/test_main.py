@@ -8,6 +8,7 @@ import os
 import signal
 import subprocess
 import sys
+import time
 from collections.abc import Iterator
 from pathlib import Path
 
@@ -200,3 +201,27 @@ def test_write_demo_clip(tmp_path: Path) -> None:
     while cap.read()[0]:
         n += 1
     assert n == 300 and int(cap.get(cv2.CAP_PROP_FRAME_WIDTH)) == 320
+
+
+def test_shutdown_is_prompt_with_a_hung_source(env: dict[str, str]) -> None:
+    from .conftest import start_rtsp
+
+    env["FLOWSENTRY_DEMO"] = "0"
+    cam = start_rtsp()
+    p = Proc(env, int(env["FLOWSENTRY_PORT"]))
+    try:
+        sid = httpx.post(p.base + "/v1/streams", json={"url": cam.url}).json()["id"]
+        wait_until(
+            lambda: httpx.get(p.base + f"/v1/streams/{sid}").json()["state"] == "running",
+            30,
+            "the RTSP stream to run",
+        )
+        cam.pause()  # SIGSTOP: the worker is now blocked inside a read
+        time.sleep(0.5)
+        t0 = time.monotonic()
+        out = p.stop()
+        elapsed = time.monotonic() - t0
+    finally:
+        cam.kill()
+    assert p.proc.returncode == 0, out
+    assert elapsed < 2.0, f"shutdown took {elapsed:.2f} s with a hung source"
