@@ -173,9 +173,8 @@ def collect(
         left = deadline - time.monotonic()
         if left <= 0:
             kinds = [m.get("type") for m in out[-5:]]
-            raise AssertionError(
-                f"no expected message within {timeout_s} s; last: {kinds} {out[-1:]}"
-            )
+            last = json.dumps(out[-1])[:300] if out else "none"
+            raise AssertionError(f"no expected message within {timeout_s} s; last: {kinds} {last}")
         try:
             msg = json.loads(ws.recv(timeout=left))
         except TimeoutError:

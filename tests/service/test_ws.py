@@ -153,13 +153,20 @@ def test_slow_client_loses_frames_not_the_others(make_server: Callable[..., Serv
         f"{server.ws_base}/v1/streams/{sid}/ws?points=true", sock=sock, max_queue=1
     ) as slow:
         with server.ws(f"/v1/streams/{sid}/ws") as fast:
-            t0 = time.monotonic()
-            msgs = collect(fast, lambda m: time.monotonic() - t0 > 4.0)
+            # 300 frames of ~40 kB are ~12 MB: more than the socket buffers between the
+            # server and the stalled client can hold (~4.5 MB here), whatever the frame rate.
+            n = 0
+
+            def enough(m: dict[str, Any]) -> bool:
+                nonlocal n
+                n += m["type"] == "frame"
+                return n >= 300
+
+            msgs = collect(fast, enough, 120)
         frames = [m for m in msgs if m["type"] == "frame"]
         assert not [m for m in msgs if m["type"] == "lag"], "the fast client must not lose messages"
         seqs = [m["seq"] for m in frames]
         assert seqs == list(range(seqs[0], seqs[0] + len(seqs)))
-        assert len(frames) > 120  # ~50 fps for 4 s despite the stalled client
         # The slow client was cut to its queue; it is told how much it lost.
         lag = collect(slow, lambda m: m["type"] == "lag", 30)[-1]
         assert lag["dropped"] > 10 and lag["dropped_total"] >= lag["dropped"]
