@@ -7,7 +7,7 @@ must be thread-safe). A frame that arrives while the processor is busy replaces 
 waiting in the slot and is counted as dropped: nothing is queued without bound.
 
 States: ``starting`` -> ``running`` <-> ``reconnecting``; ``stopped`` at the end of a
-non-looping file (or when the stream is deleted), ``failed`` when retrying cannot help.
+non-looping file, ``failed`` when retrying cannot help (file missing, not a video).
 """
 
 from __future__ import annotations

@@ -1,4 +1,4 @@
-"""REST: /v1/streams (create, list, read, update, delete) and the snapshot."""
+"""REST: /v1/streams (create, list, read, update, delete), the snapshot and the MJPEG preview."""
 
 from __future__ import annotations
 
