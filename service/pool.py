@@ -11,7 +11,7 @@ them (one stream, one process).
 Protocol over one ``multiprocessing`` pipe per child (pickled tuples):
 
 - parent -> child: ``("start", spec, parsed, config, timing)``, ``("stop", id)``,
-  ``("config", id, overrides, config)``, ``("points", id, bool)``,
+  ``("config", id, config)``, ``("points", id, bool)``,
   ``("snapshot", id, overlay, quality, request)``, ``("exit",)``
 - child -> parent: ``("msg", id, message)`` (frame, status and event messages),
   ``("stats", {id: counters})`` twice a second, ``("snapshot", request, jpeg | None, info)``
@@ -216,7 +216,7 @@ class WorkerPool:
         handle.spec = replace(handle.spec, tracker=overrides)
         handle.config = config
         if handle.host is not None:
-            handle.host.send("config", handle.id, overrides, config)
+            handle.host.send("config", handle.id, config)
 
     def set_points(self, stream_id: str, on: bool) -> None:
         h = self.handles.get(stream_id)
@@ -324,7 +324,7 @@ def host_main(conn: Connection) -> None:
     signal.signal(signal.SIGTERM, signal.SIG_IGN)
     import cv2
 
-    from tracker import FrameResult, draw_result
+    from tracker import draw_result
 
     from .worker import Worker
 
@@ -351,9 +351,8 @@ def host_main(conn: Connection) -> None:
         latest = w.latest()
         if latest is None:
             return None, "no frame received yet"
-        image, result, frame = latest
-        if overlay and isinstance(result, FrameResult):
-            image = draw_result(image, result)
+        result, frame = latest
+        image = draw_result(frame.image, result) if overlay else frame.image
         ok, buf = cv2.imencode(".jpg", image, [cv2.IMWRITE_JPEG_QUALITY, quality])
         return (bytes(buf), str(frame.index)) if ok else (None, "JPEG encoding failed")
 
@@ -384,9 +383,9 @@ def host_main(conn: Connection) -> None:
             if w_old is not None:
                 w_old.request_stop()  # its daemon threads end when their current call does
         elif op == "config":
-            _, sid, overrides, config = cmd
+            _, sid, config = cmd
             if sid in workers:
-                workers[sid].set_tracker(overrides, config)
+                workers[sid].set_tracker(config)
         elif op == "points":
             points[cmd[1]] = bool(cmd[2])
         elif op == "snapshot":

@@ -23,7 +23,6 @@ from enum import StrEnum
 from typing import Any
 
 import numpy as np
-import numpy.typing as npt
 
 from tracker import FrameResult, Track, Tracker, TrackerConfig
 
@@ -113,12 +112,11 @@ class Worker:
     def __init__(
         self,
         spec: StreamSpec,
-        parsed: ParsedUrl | None,
+        parsed: ParsedUrl,
         config: TrackerConfig,
         timing: WorkerTiming,
         publish: Callable[[dict[str, Any]], None],
         wants_points: Callable[[], bool] = lambda: False,
-        failure: str | None = None,
     ) -> None:
         self.spec = spec
         self.parsed = parsed
@@ -129,11 +127,11 @@ class Worker:
         self._pending_config: TrackerConfig | None = None
         self._stop = threading.Event()
         self._cond = threading.Condition()
-        self._slot: tuple[Frame, float] | None = None
+        self._slot: Frame | None = None
         self._lock = threading.Lock()
-        self.state = State.FAILED if failure else State.STARTING
-        self.detail = failure or ""
-        self._latest: tuple[npt.NDArray[np.uint8], FrameResult, Frame] | None = None
+        self.state = State.STARTING
+        self.detail = ""
+        self._latest: tuple[FrameResult, Frame] | None = None
         self._seq = 0
         self._prev_tracks: dict[int, Track] = {}
         # Counters (written by the worker threads, read by the API).
@@ -156,8 +154,6 @@ class Worker:
     # --- lifecycle -------------------------------------------------------------------
 
     def start(self) -> None:
-        if self.state is State.FAILED:
-            return
         for target, role in ((self._read_loop, "read"), (self._process_loop, "track")):
             th = threading.Thread(target=target, name=f"{role}-{self.spec.id[:8]}", daemon=True)
             self._threads.append(th)
@@ -178,15 +174,14 @@ class Worker:
 
     # --- accessors for the host process (any thread) ----------------------------------
 
-    def set_tracker(self, overrides: dict[str, Any], config: TrackerConfig) -> None:
+    def set_tracker(self, config: TrackerConfig) -> None:
         """Applied by the processor before its next frame (the tracker restarts: ids and
         windows do not carry over to a new configuration)."""
-        self.spec = replace(self.spec, tracker=overrides)
         with self._lock:
             self._config = config
             self._pending_config = config
 
-    def latest(self) -> tuple[npt.NDArray[np.uint8], FrameResult, Frame] | None:
+    def latest(self) -> tuple[FrameResult, Frame] | None:
         with self._lock:
             return self._latest
 
@@ -222,7 +217,6 @@ class Worker:
         self._publish({"type": "status", "state": str(state), "detail": detail})
 
     def _source(self) -> Source:
-        assert self.parsed is not None
         return make_source(
             self.parsed,
             loop=self.spec.loop,
@@ -302,7 +296,7 @@ class Worker:
         with self._cond:
             if self._slot is not None:
                 self.frames_dropped += 1
-            self._slot = (frame, decode_ms)
+            self._slot = frame
             self._cond.notify()
 
     def _process_loop(self) -> None:
@@ -312,11 +306,11 @@ class Worker:
             with self._cond:
                 if self._slot is None:
                     self._cond.wait(0.25)
-                item, self._slot = self._slot, None
+                frame, self._slot = self._slot, None
                 self._cond.notify_all()
             if self._stop.is_set():
                 break
-            if item is None:
+            if frame is None:
                 if self._reader_done.is_set():
                     # The source finished (end of file, failure): nothing more to track.
                     if self._end_state is not None:
@@ -331,7 +325,6 @@ class Worker:
             if pending is not None:
                 tracker = Tracker(pending)
                 self._prev_tracks = {}
-            frame, _ = item
             t0 = time.perf_counter()
             try:
                 result = tracker.step(frame.image)
@@ -348,7 +341,7 @@ class Worker:
             self.n_tracks = len(result.tracks)
             self.last_frame_t = frame.t
             with self._lock:
-                self._latest = (frame.image, result, frame)
+                self._latest = (result, frame)
                 self._fps_out.tick(time.monotonic())
             self._emit(frame, result)
 
