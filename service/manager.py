@@ -65,18 +65,11 @@ class Manager:
             for body in self.settings.streams:
                 req = StreamCreate.model_validate(body)
                 try:
-                    await self.create(
-                        req.url,
-                        name=req.name,
-                        loop=req.loop,
-                        realtime=req.realtime,
-                        rtsp_transport=req.rtsp_transport,
-                        tracker=req.tracker.overrides(),
-                    )
+                    await self.create(req)
                 except (UrlError, LimitError, ValueError) as e:
                     log.error("FLOWSENTRY_STREAMS: %s not created: %s", redact(req.url), e)
         elif not specs and self.settings.demo:
-            await self.create(DEMO_URL, name="demo", loop=True)
+            await self.create(StreamCreate(url=DEMO_URL, name="demo", loop=True))
         log.info("%d stream(s); up to %d worker process(es)", len(self.streams), self.pool.n)
 
     async def shutdown(self) -> None:
@@ -87,31 +80,23 @@ class Manager:
 
     # --- operations ------------------------------------------------------------------
 
-    async def create(
-        self,
-        url: str,
-        name: str | None = None,
-        loop: bool = False,
-        realtime: bool = True,
-        rtsp_transport: str = "tcp",
-        tracker: dict[str, Any] | None = None,
-    ) -> StreamHandle:
+    async def create(self, req: StreamCreate) -> StreamHandle:
         """Raises UrlError (bad URL), LimitError (too many streams), ValueError (config)."""
         if len(self.streams) >= self.settings.max_streams:
             raise LimitError(
                 f"the limit of {self.settings.max_streams} streams is reached "
                 "(FLOWSENTRY_MAX_STREAMS); delete one first"
             )
-        parsed = self.check(url)
-        overrides = dict(tracker or {})
+        parsed = self.check(req.url)
+        overrides = req.tracker.overrides()
         self.settings.tracker_config(overrides)  # raises ValueError if invalid
         spec = StreamSpec(
             id=uuid.uuid4().hex[:12],
-            name=name or _default_name(parsed),
-            url=url,
-            loop=loop,
-            realtime=realtime,
-            rtsp_transport=rtsp_transport,
+            name=req.name or _default_name(parsed),
+            url=req.url,
+            loop=req.loop,
+            realtime=req.realtime,
+            rtsp_transport=req.rtsp_transport,
             tracker=overrides,
             created_at=time.time(),
         )

@@ -57,14 +57,7 @@ async def create_stream(body: StreamCreate, manager: ManagerDep, response: Respo
     """Start tracking a stream. A well-formed URL that cannot be opened still creates the
     stream: it shows ``reconnecting`` (network) or ``failed`` (file) with the reason."""
     try:
-        w = await manager.create(
-            body.url,
-            name=body.name,
-            loop=body.loop,
-            realtime=body.realtime,
-            rtsp_transport=body.rtsp_transport,
-            tracker=body.tracker.overrides(),
-        )
+        w = await manager.create(body)
     except UrlError as e:
         raise HTTPException(status.HTTP_422_UNPROCESSABLE_CONTENT, f"url: {e}") from None
     except LimitError as e:
