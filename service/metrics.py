@@ -21,6 +21,27 @@ STATES = ("starting", "running", "reconnecting", "stopped", "failed")
 LATENCY_BUCKETS_MS = (1, 2, 5, 10, 20, 35, 50, 75, 100, 200, 500, 1000, 5000)
 
 
+# (family, metric name after "flowsentry_stream_", key in StreamHandle.counters(), help)
+_PER_STREAM: tuple[tuple[type[GaugeMetricFamily | CounterMetricFamily], str, str, str], ...] = (
+    (GaugeMetricFamily, "fps_in", "fps_in", "Frames read per second"),
+    (GaugeMetricFamily, "fps_out", "fps_out", "Frames tracked per second"),
+    (CounterMetricFamily, "frames", "frames_in", "Frames read from the source"),
+    (CounterMetricFamily, "frames_processed", "frames_processed", "Frames tracked"),
+    (
+        CounterMetricFamily,
+        "frames_dropped",
+        "frames_dropped",
+        "Frames replaced by a newer one before the tracker took them",
+    ),
+    (CounterMetricFamily, "reconnects", "reconnects", "Reconnection attempts"),
+    (CounterMetricFamily, "errors", "errors", "Frames the tracker failed on"),
+    (GaugeMetricFamily, "decode_ms", "decode_ms", "Read+decode time per frame (EWMA), ms"),
+    (GaugeMetricFamily, "track_ms", "track_ms", "Tracker time per frame (EWMA), ms"),
+    (GaugeMetricFamily, "subscribers", "subscribers", "Connected WebSocket clients"),
+    (GaugeMetricFamily, "tracks", "tracks", "Tracks in the last frame"),
+)
+
+
 class _StreamCollector(Collector):
     def __init__(
         self, streams: Callable[[], Mapping[str, StreamHandle]], subscribers: Callable[[str], int]
@@ -30,59 +51,21 @@ class _StreamCollector(Collector):
 
     def collect(self) -> Iterable[Metric]:
         lab = ["stream_id"]
-        fps_in = GaugeMetricFamily("flowsentry_stream_fps_in", "Frames read per second", labels=lab)
-        fps_out = GaugeMetricFamily(
-            "flowsentry_stream_fps_out", "Frames tracked per second", labels=lab
-        )
-        frames = CounterMetricFamily(
-            "flowsentry_stream_frames", "Frames read from the source", labels=lab
-        )
-        processed = CounterMetricFamily(
-            "flowsentry_stream_frames_processed", "Frames tracked", labels=lab
-        )
-        dropped = CounterMetricFamily(
-            "flowsentry_stream_frames_dropped",
-            "Frames replaced by a newer one before the tracker took them",
-            labels=lab,
-        )
-        reconnects = CounterMetricFamily(
-            "flowsentry_stream_reconnects", "Reconnection attempts", labels=lab
-        )
-        errors = CounterMetricFamily(
-            "flowsentry_stream_errors", "Frames the tracker failed on", labels=lab
-        )
-        decode = GaugeMetricFamily(
-            "flowsentry_stream_decode_ms", "Read+decode time per frame (EWMA), ms", labels=lab
-        )
-        track = GaugeMetricFamily(
-            "flowsentry_stream_track_ms", "Tracker time per frame (EWMA), ms", labels=lab
-        )
-        subs = GaugeMetricFamily(
-            "flowsentry_stream_subscribers", "Connected WebSocket clients", labels=lab
-        )
-        tracks = GaugeMetricFamily(
-            "flowsentry_stream_tracks", "Tracks in the last frame", labels=lab
-        )
+        families = [
+            (kind(f"flowsentry_stream_{name}", doc, labels=lab), key)
+            for kind, name, key, doc in _PER_STREAM
+        ]
         state = GaugeMetricFamily(
             "flowsentry_stream_state", "1 for the stream's current state", labels=[*lab, "state"]
         )
         for sid, h in list(self.streams().items()):
-            c = h.counters()
-            fps_in.add_metric([sid], c["fps_in"])
-            fps_out.add_metric([sid], c["fps_out"])
-            frames.add_metric([sid], c["frames_in"])
-            processed.add_metric([sid], c["frames_processed"])
-            dropped.add_metric([sid], c["frames_dropped"])
-            reconnects.add_metric([sid], c["reconnects"])
-            errors.add_metric([sid], c["errors"])
-            decode.add_metric([sid], c["decode_ms"])
-            track.add_metric([sid], c["track_ms"])
-            subs.add_metric([sid], self.subscribers(sid))
-            tracks.add_metric([sid], c["tracks"])
+            c = {**h.counters(), "subscribers": self.subscribers(sid)}
+            for family, key in families:
+                family.add_metric([sid], c[key])
             for s in STATES:
                 state.add_metric([sid, s], 1.0 if h.state.value == s else 0.0)
-        yield from (fps_in, fps_out, frames, processed, dropped, reconnects, errors)
-        yield from (decode, track, subs, tracks, state)
+        yield from (family for family, _ in families)
+        yield state
 
 
 class Metrics:
