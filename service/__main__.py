@@ -44,21 +44,15 @@ def healthcheck(settings: Settings) -> int:
 
 
 def write_demo_clip(path: Path, fps: float = 25.0) -> int:
-    import cv2
-
     from tracker.synth import demo_scene
 
     scene = demo_scene()
-    path.parent.mkdir(parents=True, exist_ok=True)
-    writer = cv2.VideoWriter(
-        str(path), cv2.VideoWriter.fourcc(*"mp4v"), fps, (scene.width, scene.height)
-    )
-    if not writer.isOpened():
-        print(f"flowsentry: cannot write {path}", file=sys.stderr)
+    try:
+        path.parent.mkdir(parents=True, exist_ok=True)
+        scene.write_video(path, fps)
+    except OSError as e:
+        print(f"flowsentry: {e}", file=sys.stderr)
         return 1
-    for i in range(len(scene)):
-        writer.write(cv2.cvtColor(scene.frame(i), cv2.COLOR_GRAY2BGR))
-    writer.release()
     print(f"wrote {path} ({len(scene)} frames, {scene.width}x{scene.height}, {fps:g} fps)")
     return 0
 

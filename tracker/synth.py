@@ -10,6 +10,7 @@ from __future__ import annotations
 
 from collections.abc import Iterator
 from dataclasses import dataclass, field
+from pathlib import Path
 
 import cv2
 import numpy as np
@@ -145,6 +146,20 @@ class Scene:
     def __iter__(self) -> Iterator[npt.NDArray[np.uint8]]:
         for i in range(self.frames):
             yield self.frame(i)
+
+    def write_video(self, path: str | Path, fps: float = 25.0) -> None:
+        """Write every frame to an MPEG-4 (``mp4v``) file: frame ``i`` of the file is
+        ``self.frame(i)``. Raises OSError if the file cannot be written."""
+        writer = cv2.VideoWriter(
+            str(path), cv2.VideoWriter.fourcc(*"mp4v"), fps, (self.width, self.height)
+        )
+        if not writer.isOpened():
+            raise OSError(f"cannot write a video to {path}")
+        try:
+            for img in self:
+                writer.write(cv2.cvtColor(img, cv2.COLOR_GRAY2BGR))
+        finally:
+            writer.release()
 
 
 def demo_scene(width: int = 320, height: int = 240, frames: int = 300, seed: int = 0) -> Scene:

@@ -95,7 +95,7 @@ def test_stream_that_goes_down_is_greyed(
     sid = server.http.post("/v1/streams", json={"url": "file:demo.mp4"}).json()["id"]
     page.goto(server.base + f"/#{sid}")
     page.wait_for_function("window.flowsentry.overlay.frame_index > 0", timeout=20000)
-    # The file ends (12 s at 25 fps): the last picture must not look live.
+    # The file ends (300 frames at 50 fps): the last picture must not look live.
     expect(page.locator("#banner")).to_contain_text("stopped", timeout=30000)
     expect(page.locator("#viewer")).to_have_class("viewer stale")
 

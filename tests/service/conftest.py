@@ -16,7 +16,6 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
-import cv2
 import httpx
 import pytest
 import uvicorn
@@ -140,14 +139,7 @@ def server(make_server: Callable[..., Server]) -> Server:
 
 def write_demo_video(path: Path, frames: int = 300, fps: float = 50.0) -> Path:
     """The synthetic demo scene as an MPEG-4 file (frame i of the file = scene frame i)."""
-    scene = demo_scene(frames=frames)
-    w = cv2.VideoWriter(
-        str(path), cv2.VideoWriter.fourcc(*"mp4v"), fps, (scene.width, scene.height)
-    )
-    assert w.isOpened()
-    for i in range(frames):
-        w.write(cv2.cvtColor(scene.frame(i), cv2.COLOR_GRAY2BGR))
-    w.release()
+    demo_scene(frames=frames).write_video(path, fps)
     return path
 
 
