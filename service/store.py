@@ -39,10 +39,10 @@ class Store:
     def list(self) -> list[StreamSpec]:
         with self._lock:
             rows = self._db.execute("SELECT spec FROM streams ORDER BY created_at, id").fetchall()
+        known = set(StreamSpec.__dataclass_fields__)
         out = []
         for (text,) in rows:
             d = json.loads(text)
-            known = set(StreamSpec.__dataclass_fields__)
             out.append(StreamSpec(**{k: v for k, v in d.items() if k in known}))
         return out
 
