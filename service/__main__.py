@@ -74,7 +74,11 @@ def main(argv: list[str] | None = None) -> int:
         if args.openapi == "-":
             sys.stdout.write(text)
         else:
-            Path(args.openapi).write_text(text)
+            try:
+                Path(args.openapi).write_text(text)
+            except OSError as e:
+                print(f"flowsentry: cannot write {args.openapi}: {e}", file=sys.stderr)
+                return 1
         return 0
 
     from .app import create_app

@@ -150,6 +150,13 @@ def test_openapi_flag_writes_the_spec(tmp_path: Path) -> None:
     out = tmp_path / "spec.json"
     subprocess.run([sys.executable, "-m", "service", "--openapi", str(out)], check=True, timeout=60)
     assert json.loads(out.read_text())["info"]["title"] == "flowsentry"
+    bad = subprocess.run(
+        [sys.executable, "-m", "service", "--openapi", str(tmp_path / "no" / "dir.json")],
+        capture_output=True,
+        text=True,
+        timeout=60,
+    )
+    assert bad.returncode == 1 and "cannot write" in bad.stderr and "Traceback" not in bad.stderr
 
 
 def test_streams_setting_seeds_an_empty_store(env: dict[str, str]) -> None:
