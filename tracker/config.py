@@ -35,13 +35,15 @@ class TrackerConfig:
     # Refill early when fewer than this fraction of ``max_corners`` points are alive.
     refill_below_fraction: float = 0.5
 
-    # Change mask (camera-compensated frame difference at ~192 px wide): corners are seeded
-    # inside its blobs every ``motion_seed_frames`` frames (0 = never), and, when
-    # ``box_from_change``, a track's size comes from the blobs that only its points touch.
-    change_lag_frames: int = 1
+    # Foreground (tracker/foreground.py): background subtraction on the frame reduced to
+    # about ``foreground_width_px`` wide; a blob of at least ``min_object_area_fraction`` of
+    # the frame can be an object on its own (smaller ones only join one). Corners are seeded
+    # inside blobs with fewer than ``points_per_blob`` points every ``motion_seed_frames``
+    # frames (0 = never), so that moving objects get points of their own.
+    foreground_width_px: int = 384
+    min_object_area_fraction: float = 4e-4
     motion_seed_frames: int = 2
     points_per_blob: int = 10
-    box_from_change: bool = True
 
     # Pyramidal Lucas-Kanade (Bouguet 2000).
     lk_win_size_px: int = 15
@@ -64,19 +66,11 @@ class TrackerConfig:
     compensate_camera_motion: bool = True
     camera_ransac_threshold_px: float = 1.0
 
-    # Grouping reported points into objects.
-    group_link_px: float = 0.0  # 0 = automatic: group_link_fraction * frame diagonal
-    group_link_fraction: float = 0.03
-    group_velocity_px: float = 0.0  # 0 = automatic: a tenth of the link distance, px/frame
-    min_group_points: int = 3
-    box_margin_fraction: float = 0.25
-    box_min_aspect: float = 0.0  # height/width lower bound, 0 = none
-
-    # Track association.
-    track_max_lost_frames: int = 0  # 0 = estimation_frames
-    track_match_iou: float = 0.2
+    # Tracks (tracker/objects.py): a track without a blob is kept at most this many frames
+    # (and while its estimator runs); 0 = estimation_frames.
+    track_max_lost_frames: int = 0
     # A track is reported once it has been seen moving in this many frames.
-    track_min_moving_frames: int = 6
+    track_min_moving_frames: int = 3
 
     # Whole-frame change guard.
     guard_lost_fraction: float = 0.5
@@ -93,10 +87,9 @@ class TrackerConfig:
             "lk_max_iterations": (1, 1000),
             "window_frames": (1, 1000),
             "estimation_frames": (0, 100_000),
-            "min_group_points": (1, 10_000),
             "track_max_lost_frames": (0, 100_000),
             "guard_min_points": (1, 100_000),
-            "change_lag_frames": (1, 100),
+            "foreground_width_px": (16, 100_000),
             "track_min_moving_frames": (1, 100_000),
             "motion_seed_frames": (0, 100_000),
             "points_per_blob": (1, 1000),
@@ -119,13 +112,8 @@ class TrackerConfig:
             "fb_min_motion_px": (0.0, 10_000.0, True),
             "distance_threshold_px": (0.0, 10_000.0, True),
             "camera_ransac_threshold_px": (1e-6, 10_000.0, False),
-            "group_link_px": (0.0, 100_000.0, True),
-            "group_link_fraction": (1e-6, 1.0, False),
-            "group_velocity_px": (0.0, 100_000.0, True),
-            "box_margin_fraction": (0.0, 10.0, True),
-            "box_min_aspect": (0.0, 100.0, True),
-            "track_match_iou": (0.0, 1.0, True),
             "guard_lost_fraction": (0.0, 1.0, False),
+            "min_object_area_fraction": (0.0, 1.0, True),
             "guard_brightness_step": (0.0, 255.0, False),
         }
         for name, (lo, hi, lo_incl) in floats.items():
@@ -138,7 +126,7 @@ class TrackerConfig:
                 and v <= hi
             )
             _check(ok, name, f"a finite number in {'[' if lo_incl else '('}{lo}, {hi}]", v)
-        for name in ("forward_backward", "compensate_camera_motion", "box_from_change"):
+        for name in ("forward_backward", "compensate_camera_motion"):
             _check(isinstance(getattr(self, name), bool), name, "a bool", getattr(self, name))
 
     def replace(self, **changes: Any) -> TrackerConfig:

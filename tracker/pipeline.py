@@ -8,14 +8,13 @@ Per frame (Choi, Kang & Kim, Sensors 2022, 22, 2878, section 3, plus our additio
    (:mod:`tracker.camera`);
 4. moving-window detector, eqs. (1)-(3) (:mod:`tracker.window`);
 5. memorized estimator, eq. (4) (:mod:`tracker.estimator`);
-6. reported points grouped into objects and tracks (:mod:`tracker.grouping`);
+6. foreground blobs (background subtraction, camera-compensated: :mod:`tracker.foreground`)
+   confirmed by the reported points become objects with stable ids (:mod:`tracker.objects`);
 7. every ``corner_reset_frames`` frames (or when too few points are left) new Shi-Tomasi
    corners fill the regions without live points (:mod:`tracker.corners`).
 """
 
 from __future__ import annotations
-
-import math
 
 import cv2
 import numpy as np
@@ -26,12 +25,10 @@ from .config import TrackerConfig
 from .corners import seed_corners
 from .estimator import update_estimator
 from .flow import track_points
-from .grouping import Group, TrackSet, group_points, points_box
-from .motion import ChangeMask
+from .foreground import Blob, Foreground
+from .objects import ObjectTracker
 from .types import FrameFlag, FrameResult, GlobalMotion, PointSet, Track, frozen_array
 from .window import MovingWindow
-
-_SIZE_SMOOTHING = 0.7
 
 
 def as_gray(frame: object) -> npt.NDArray[np.uint8]:
@@ -88,14 +85,13 @@ class Tracker:
         self._track_of = np.zeros(0, np.int32)
         self._window = MovingWindow(cfg.window_frames)
         max_lost = cfg.track_max_lost_frames or cfg.estimation_frames
-        self._tracks = TrackSet(
+        self._objects = ObjectTracker(
             cfg.estimation_frames,
-            max_lost,
-            cfg.track_match_iou,
-            _SIZE_SMOOTHING,
             cfg.track_min_moving_frames,
+            max_lost,
+            cfg.min_object_area_fraction,
         )
-        self._change = ChangeMask(lag=cfg.change_lag_frames)
+        self._fg = Foreground(cfg.foreground_width_px)
         self._next_point_id = 0
         self._since_reset = 0
         self._frame_index = -1
@@ -149,9 +145,16 @@ class Tracker:
                 self._window.transform(matrix)
             else:
                 matrix = None
-        self._change.update(gray, matrix if not flags else None)
+        self._fg.update(gray, matrix if not flags else None)
+        if flags:
+            self._fg.reset()
         self._keep(ok)
+        # Each point's motion this frame relative to the camera.
+        before = self._xy[ok]
+        if matrix is not None:
+            before = before @ matrix[:, :2].T.astype(np.float32) + matrix[:, 2].astype(np.float32)
         self._xy = new_xy[ok]
+        flow = self._xy - before
         self._window.push(self._xy)
 
         # 4-5. Moving window and estimator; the guard suspends detection for this frame.
@@ -164,14 +167,21 @@ class Tracker:
         self._estimator = update_estimator(self._estimator, moving, cfg.estimation_frames)
         reported = moving | (self._estimator > 0)
 
-        # 6. Groups and tracks.
-        groups = self._groups(reported, moving, (w, h))
-        assigned, tracks = self._tracks.update(
-            groups, self._track_of, allow_new=not flags, camera=matrix
+        # 6. Foreground blobs, confirmed by the points, become tracks.
+        blobs: list[Blob] = []
+        if self._fg.ready and not flags:
+            blobs = self._fg.blobs
+        self._track_of, tracks = self._objects.update(
+            blobs,
+            self._fg.blob_of(self._xy) if blobs else np.full(len(self._xy), -1, np.int32),
+            self._track_of,
+            flow,
+            moving,
+            reported,
+            matrix,
+            allow_new=not flags,
+            frame_wh=(w, h),
         )
-        self._track_of = np.full(len(self._xy), -1, np.int32)
-        for g, tid in zip(groups, assigned, strict=True):
-            self._track_of[g.members] = tid
 
         self._prev, self._prev_level = gray, level
         result = self._result(w, h, tracks, motion, tuple(flags))
@@ -189,76 +199,20 @@ class Tracker:
 
     # -- internals ---------------------------------------------------------------------
 
-    def _link_px(self, w: int, h: int) -> float:
-        cfg = self.config
-        return cfg.group_link_px or cfg.group_link_fraction * math.hypot(w, h)
-
-    def _groups(
-        self, reported: npt.NDArray[np.bool_], moving: npt.NDArray[np.bool_], wh: tuple[int, int]
-    ) -> list[Group]:
-        cfg = self.config
-        idx = np.flatnonzero(reported)
-        if idx.size == 0:
-            return []
-        link = self._link_px(*wh)
-        vel_px = cfg.group_velocity_px or link / 10.0
-        labels = group_points(self._xy[idx], self._window.velocity()[idx], link, vel_px)
-        groups: list[Group] = []
-        for k in range(int(labels.max()) + 1):
-            sel = idx[labels == k]
-            if sel.size < cfg.min_group_points:
-                continue
-            box = points_box(self._xy[sel], cfg.box_margin_fraction, link, cfg.box_min_aspect, wh)
-            centroid = (float(self._xy[sel, 0].mean()), float(self._xy[sel, 1].mean()))
-            groups.append(Group(box, None, centroid, sel, bool(moving[sel].any()), int(sel.size)))
-        if cfg.box_from_change:
-            self._observe_boxes(groups)
-        return groups
-
-    def _observe_boxes(self, groups: list[Group]) -> None:
-        """Set each group's ``observed`` box, the box seen in the change mask: the union of
-        the blobs under its points that no other group's points touch ("clean" blobs), with
-        its points; left None where the group has no clean blob (its box then comes from
-        the track's memory)."""
-        owner: dict[int, set[int]] = {}
-        per_group: list[npt.NDArray[np.int32]] = []
-        for gi, g in enumerate(groups):
-            ids = np.unique(self._change.blob_of(self._xy[g.members]))
-            ids = ids[ids >= 0]
-            per_group.append(ids)
-            for b in ids:
-                owner.setdefault(int(b), set()).add(gi)
-        for gi, g in enumerate(groups):
-            clean = [int(b) for b in per_group[gi] if owner[int(b)] == {gi}]
-            if not clean:
-                continue
-            pts = self._xy[g.members]
-            bs = [self._change.blobs[b].box for b in clean]
-            box = (
-                float(min(min(b[0] for b in bs), pts[:, 0].min())),
-                float(min(min(b[1] for b in bs), pts[:, 1].min())),
-                float(max(max(b[2] for b in bs), pts[:, 0].max())),
-                float(max(max(b[3] for b in bs), pts[:, 1].max())),
-            )
-            fb = g.box
-            # A blob much larger than the group's own extent is several objects merged.
-            if (box[2] - box[0]) * (box[3] - box[1]) <= 16 * (fb[2] - fb[0]) * (fb[3] - fb[1]):
-                g.observed = box
-
     def _seed_in_blobs(self, gray: npt.NDArray[np.uint8]) -> None:
         """New corners inside change blobs that have few points, so that moving objects get
         points of their own; idle points (not reported, not in a track) make room."""
         cfg = self.config
-        blobs = self._change.blobs
+        blobs = self._fg.blobs
         if not blobs:
             return
-        f = self._change.factor
-        counts = np.bincount(self._change.blob_of(self._xy) + 1, minlength=len(blobs) + 1)[1:]
+        f = self._fg.factor
+        counts = np.bincount(self._fg.blob_of(self._xy) + 1, minlength=len(blobs) + 1)[1:]
         h, w = gray.shape
         found: list[npt.NDArray[np.float32]] = []
         radius = max(1, int(round(cfg.min_distance_px / 2)))
         for k, b in enumerate(blobs):
-            if b.area < 4 or counts[k] >= cfg.points_per_blob:
+            if b.area < 4 * f * f or counts[k] >= cfg.points_per_blob:
                 continue
             x1, y1 = max(int(b.box[0]) - f, 0), max(int(b.box[1]) - f, 0)
             x2, y2 = min(int(b.box[2]) + f, w), min(int(b.box[3]) + f, h)

@@ -9,7 +9,6 @@ import pytest
 from tracker import Tracker, TrackerConfig
 from tracker.estimator import update_estimator
 from tracker.flow import track_points
-from tracker.grouping import group_points
 from tracker.synth import Scene, SceneObject
 from tracker.window import MovingWindow
 
@@ -55,14 +54,6 @@ def test_estimator_counts_down_exactly_tau() -> None:
         e = update_estimator(e, np.array([False]), 3)
         seq.append(int(e[0]))
     assert seq == [2, 1, 0, 0, 0]
-
-
-def test_grouping_splits_by_distance_and_by_velocity() -> None:
-    xy = np.array([[0, 0], [5, 0], [10, 0], [100, 0], [12, 0]], np.float32)
-    v = np.array([[1, 0], [1, 0], [1, 0], [1, 0], [-3, 0]], np.float32)
-    labels = group_points(xy, v, link_px=6.0, velocity_px=1.0)
-    assert labels[0] == labels[1] == labels[2]
-    assert len({labels[0], labels[3], labels[4]}) == 3
 
 
 def _walker_scene(**kw: object) -> Scene:

@@ -1,0 +1,101 @@
+"""Known answers for the foreground (background model, camera alignment) and the object
+layer (merges, fragments, ghosts)."""
+
+from __future__ import annotations
+
+import numpy as np
+
+from tracker import Tracker, TrackerConfig
+from tracker.foreground import Foreground
+from tracker.synth import Scene, SceneObject
+
+
+def _shift_matrix(dx: float, dy: float) -> np.ndarray:
+    return np.array([[1.0, 0.0, dx], [0.0, 1.0, dy]])
+
+
+def test_foreground_alignment_follows_integer_shifts_despite_a_noisy_fit() -> None:
+    scene = Scene(width=320, height=240, frames=60, jitter_px=3.0)
+    rng = np.random.default_rng((scene.seed, 0))
+    shifts = []
+    for i in range(scene.frames):
+        rng = np.random.default_rng((scene.seed, i))
+        shifts.append(tuple(int(v) for v in rng.integers(-3, 4, size=2)))
+    fg = Foreground(work_width=320)
+    noise = np.random.default_rng(5)
+    for i, frame in enumerate(scene):
+        camera = None
+        if i:
+            # the content moves by -(shift): the scene crops the background at +shift
+            dx = -(shifts[i][0] - shifts[i - 1][0]) + noise.normal(0, 0.2)
+            dy = -(shifts[i][1] - shifts[i - 1][1]) + noise.normal(0, 0.2)
+            camera = _shift_matrix(dx, dy)
+        fg.update(frame, camera)
+        if i:
+            truth = (-(shifts[i][0] - shifts[0][0]), -(shifts[i][1] - shifts[0][1]))
+            assert fg._offset == truth, i
+        if i > 20:
+            assert fg.blobs == [], i  # aligned: the still background gives no foreground
+
+
+def test_foreground_without_alignment_lights_up_under_jitter() -> None:
+    # The counterpart: the same frames with no camera motion given make blobs, so the
+    # test above can fail.
+    scene = Scene(width=320, height=240, frames=60, jitter_px=3.0)
+    fg = Foreground(work_width=320)
+    blobs = 0
+    for i, frame in enumerate(scene):
+        fg.update(frame, None)
+        blobs += len(fg.blobs) if i > 20 else 0
+    assert blobs > 0
+
+
+def test_vertical_gap_in_a_silhouette_is_closed() -> None:
+    bg = np.full((240, 320), 100, np.uint8)
+    fg = Foreground(work_width=320)
+    for _ in range(30):
+        fg.update(bg, None)
+    img = bg.copy()
+    img[60:100, 150:165] = 200  # torso
+    img[102:140, 150:165] = 30  # legs, two rows below, another contrast
+    fg.update(img, None)
+    big = [b for b in fg.blobs if b.area > 100]
+    assert len(big) == 1
+    x1, y1, x2, y2 = big[0].box
+    assert (x1, y1, x2, y2) == (150.0, 60.0, 165.0, 140.0)
+
+
+def test_two_walkers_crossing_keep_their_ids() -> None:
+    # They walk in from the sides (the background model first learns the empty scene),
+    # one passes in front of the other, and they walk on.
+    a = SceneObject(1, (16, 40), ((20, -16.0, 80.0), (120, 304.0, 80.0)))
+    b = SceneObject(2, (16, 40), ((20, 320.0, 90.0), (120, 0.0, 90.0)))
+    scene = Scene(width=320, height=200, frames=120, objects=(a, b))
+    tracker = Tracker(TrackerConfig())
+    ids: dict[int, dict[int, int]] = {1: {}, 2: {}}
+    for i, frame in enumerate(scene):
+        r = tracker.step(frame)
+        for g in scene.ground_truth(i):
+            cx, cy = (g.box[0] + g.box[2]) / 2, (g.box[1] + g.box[3]) / 2
+            hit = [
+                t.id for t in r.tracks if t.box[0] <= cx <= t.box[2] and t.box[1] <= cy <= t.box[3]
+            ]
+            if len(hit) == 1:
+                ids[g.id][i] = hit[0]
+    before = {g: ids[g].get(50) for g in (1, 2)}  # well apart, before the crossing (i~70)
+    after = {g: ids[g].get(95) for g in (1, 2)}  # well apart again
+    assert None not in before.values() and before[1] != before[2], ids
+    assert after == before, f"ids swapped or lost in the crossing: {before} -> {after}"
+
+
+def test_ghost_of_an_object_that_left_its_start_is_not_reported() -> None:
+    # The background model first sees the object at its start; once it walks away the
+    # uncovered background is "foreground" for a while, but nothing there moves.
+    obj = SceneObject(1, (16, 40), ((0, 40.0, 80.0), (60, 280.0, 80.0)))
+    scene = Scene(width=320, height=200, frames=60, objects=(obj,))
+    tracker = Tracker(TrackerConfig())
+    for i, frame in enumerate(scene):
+        r = tracker.step(frame)
+        if i >= 20:
+            for t in r.tracks:
+                assert t.box[2] > 80.0, (i, t)  # nothing left where the object started

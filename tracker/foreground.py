@@ -1,0 +1,200 @@
+"""Foreground blobs: where the moving objects are, and how big.
+
+Sparse corners say *that* something moves and where; on a person there are often only one
+or two of them, so they cannot say how big it is. A background model can: this module runs
+OpenCV's adaptive Gaussian-mixture background subtractor (MOG2: Zivkovic, "Improved adaptive
+Gaussian mixture model for background subtraction", ICPR 2004; Zivkovic & van der Heijden,
+Pattern Recognition Letters 27, 2006) on the frame reduced to about ``work_width`` pixels
+(INTER_AREA, which also averages sensor noise away), drops the pixels it labels as shadow, and
+returns the connected components of what is left.
+
+The camera motion fitted on the tracked points is accumulated, and each reduced frame is
+warped back into the background's own coordinates before it is compared, so a vibrating
+camera does not paint edges into the mask; the blobs are mapped forward again into the
+current frame. When the accumulated motion grows large (a camera that pans), the model is
+restarted from the current frame.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import cv2
+import numpy as np
+import numpy.typing as npt
+
+from .types import Box
+
+_MOG2_HISTORY = 500
+_MOG2_VAR_THRESHOLD = 16.0
+_SHADOW = 127
+_CLOSE_HEIGHT_FRACTION = 5 / 288
+_STILL_PX = 0.3
+# The background image is the alignment reference once the model has seen this many
+# frames; it is fetched again every so many frames (it costs more than a frame update).
+_BACKGROUND_AFTER = 10
+_BACKGROUND_EVERY = 16
+
+
+@dataclass(frozen=True)
+class Blob:
+    """A connected foreground region: ``box`` in frame pixels, ``area`` in frame pixels."""
+
+    box: Box
+    area: float
+
+
+class Foreground:
+    """Background subtraction at reduced resolution, camera-compensated.
+
+    Parameters
+    ----------
+    work_width : width the frame is reduced to (an integer factor >= 1 of the frame), pixels.
+    min_area_fraction : smallest blob kept, as a fraction of the frame area.
+    max_drift_fraction : accumulated camera translation, as a fraction of the frame width,
+        above which the background model restarts.
+    """
+
+    def __init__(
+        self,
+        work_width: int = 384,
+        min_area_fraction: float = 1e-4,
+        max_drift_fraction: float = 0.05,
+    ) -> None:
+        self.work_width = work_width
+        self.min_area_fraction = min_area_fraction
+        self.max_drift_fraction = max_drift_fraction
+        self.reset()
+
+    def reset(self) -> None:
+        self._mog = cv2.createBackgroundSubtractorMOG2(
+            _MOG2_HISTORY, _MOG2_VAR_THRESHOLD, detectShadows=True
+        )
+        self._frames = 0
+        # Where the current frame sits relative to the background model, whole working
+        # pixels (current = background shifted by it), and the last aligned frame.
+        self._offset = (0, 0)
+        self._ref: npt.NDArray[np.uint8] | None = None
+        self._bg_ref: npt.NDArray[np.uint8] | None = None
+        self._bg_ref_at = 0
+        self.factor = 1
+        # Connected-component labels of the mask (working resolution) and, per label, its
+        # index in :attr:`blobs` plus one (0: background or a blob too small to keep).
+        self.labels: npt.NDArray[np.int32] = np.zeros((0, 0), np.int32)
+        self._remap = np.zeros(1, np.int32)
+        self.blobs: list[Blob] = []
+
+    @property
+    def ready(self) -> bool:
+        """False until the model has seen a frame before the current one."""
+        return self._frames > 1
+
+    def update(self, gray: npt.NDArray[np.uint8], camera: npt.NDArray[np.float64] | None) -> None:
+        """Add a frame; ``camera`` is the previous->current 2x3 motion (None: identity)."""
+        h, w = gray.shape
+        f = self.factor = max(1, int(round(w / self.work_width)))
+        small = cv2.resize(gray, (w // f, h // f), interpolation=cv2.INTER_AREA) if f > 1 else gray
+        self._align(small, camera, f)
+        ox, oy = self._offset
+        moved = ox != 0 or oy != 0
+        shift_m = np.array([[1.0, 0.0, float(ox)], [0.0, 1.0, float(oy)]])
+        aligned = small
+        if moved:
+            # current -> background coordinates
+            aligned = cv2.warpAffine(
+                small,
+                shift_m,
+                (small.shape[1], small.shape[0]),
+                flags=cv2.INTER_NEAREST | cv2.WARP_INVERSE_MAP,
+                borderMode=cv2.BORDER_REPLICATE,
+            )
+        self._ref = aligned[::2, ::2]
+        fg = self._mog.apply(aligned)
+        self._frames += 1
+        mask = (fg > _SHADOW).astype(np.uint8)
+        # An upright person's head, torso and legs contrast differently with the background
+        # and often come out as separate pieces one above the other: a vertical closing
+        # joins them (1 px wide, so people side by side stay apart).
+        k = max(3, int(round(small.shape[0] * _CLOSE_HEIGHT_FRACTION)) | 1)
+        mask = cv2.morphologyEx(mask, cv2.MORPH_CLOSE, np.ones((k, 1), np.uint8))
+        if moved:
+            mask = cv2.warpAffine(
+                mask, shift_m, (small.shape[1], small.shape[0]), flags=cv2.INTER_NEAREST
+            )
+        self.blobs = []
+        self.labels = np.zeros(small.shape, np.int32)
+        if self._frames <= 1:
+            return
+        n, labels, stats, _ = cv2.connectedComponentsWithStats(mask, connectivity=8)
+        min_area = self.min_area_fraction * small.shape[0] * small.shape[1]
+        keep = np.flatnonzero(stats[1:, 4] >= min_area) + 1
+        self._remap = np.zeros(n, np.int32)
+        self._remap[keep] = np.arange(1, keep.size + 1, dtype=np.int32)
+        self.labels = labels
+        for x, y, bw, bh, area in (stats[keep] * np.array([f, f, f, f, f * f])).tolist():
+            self.blobs.append(Blob((float(x), float(y), float(x + bw), float(y + bh)), float(area)))
+
+    def _align(
+        self, small: npt.NDArray[np.uint8], camera: npt.NDArray[np.float64] | None, f: int
+    ) -> None:
+        """Update :attr:`_offset` for the current frame.
+
+        The translation at the frame centre of the camera motion fitted on the points
+        predicts the offset (scale and rotation are ignored: they wobble on a still camera).
+        That fit is noisy by about a tenth of a pixel, and accumulated it would drift; so
+        the offset is chosen among the whole-pixel candidates around the prediction (wider
+        when there is none) by how well the frame then matches the background image (the
+        previous aligned frame while the model is young). Whole pixels, because a sub-pixel
+        warp resamples the frame, which the model would see as change everywhere.
+        """
+        h, w = small.shape
+        if camera is not None:
+            c = np.array([w * f / 2.0, h * f / 2.0])
+            shift = (camera[:, :2] @ c + camera[:, 2] - c) / f
+            if np.hypot(*shift) < _STILL_PX and self._offset == (0, 0):
+                return
+            px = self._offset[0] + int(round(shift[0]))
+            py = self._offset[1] + int(round(shift[1]))
+            r = 1
+        elif self._offset == (0, 0):
+            return
+        else:
+            (px, py), r = self._offset, 2
+        ref = self._reference()
+        if ref is None:
+            return
+        cand = {(px + dx, py + dy) for dx in range(-r, r + 1) for dy in range(-r, r + 1)}
+        cand.add(self._offset)
+        reach = max(max(abs(x), abs(y)) for x, y in cand)
+        if reach > self.max_drift_fraction * w:
+            self.reset()
+            return
+        m = 2 * (reach // 2 + 1)
+        ref = ref[m // 2 : (h - m) // 2, m // 2 : (w - m) // 2]
+        best, best_cost = self._offset, np.inf
+        for ox, oy in sorted(cand):
+            cur = small[m + oy : h - m + oy : 2, m + ox : w - m + ox : 2]
+            hh, ww = min(cur.shape[0], ref.shape[0]), min(cur.shape[1], ref.shape[1])
+            cost = float(cv2.absdiff(cur[:hh, :ww], ref[:hh, :ww]).mean())
+            if cost < best_cost:
+                best, best_cost = (ox, oy), cost
+        self._offset = best
+
+    def _reference(self) -> npt.NDArray[np.uint8] | None:
+        """The image the frame is aligned to, at half the working resolution."""
+        if self._frames >= _BACKGROUND_AFTER:
+            if self._bg_ref is None or self._frames - self._bg_ref_at >= _BACKGROUND_EVERY:
+                self._bg_ref = np.ascontiguousarray(self._mog.getBackgroundImage()[::2, ::2])
+                self._bg_ref_at = self._frames
+            return self._bg_ref
+        return self._ref
+
+    def blob_of(self, xy: npt.NDArray[np.float32]) -> npt.NDArray[np.int32]:
+        """(N,) int32: index into :attr:`blobs` of the blob under each point (N, 2), -1 none."""
+        if not self.blobs or xy.shape[0] == 0:
+            return np.full(xy.shape[0], -1, np.int32)
+        h, w = self.labels.shape
+        c = np.clip((xy[:, 0] / self.factor).astype(np.int32), 0, w - 1)
+        r = np.clip((xy[:, 1] / self.factor).astype(np.int32), 0, h - 1)
+        out: npt.NDArray[np.int32] = self._remap[self.labels[r, c]] - 1
+        return out
