@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 
 from tracker.eval.datasets import read_mot
-from tracker.eval.metrics import TrackedBox, count, evaluate, iou_matrix, match
+from tracker.eval.metrics import TrackedBox, count, evaluate, hota, iou_matrix, match
 
 
 def test_iou_hand_computed() -> None:
@@ -97,3 +97,63 @@ def test_counts_and_mota_match_motmetrics(data_root: Path) -> None:
     assert int(s["num_switches"].iloc[0]) == ours.id_switches
     assert float(s["mota"].iloc[0]) == pytest.approx(ours.mota, abs=1e-9)
     assert float(s["idf1"].iloc[0]) == pytest.approx(ours.idf1, abs=0.01)
+
+
+def _trackeval_hota() -> object:
+    # TrackEval is installed without its dependencies by scripts/test (it pins the
+    # non-headless OpenCV wheel, which clashes with ours; its HOTA needs only numpy/scipy).
+    metrics = pytest.importorskip("trackeval.metrics")
+    return metrics.HOTA()
+
+
+def test_hota_matches_trackeval(data_root: Path) -> None:
+    hota_metric = _trackeval_hota()
+    gt_all = read_mot(data_root / "PETS2009/S2L1_View001/gt.txt")
+    rng = np.random.default_rng(1)
+    frames = list(range(0, 795, 2))
+    gt = {f: [(g.track_id, g.box) for g in gt_all.get(f, [])] for f in frames}
+    pred: dict[int, list[tuple[int, tuple[float, float, float, float]]]] = {}
+    for f in frames:
+        out = []
+        for tid, b in gt[f]:
+            if rng.random() < 0.1:
+                continue
+            d = rng.normal(0, 6, 4)
+            pid = tid + 50 if (f // 100) % 2 and tid % 2 else tid  # identity changes
+            out.append((pid, tuple(float(v) for v in np.add(b, d))))
+        if rng.random() < 0.3:
+            out.append((999, (10.0, 10.0, 40.0, 90.0)))
+        pred[f] = out  # type: ignore[assignment]
+    ours = hota(gt, pred, frames)  # type: ignore[arg-type]
+
+    gt_ids = sorted({i for f in frames for i, _ in gt[f]})
+    pr_ids = sorted({i for f in frames for i, _ in pred[f]})
+    gmap = {v: k for k, v in enumerate(gt_ids)}
+    pmap = {v: k for k, v in enumerate(pr_ids)}
+    data = {
+        "num_gt_ids": len(gt_ids),
+        "num_tracker_ids": len(pr_ids),
+        "num_gt_dets": sum(len(gt[f]) for f in frames),
+        "num_tracker_dets": sum(len(pred[f]) for f in frames),
+        "gt_ids": [np.array([gmap[i] for i, _ in gt[f]], int) for f in frames],
+        "tracker_ids": [np.array([pmap[i] for i, _ in pred[f]], int) for f in frames],
+        "similarity_scores": [
+            iou_matrix([b for _, b in gt[f]], [b for _, b in pred[f]]) for f in frames
+        ],
+    }
+    theirs = hota_metric.eval_sequence(data)  # type: ignore[attr-defined]
+    assert ours[0] == pytest.approx(float(np.mean(theirs["HOTA"])), abs=1e-9)
+    assert ours[1] == pytest.approx(float(np.mean(theirs["DetA"])), abs=1e-9)
+    assert ours[2] == pytest.approx(float(np.mean(theirs["AssA"])), abs=1e-9)
+    assert 0.3 < ours[0] < 0.9  # a partial tracker: neither trivial end
+
+
+def test_hota_of_perfect_and_empty_predictions() -> None:
+    gt = {0: [(1, (0.0, 0.0, 10.0, 20.0))], 1: [(1, (1.0, 0.0, 11.0, 20.0))]}
+    assert hota(gt, gt, [0, 1]) == pytest.approx((1.0, 1.0, 1.0))
+    assert hota(gt, {}, [0, 1]) == (0.0, 0.0, 0.0)
+    # one identity split in two halves: detection perfect, association halved
+    split = {0: [(7, gt[0][0][1])], 1: [(8, gt[1][0][1])]}
+    h, det_a, ass_a = hota(gt, split, [0, 1])
+    assert det_a == pytest.approx(1.0) and ass_a == pytest.approx(0.5)
+    assert h == pytest.approx(np.sqrt(0.5))

@@ -10,7 +10,8 @@ algorithm (``scipy.optimize.linear_sum_assignment``):
 
 Unmatched ground truth boxes are false negatives, unmatched predictions false positives;
 counts are summed over all frames, then P, R and F. For predictions with track ids, MOTA
-(Bernardin & Stiefelhagen 2008) and IDF1 (Ristani et al. 2016) come from the IoU matching.
+(Bernardin & Stiefelhagen 2008) and IDF1 (Ristani et al. 2016) come from the IoU matching,
+and HOTA (Luiten et al. 2021) from its own matching over localisation thresholds.
 """
 
 from __future__ import annotations
@@ -124,6 +125,7 @@ class Evaluation:
     mota: float | None = None
     idf1: float | None = None
     id_switches: int | None = None
+    hota: float | None = None
     iou_threshold: float = 0.5
     extra: dict[str, float] = field(default_factory=dict)
 
@@ -135,6 +137,8 @@ class Evaluation:
             d["mota"] = round(self.mota, 4)
             d["idf1"] = round(self.idf1 or 0.0, 4)
             d["id_switches"] = self.id_switches
+        if self.hota is not None:
+            d["hota"] = round(self.hota, 4)
         d.update(self.extra)
         return d
 
@@ -230,6 +234,73 @@ def identity_metrics(
     return mota, idf1, sw
 
 
+HOTA_ALPHAS = tuple(np.round(np.arange(0.05, 0.96, 0.05), 2))
+
+
+def hota(
+    gt: Mapping[int, Sequence[tuple[int, Box]]],
+    pred: Mapping[int, Sequence[tuple[int, Box]]],
+    frames: Sequence[int],
+) -> tuple[float, float, float]:
+    """``(HOTA, DetA, AssA)``, each averaged over the localisation thresholds
+    ``alpha = 0.05 .. 0.95`` (Luiten et al., "HOTA: A Higher Order Metric for Evaluating
+    Multi-Object Tracking", IJCV 129, 2021).
+
+    Per frame, gt and predictions are matched one-to-one (Hungarian) on IoU weighted by how
+    well their two whole tracks align (the Jaccard index of their soft co-occurrence counts),
+    so a match that keeps an identity is preferred; a pair counts at ``alpha`` if its IoU is
+    at least ``alpha``. DetA = TP / (TP + FN + FP); AssA = the mean over true positives of
+    the track-level Jaccard index TPA / (TPA + FNA + FPA); HOTA = sqrt(DetA * AssA).
+    """
+    gt_ids = sorted({i for f in frames for i, _ in gt.get(f, ())})
+    pr_ids = sorted({i for f in frames for i, _ in pred.get(f, ())})
+    n_gt_dets = sum(len(gt.get(f, ())) for f in frames)
+    n_pr_dets = sum(len(pred.get(f, ())) for f in frames)
+    if not n_gt_dets or not n_pr_dets:
+        return 0.0, 0.0, 0.0
+    gi = {v: k for k, v in enumerate(gt_ids)}
+    pi = {v: k for k, v in enumerate(pr_ids)}
+    per_frame: list[tuple[npt.NDArray[np.int64], npt.NDArray[np.int64], npt.NDArray[np.float64]]]
+    per_frame = []
+    soft = np.zeros((len(gt_ids), len(pr_ids)))
+    gt_count = np.zeros((len(gt_ids), 1))
+    pr_count = np.zeros((1, len(pr_ids)))
+    for f in frames:
+        g = list(gt.get(f, ()))
+        p = list(pred.get(f, ()))
+        ga = np.array([gi[i] for i, _ in g], np.int64)
+        pa = np.array([pi[i] for i, _ in p], np.int64)
+        sim = iou_matrix([b for _, b in g], [b for _, b in p])
+        per_frame.append((ga, pa, sim))
+        gt_count[ga, 0] += 1
+        pr_count[0, pa] += 1
+        if sim.size:
+            # each pair's share of the two detections' total similarity
+            denom = sim.sum(0, keepdims=True) + sim.sum(1, keepdims=True) - sim
+            soft[np.ix_(ga, pa)] += np.where(denom > 1e-12, sim / np.maximum(denom, 1e-12), 0.0)
+    alignment = soft / (gt_count + pr_count - soft)
+    k = len(HOTA_ALPHAS)
+    tp = np.zeros(k)
+    matches = np.zeros((k, len(gt_ids), len(pr_ids)))
+    for ga, pa, sim in per_frame:
+        if not sim.size:
+            continue
+        rows, cols = linear_sum_assignment(alignment[np.ix_(ga, pa)] * sim, maximize=True)
+        s = sim[rows, cols]
+        for a, alpha in enumerate(HOTA_ALPHAS):
+            ok = s >= alpha - 1e-12
+            tp[a] += int(ok.sum())
+            matches[a, ga[rows[ok]], pa[cols[ok]]] += 1
+    det_a = tp / (n_gt_dets + n_pr_dets - tp)
+    ass_a = np.zeros(k)
+    for a in range(k):
+        m = matches[a]
+        jaccard = m / np.maximum(1.0, gt_count + pr_count - m)
+        ass_a[a] = float((m * jaccard).sum() / max(1.0, tp[a]))
+    h = np.sqrt(det_a * ass_a)
+    return float(h.mean()), float(det_a.mean()), float(ass_a.mean())
+
+
 def evaluate(
     gt: Mapping[int, Sequence[tuple[int, Box]]],
     pred: Mapping[int, Sequence[TrackedBox]],
@@ -251,4 +322,5 @@ def evaluate(
     if with_ids:
         pr_ids = {f: [(t.track_id, t.box) for t in v] for f, v in pred.items()}
         ev.mota, ev.idf1, ev.id_switches = identity_metrics(gt, pr_ids, frames, iou_threshold)
+        ev.hota = hota(gt, pr_ids, frames)[0]
     return ev

@@ -26,7 +26,7 @@ from ..config import TrackerConfig
 from ..pipeline import Tracker
 from .clip import Clip, prepare
 from .datasets import load_video
-from .paths import pets_paths
+from .paths import caviar_clips, pets_paths
 from .runner import Method, run, summary, time_method
 
 SMALL = (384, 288)
@@ -45,6 +45,12 @@ PAPER_NOISE = {
     "proposed": {"blur": 0.87, "poisson": 0.87, "gaussian": 0.82, "saltpepper": 0.77},
     "lk": {"blur": 0.71, "poisson": 0.66, "gaussian": 0.62, "saltpepper": 0.50},
     "farneback": {"blur": 0.81, "poisson": 0.77, "gaussian": 0.69, "saltpepper": 0.68},
+}
+# CAVIAR, Table 1 at 384x288 (PAPER.md): F by the paper's video number (1-3).
+PAPER_CAVIAR = {
+    "proposed": {1: 0.77, 2: 0.80, 3: 0.74},
+    "lk": {1: 0.33, 2: 0.60, 3: 0.44},
+    "farneback": {1: 0.75, 2: 0.79, 3: 0.74},
 }
 NOISES = ("blur", "poisson", "gaussian", "saltpepper")
 
@@ -82,20 +88,23 @@ class Job:
     noise: str | None = None
     jitter: float = 0.0
     clip: str = "PETS09-S2L1"
+    moving_only: bool = False  # CAVIAR: only the boxes whose movement is not "inactive"
 
 
 @dataclass
 class _Sources:
     raw: dict[str, list[np.ndarray]] = field(default_factory=dict)
     gt: dict[str, Path] = field(default_factory=dict)
-    cache: dict[tuple[str, tuple[int, int], str | None, float], Clip] = field(default_factory=dict)
+    cache: dict[tuple[str, tuple[int, int], str | None, float, bool], Clip] = field(
+        default_factory=dict
+    )
 
 
 _SRC = _Sources()
 
 
 def _clip(job: Job) -> Clip:
-    key = (job.clip, job.size, job.noise, job.jitter)
+    key = (job.clip, job.size, job.noise, job.jitter, job.moving_only)
     if key not in _SRC.cache:
         if len(_SRC.cache) > 3:
             _SRC.cache.clear()
@@ -107,6 +116,7 @@ def _clip(job: Job) -> Clip:
             jitter_px=job.jitter,
             seed=0,
             raw_frames=_SRC.raw[job.clip],
+            moving_only=job.moving_only,
         )
     return _SRC.cache[key]
 
@@ -176,7 +186,10 @@ def speed_table(repeats: int = 5, frames: int = 200) -> dict[str, dict[str, obje
     return out
 
 
-def build_jobs(tuned: dict[str, dict[str, Any]]) -> list[Job]:
+CAVIAR_METHODS = ("proposed", "lk", "farneback", "mog2")
+
+
+def build_jobs(tuned: dict[str, dict[str, Any]], caviar: tuple[str, ...] = ()) -> list[Job]:
     def p(name: str) -> tuple[tuple[str, Any], ...]:
         return tuple(sorted(tuned.get(name, {}).items()))
 
@@ -196,6 +209,13 @@ def build_jobs(tuned: dict[str, dict[str, Any]]) -> list[Job]:
         Job("size_L_study_alpha", "proposed", (("distance_threshold_px", v),), LARGE)
         for v in STUDIES["alpha"][1]
     ]
+    # CAVIAR (384x288 natively), all boxes and the "moving-only" count like the paper's.
+    for name in caviar:
+        for moving_only in (False, True):
+            jobs += [
+                Job("caviar", m, p(m), SMALL, clip=name, moving_only=moving_only)
+                for m in CAVIAR_METHODS
+            ]
     return jobs
 
 
@@ -208,9 +228,11 @@ def main(data: Path, out: Path, workers: int) -> int:
     print(f"decoding {video} ...", file=sys.stderr)
     _SRC.raw["PETS09-S2L1"] = load_video(video)
     _SRC.gt["PETS09-S2L1"] = gt
-    caviar = (
-        [d for d in (data / "CAVIAR").glob("*") if any(d.glob("*.mpg"))] if data.exists() else []
-    )
+    caviar = caviar_clips(data) if data.exists() else []
+    for name, cvideo, cgt in caviar:
+        print(f"decoding {cvideo} ...", file=sys.stderr)
+        _SRC.raw[name] = load_video(cvideo)
+        _SRC.gt[name] = cgt
     t_start = time.perf_counter()
 
     # 1. Baseline tuning (hit-rule F at 384x288), as the paper tuned its baselines.
@@ -225,7 +247,9 @@ def main(data: Path, out: Path, workers: int) -> int:
         tuned[m] = dict(best[0].params)
 
     # 2. Tables and studies.
-    results = _pool_map(build_jobs(tuned), workers, "tables and studies")
+    results = _pool_map(
+        build_jobs(tuned, tuple(name for name, _, _ in caviar)), workers, "tables and studies"
+    )
 
     # 3. Speed, in this process, single-threaded.
     print("speed ...", file=sys.stderr)
@@ -234,7 +258,8 @@ def main(data: Path, out: Path, workers: int) -> int:
 
     doc = {
         "clip": "PETS09-S2L1 (PETS 2009 S2.L1 view 1, 795 frames, 4650 gt boxes)",
-        "caviar_videos_found": [str(c) for c in caviar],
+        "caviar_clips": [{"name": n, "video": str(v), "gt": str(g)} for n, v, g in caviar],
+        "caviar_dir": str(data / "CAVIAR"),
         "tuned_baselines": tuned,
         "tracker_defaults": TrackerConfig().to_dict(),
         "tuning": [{"job": _job_dict(j), **r} for j, r in tuning],
@@ -262,4 +287,5 @@ def _job_dict(j: Job) -> dict[str, object]:
         "noise": j.noise,
         "jitter": j.jitter,
         "clip": j.clip,
+        "moving_only": j.moving_only,
     }

@@ -27,3 +27,23 @@ def pets_paths(root: Path | None = None) -> tuple[Path, Path]:
     """``(video, gt.txt)`` of PETS 2009 S2.L1 view 1 under ``root`` (default: data_dir())."""
     base = (root or data_dir()) / PETS_DIR
     return base / "vtest.avi", base / "gt.txt"
+
+
+VIDEO_SUFFIXES = (".mpg", ".mpeg", ".avi", ".mp4", ".mkv", ".mov")
+# The paper's names for the CAVIAR clips (PAPER.md, "The published results").
+CAVIAR_VIDEO_NUMBER = {"Browse_WhileWaiting1": 1, "Browse1": 2, "Walk1": 3}
+
+
+def caviar_clips(root: Path | None = None) -> list[tuple[str, Path, Path]]:
+    """``(name, video, gt.xml)`` of every ``CAVIAR/<name>/`` folder under ``root`` that holds
+    both a video (one of :data:`VIDEO_SUFFIXES`) and a ground-truth XML file, by name."""
+    base = (root or data_dir()) / "CAVIAR"
+    out = []
+    for d in sorted(base.iterdir()) if base.is_dir() else []:
+        if not d.is_dir():
+            continue
+        videos = sorted(f for f in d.iterdir() if f.suffix.lower() in VIDEO_SUFFIXES)
+        xmls = sorted(d.glob("*.xml"))
+        if videos and xmls:
+            out.append((d.name, videos[0], xmls[0]))
+    return out

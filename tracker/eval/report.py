@@ -37,6 +37,44 @@ HEAD = (
 )
 
 
+def _caviar_section(doc: dict[str, Any]) -> list[str]:
+    from .paper import PAPER_CAVIAR
+    from .paths import CAVIAR_VIDEO_NUMBER
+
+    lines = ["## CAVIAR (384x288), Table 1's videos 1-3", ""]
+    runs = _runs(doc, "caviar")
+    if not runs:
+        lines.append(
+            f"Not run: no CAVIAR video was found under `{doc.get('caviar_dir', 'CAVIAR')}` "
+            "(the ground-truth XML files are there, the videos are not). A clip is included "
+            "as soon as its video (`.mpg`, `.avi`, `.mp4`, ...) sits next to its XML file."
+        )
+        return lines
+    lines += [
+        "| clip (paper's video) | method | F hit (all boxes) | F IoU.5 (all) | "
+        "F hit (moving only) | F paper |",
+        "|---|---|---|---|---|---|",
+    ]
+    clips = sorted({r["job"]["clip"] for r in runs})
+    for clip in clips:
+        number = CAVIAR_VIDEO_NUMBER.get(clip)
+        for m in dict.fromkeys(r["method"] for r in runs):
+            sel = {
+                r["job"]["moving_only"]: r
+                for r in runs
+                if r["job"]["clip"] == clip and r["method"] == m
+            }
+            if False not in sel or True not in sel:
+                continue
+            paper = PAPER_CAVIAR.get(m, {}).get(number or 0)
+            lines.append(
+                f"| {clip} ({number or '—'}) | {NAMES[m]} | {sel[False]['hit']['f1']:.2f} | "
+                f"{sel[False]['f1']:.2f} | {sel[True]['hit']['f1']:.2f} | "
+                f"{f'{paper:.2f}' if paper else '—'} |"
+            )
+    return lines
+
+
 def render_markdown(doc: dict[str, Any]) -> str:
     from .paper import PAPER, PAPER_NOISE
 
@@ -78,19 +116,20 @@ def render_markdown(doc: dict[str, Any]) -> str:
         b = base.get(m)
         cells.append(f"{b['hit']['f1']:.2f} ({b['f1']:.2f})" if b else "—")
         lines.append(f"| {NAMES[m]} | " + " | ".join(cells) + " |")
+    lines += ["", *_caviar_section(doc)]
     lines += [
         "",
         "## Identity metrics (IoU 0.5)",
         "",
-        "| run | MOTA | IDF1 | ID switches |",
-        "|---|---|---|---|",
+        "| run | MOTA | IDF1 | HOTA | ID switches |",
+        "|---|---|---|---|---|",
     ]
     for g in ("table1", "table2"):
         for r in _runs(doc, g):
             if "mota" in r:
                 lines.append(
                     f"| {g} {r['method']} | {r['mota']:.3f} | {r['idf1']:.3f} | "
-                    f"{r['id_switches']} |"
+                    f"{r.get('hota', 0.0):.3f} | {r['id_switches']} |"
                 )
     lines += [
         "",

@@ -56,6 +56,7 @@ class RunResult:
             d["mota"] = round(e.mota, 4)
             d["idf1"] = round(e.idf1 or 0.0, 4)
             d["id_switches"] = e.id_switches
+            d["hota"] = round(e.hota or 0.0, 4)
         return d
 
 
