@@ -2,8 +2,9 @@
 
 The method of Choi, Kang & Kim, "Moving Object Tracking Based on Sparse Optical Flow with
 Moving Window and Target Estimator", Sensors 2022, 22, 2878 (doi:10.3390/s22082878), plus
-grouping into tracks with stable ids, camera-motion compensation and a whole-frame change
-guard. Pure: stdlib, numpy and OpenCV only.
+objects with stable ids (foreground blobs from a camera-aligned background model, confirmed
+by the moving points), camera-motion compensation and a whole-frame change guard. Pure:
+stdlib, numpy and OpenCV only.
 """
 
 from .config import TrackerConfig

@@ -32,12 +32,14 @@ from .types import Box
 
 _MOG2_HISTORY = 500
 _MOG2_VAR_THRESHOLD = 16.0
-# Three Gaussians per pixel instead of OpenCV's five: measured on PETS09 at 384x288, the
-# same accuracy (hit F 0.909 vs 0.902) for two thirds of the time (1.4 vs 2.2 ms).
-_MOG2_MIXTURES = 3
+# OpenCV's five Gaussians per pixel. Three cost two thirds of the time (1.4 vs 2.2 ms at
+# 384x288) for the same PETS09 accuracy, but under the Gaussian noise of Table 3 hit F fell
+# from 0.91 to 0.76 (four: 0.90): kept at five.
+_MOG2_MIXTURES = 5
 _SHADOW = 127
 _CLOSE_HEIGHT_FRACTION = 5 / 288
 _STILL_PX = 0.3
+_FLOOD_FRACTION = 0.4
 # The background image is the alignment reference once the model has seen this many
 # frames; it is fetched again every so many frames (it costs more than a frame update).
 _BACKGROUND_AFTER = 10
@@ -80,6 +82,8 @@ class Foreground:
         )
         self._mog.setNMixtures(_MOG2_MIXTURES)
         self._frames = 0
+        self.flooded = False  # most of the last frame was foreground (a lighting change)
+        self._rate = -1.0  # MOG2's own schedule: 1 / min(frames, history)
         # Where the current frame sits relative to the background model, whole working
         # pixels (current = background shifted by it), and the last aligned frame.
         self._offset = (0, 0)
@@ -92,6 +96,40 @@ class Foreground:
         self.labels: npt.NDArray[np.int32] = np.zeros((0, 0), np.int32)
         self._remap = np.zeros(1, np.int32)
         self.blobs: list[Blob] = []
+
+    def relight(self, gray: npt.NDArray[np.uint8]) -> None:
+        """A sudden lighting change: restart the model from its own background image,
+        brightened or darkened by the median change (a global offset), so that objects in
+        view stay foreground instead of being learnt into the new background."""
+        if self._frames < _BACKGROUND_AFTER:
+            self.reset()
+            return
+        h, w = gray.shape
+        f = max(1, int(round(w / self.work_width)))
+        small = cv2.resize(gray, (w // f, h // f), interpolation=cv2.INTER_AREA) if f > 1 else gray
+        bg = self._mog.getBackgroundImage()
+        if bg is None or bg.shape != small.shape:
+            self.reset()
+            return
+        ox, oy = self._offset
+        shift_m = np.array([[1.0, 0.0, float(ox)], [0.0, 1.0, float(oy)]])
+        aligned = cv2.warpAffine(
+            small,
+            shift_m,
+            (small.shape[1], small.shape[0]),
+            flags=cv2.INTER_NEAREST | cv2.WARP_INVERSE_MAP,
+            borderMode=cv2.BORDER_REPLICATE,
+        )
+        delta = float(np.median(aligned.astype(np.int16) - bg.astype(np.int16)))
+        corrected = np.clip(bg.astype(np.float32) + delta, 0, 255).astype(np.uint8)
+        offset = self._offset
+        self.reset()
+        self._offset = offset
+        self._mog.apply(corrected, learningRate=1.0)
+        self._frames = 1
+        # MOG2 would learn the next frames fast, as after any start (rate 1/n): the objects
+        # in view would fade into the background. It has one already.
+        self._rate = 1.0 / _MOG2_HISTORY
 
     @property
     def ready(self) -> bool:
@@ -118,9 +156,10 @@ class Foreground:
                 borderMode=cv2.BORDER_REPLICATE,
             )
         self._ref = aligned[::2, ::2]
-        fg = self._mog.apply(aligned)
+        fg = self._mog.apply(aligned, learningRate=self._rate)
         self._frames += 1
         mask = (fg > _SHADOW).astype(np.uint8)
+        self.flooded = self.ready and float(mask.mean()) > _FLOOD_FRACTION
         # An upright person's head, torso and legs contrast differently with the background
         # and often come out as separate pieces one above the other: a vertical closing
         # joins them (1 px wide, so people side by side stay apart).

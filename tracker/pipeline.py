@@ -145,9 +145,17 @@ class Tracker:
                 self._window.transform(matrix)
             else:
                 matrix = None
-        self._fg.update(gray, matrix if not flags else None)
-        if flags:
+        if "lighting_change" in flags:
+            self._fg.relight(gray)
+        elif flags:
             self._fg.reset()
+        else:
+            self._fg.update(gray, matrix)
+            if self._fg.flooded:
+                # A change too gradual for the brightness test that still turned most of
+                # the frame into "foreground": the same guard.
+                flags.append("lighting_change")
+                self._fg.relight(gray)
         self._keep(ok)
         # Each point's motion this frame relative to the camera.
         before = self._xy[ok]

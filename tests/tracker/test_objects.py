@@ -4,6 +4,7 @@ layer (merges, fragments, ghosts)."""
 from __future__ import annotations
 
 import numpy as np
+import pytest
 
 from tracker import Tracker, TrackerConfig
 from tracker.foreground import Foreground
@@ -99,3 +100,44 @@ def test_ghost_of_an_object_that_left_its_start_is_not_reported() -> None:
         if i >= 20:
             for t in r.tracks:
                 assert t.box[2] > 80.0, (i, t)  # nothing left where the object started
+
+
+@pytest.mark.parametrize("step", [-40.0, 40.0])
+def test_lighting_step_keeps_the_walker(step: float) -> None:
+    # The background model restarts from its own image shifted by the step, so the walker
+    # stays foreground and keeps its id. Darkening adds nothing; brightening may still cut
+    # the walker's silhouette in two for a while (a known limitation, docs/tracker.md).
+    obj = SceneObject(1, (16, 40), ((10, -16.0, 80.0), (90, 300.0, 80.0)))
+    scene = Scene(width=320, height=200, frames=90, objects=(obj,), lighting_steps=((50, step),))
+    tracker = Tracker(TrackerConfig())
+    ids_before: set[int] = set()
+    for i, frame in enumerate(scene):
+        r = tracker.step(frame)
+        if i == 50:
+            assert "lighting_change" in r.flags
+        g = scene.ground_truth(i)[0].box
+        cx, cy = (g[0] + g[2]) / 2, (g[1] + g[3]) / 2
+        on = [t.id for t in r.tracks if t.box[0] <= cx <= t.box[2] and t.box[1] <= cy <= t.box[3]]
+        if 35 <= i < 50:
+            ids_before |= set(on)
+        if i >= 55:
+            if step < 0:
+                assert len(r.tracks) == 1 and on == [r.tracks[0].id], (i, r.tracks)
+                assert on[0] in ids_before
+            else:  # the walker's first track is still on it
+                kept = [t for t in r.tracks if t.id in ids_before]
+                assert kept and kept[0].box[0] < g[2] and g[0] < kept[0].box[2], (i, r.tracks)
+
+
+def test_gradual_brightening_that_floods_the_mask_is_flagged() -> None:
+    # +20 gray levels in one frame: under the brightness-step threshold (25), but most of
+    # the frame turns "foreground"; the guard flags it instead of making tracks of it.
+    scene = Scene(width=320, height=200, frames=60, lighting_steps=((40, 20.0),))
+    tracker = Tracker(TrackerConfig())
+    flagged = []
+    for i, frame in enumerate(scene):
+        r = tracker.step(frame)
+        assert r.tracks == (), i
+        if r.flags:
+            flagged.append((i, r.flags))
+    assert flagged == [(40, ("lighting_change",))]

@@ -191,8 +191,25 @@ def render_markdown(doc: dict[str, Any]) -> str:
         for r in _runs(doc, table):
             if r["method"] == m:
                 gaps.append(f"{m} {r['hit']['f1'] - paper['f']:+.2f}")
+    ours = []
+    vs_mog2 = []
+    for table in ("table1", "table2"):
+        rows = {r["method"]: r for r in _runs(doc, table)}
+        if "proposed" in rows:
+            ours.append(
+                f"{table} {rows['proposed']['hit']['f1'] - PAPER[(table, 'proposed')]['f']:+.2f}"
+            )
+            if "mog2" in rows:
+                vs_mog2.append(
+                    f"{table} {rows['proposed']['hit']['f1'] - rows['mog2']['hit']['f1']:+.2f} / "
+                    f"{rows['proposed']['f1'] - rows['mog2']['f1']:+.2f}"
+                )
     lines += ["", f"Chosen: `{doc['tuned_baselines']}`.", ""]
-    lines.append(DISCUSSION.format(baseline_gaps=", ".join(gaps)))
+    lines.append(
+        DISCUSSION.format(
+            baseline_gaps=", ".join(gaps), ours_gaps=", ".join(ours), mog2_gaps=", ".join(vs_mog2)
+        )
+    )
     return "\n".join(lines) + "\n"
 
 
@@ -200,20 +217,21 @@ DISCUSSION = """## Why our figures and the paper's differ
 
 * **Matching rule.** The paper does not say how a detection is matched to a ground-truth box;
   the hit rule here is our lenient stand-in, so the "F paper" column is a reference, not a
-  like-for-like comparison. Under the strict IoU >= 0.5 rule every point-based method here
-  is low because sparse corners do not outline a person.
-* **Our tracker is below the paper and below MOG2 today.** Its boxes come from the points
-  and a frame-difference change mask; people walking side by side merge into one group, and
-  points that stay on obstacles after a person passed keep "estimated" tracks alive (the
-  precision loss in the tau study). Noise hurts most where the change mask and the corner
-  seeding break down (salt & pepper, Poisson), and camera jitter still leaks through the
-  change mask. These are open work items (docs/tracker.md), not tuned away.
+  like-for-like comparison. The strict IoU >= 0.5 rule is the one to judge box quality by.
+* **Ours against the paper and against MOG2.** Hit-rule F minus the paper's F: {ours_gaps}.
+  The tracker's boxes come from a background model (the same MOG2 as the baseline, at ~384
+  px wide, with a vertical closing) and the points decide which blobs are objects and carry
+  them through merges, occlusions and stops; our F minus the MOG2 baseline's (hit / IoU
+  0.5): {mog2_gaps}. What is still missed: people who walk together for long stay one blob
+  (one of them is dropped after a while), far and faint people near the top of the frame
+  (including the 174 boxes the MOT15 file flags 0), and people standing still longer than
+  tau (the estimator lets them go, as the paper's does).
 * **Baselines.** Hit-rule F minus the paper's F:
   {baseline_gaps}.
   Haar runs with a minimum person height of 7 % of the frame, which makes it affordable;
-  its recall may suffer for it. The LK baseline shares our grouping, confirmation and boxes
-  (it is our pipeline with a one-frame window and no estimator), so LK vs ours isolates the
-  moving window and the estimator, as the paper's comparison intends.
+  its recall may suffer for it. The LK baseline is our pipeline with a one-frame window and
+  no estimator (same foreground, confirmation and boxes), so LK vs ours isolates the moving
+  window and the estimator, as the paper's comparison intends; the ablation plot shows it.
 * **Speed.** The ms/frame column of Tables 1-2 was measured while two runs shared the two
   cores; the speed table was measured alone, single-threaded.
 """
