@@ -263,15 +263,14 @@ def plots(doc: dict[str, Any], out: Path) -> None:
         fig.tight_layout()
         fig.savefig(out / fname, dpi=90)
         plt.close(fig)
-    rows = _runs(doc, "ablation")
-    labels = []
-    for r in rows:
+    def _label(r: dict[str, Any]) -> str:
         if r["method"] == "lk":
-            labels.append("LK")
-        elif r["job"]["params"].get("estimation_frames") == 0:
-            labels.append("MW")
-        else:
-            labels.append("MW+Est")
+            return "LK"
+        return "MW" if r["job"]["params"].get("estimation_frames") == 0 else "MW+Est"
+
+    order = {"LK": 0, "MW": 1, "MW+Est": 2}
+    rows = sorted(_runs(doc, "ablation"), key=lambda r: order[_label(r)])
+    labels = [_label(r) for r in rows]
     fig, ax = plt.subplots(figsize=(5, 3.5))
     x = range(len(rows))
     ax.bar([i - 0.2 for i in x], [r["hit"]["f1"] for r in rows], 0.4, label="F (hit)")
