@@ -147,7 +147,9 @@ def run_level(base: str, pid: int, n: int, seconds: float, warmup: float) -> dic
         read = a["frames_in"] - b["frames_in"]
         dropped.append((a["frames_dropped"] - b["frames_dropped"]) / max(read, 1))
     pub = np.concatenate([s["pub"] for s in sinks]) if any(s["pub"] for s in sinks) else np.zeros(1)
-    recv = np.concatenate([s["recv"] for s in sinks]) if any(s["recv"] for s in sinks) else np.zeros(1)
+    recv = (
+        np.concatenate([s["recv"] for s in sinks]) if any(s["recv"] for s in sinks) else np.zeros(1)
+    )
     for sid in ids:
         http.delete(f"/v1/streams/{sid}")
     http.close()

@@ -263,6 +263,7 @@ def plots(doc: dict[str, Any], out: Path) -> None:
         fig.tight_layout()
         fig.savefig(out / fname, dpi=90)
         plt.close(fig)
+
     def _label(r: dict[str, Any]) -> str:
         if r["method"] == "lk":
             return "LK"
