@@ -228,10 +228,18 @@ DISCUSSION = """## Why our figures and the paper's differ
   tau (the estimator lets them go, as the paper's does).
 * **Baselines.** Hit-rule F minus the paper's F:
   {baseline_gaps}.
+  HOG's default detector looks for people at least 128 px tall (its 64x128 window) while
+  95 % of the PETS ground-truth boxes are shorter than that at 768x576 (median 80 px), so
+  it misses most people and fits the rest loosely (its recall and IoU-0.5 F in Table 2);
+  `HOGBaseline(upscale=...)` would search smaller people, at a cost not measured here.
   Haar runs with a minimum person height of 7 % of the frame, which makes it affordable;
-  its recall may suffer for it. The LK baseline is our pipeline with a one-frame window and
-  no estimator (same foreground, confirmation and boxes), so LK vs ours isolates the moving
-  window and the estimator, as the paper's comparison intends; the ablation plot shows it.
+  its recall may suffer for it. Farneback with a threshold on the flow magnitude (tuned
+  above) misses slow and far walkers, and its connected components merge neighbours into
+  one region, so its boxes almost never reach IoU 0.5; the paper's averaging window (3-30)
+  was not studied here, only the threshold. The LK baseline is our pipeline with a
+  one-frame window and no estimator (same foreground, confirmation and boxes), so LK vs ours
+  isolates the moving window and the estimator, as the paper's comparison intends; the
+  ablation plot shows it.
 * **Speed.** The ms/frame column of Tables 1-2 was measured while two runs shared the two
   cores; the speed table was measured alone, single-threaded.
 """
