@@ -104,22 +104,12 @@ class Foreground:
         if self._frames < _BACKGROUND_AFTER:
             self.reset()
             return
-        h, w = gray.shape
-        f = max(1, int(round(w / self.work_width)))
-        small = cv2.resize(gray, (w // f, h // f), interpolation=cv2.INTER_AREA) if f > 1 else gray
+        small, _ = self._reduce(gray)
         bg = self._mog.getBackgroundImage()
         if bg is None or bg.shape != small.shape:
             self.reset()
             return
-        ox, oy = self._offset
-        shift_m = np.array([[1.0, 0.0, float(ox)], [0.0, 1.0, float(oy)]])
-        aligned = cv2.warpAffine(
-            small,
-            shift_m,
-            (small.shape[1], small.shape[0]),
-            flags=cv2.INTER_NEAREST | cv2.WARP_INVERSE_MAP,
-            borderMode=cv2.BORDER_REPLICATE,
-        )
+        aligned = self._shift(small, self._offset, inverse=True)
         delta = float(np.median(aligned.astype(np.int16) - bg.astype(np.int16)))
         corrected = np.clip(bg.astype(np.float32) + delta, 0, 255).astype(np.uint8)
         offset = self._offset
@@ -131,6 +121,33 @@ class Foreground:
         # in view would fade into the background. It has one already.
         self._rate = 1.0 / _MOG2_HISTORY
 
+    def _reduce(self, gray: npt.NDArray[np.uint8]) -> tuple[npt.NDArray[np.uint8], int]:
+        """The frame at working resolution, and the integer reduction factor."""
+        h, w = gray.shape
+        f = max(1, int(round(w / self.work_width)))
+        if f == 1:
+            return gray, 1
+        small: npt.NDArray[np.uint8] = cv2.resize(
+            gray, (w // f, h // f), interpolation=cv2.INTER_AREA
+        )
+        return small, f
+
+    @staticmethod
+    def _shift(
+        img: npt.NDArray[np.uint8], offset: tuple[int, int], inverse: bool
+    ) -> npt.NDArray[np.uint8]:
+        """``img`` moved from the current frame into the background's coordinates
+        (``inverse``) or back, by a whole-pixel ``offset`` (current = background + offset)."""
+        if offset == (0, 0):
+            return img
+        m = np.array([[1.0, 0.0, float(offset[0])], [0.0, 1.0, float(offset[1])]])
+        flags = cv2.INTER_NEAREST | (cv2.WARP_INVERSE_MAP if inverse else 0)
+        border = cv2.BORDER_REPLICATE if inverse else cv2.BORDER_CONSTANT
+        out: npt.NDArray[np.uint8] = cv2.warpAffine(
+            img, m, (img.shape[1], img.shape[0]), flags=flags, borderMode=border
+        )
+        return out
+
     @property
     def ready(self) -> bool:
         """False until the model has seen a frame before the current one."""
@@ -138,23 +155,10 @@ class Foreground:
 
     def update(self, gray: npt.NDArray[np.uint8], camera: npt.NDArray[np.float64] | None) -> None:
         """Add a frame; ``camera`` is the previous->current 2x3 motion (None: identity)."""
-        h, w = gray.shape
-        f = self.factor = max(1, int(round(w / self.work_width)))
-        small = cv2.resize(gray, (w // f, h // f), interpolation=cv2.INTER_AREA) if f > 1 else gray
+        small, f = self._reduce(gray)
+        self.factor = f
         self._align(small, camera, f)
-        ox, oy = self._offset
-        moved = ox != 0 or oy != 0
-        shift_m = np.array([[1.0, 0.0, float(ox)], [0.0, 1.0, float(oy)]])
-        aligned = small
-        if moved:
-            # current -> background coordinates
-            aligned = cv2.warpAffine(
-                small,
-                shift_m,
-                (small.shape[1], small.shape[0]),
-                flags=cv2.INTER_NEAREST | cv2.WARP_INVERSE_MAP,
-                borderMode=cv2.BORDER_REPLICATE,
-            )
+        aligned = self._shift(small, self._offset, inverse=True)
         self._ref = aligned[::2, ::2]
         fg = self._mog.apply(aligned, learningRate=self._rate)
         self._frames += 1
@@ -165,10 +169,7 @@ class Foreground:
         # joins them (1 px wide, so people side by side stay apart).
         k = max(3, int(round(small.shape[0] * _CLOSE_HEIGHT_FRACTION)) | 1)
         mask = cv2.morphologyEx(mask, cv2.MORPH_CLOSE, np.ones((k, 1), np.uint8))
-        if moved:
-            mask = cv2.warpAffine(
-                mask, shift_m, (small.shape[1], small.shape[0]), flags=cv2.INTER_NEAREST
-            )
+        mask = self._shift(mask, self._offset, inverse=False)
         self.blobs = []
         self.labels = np.zeros(small.shape, np.int32)
         if self._frames <= 1:
