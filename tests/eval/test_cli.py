@@ -49,6 +49,8 @@ def test_clip_json_on_a_written_video(tmp_path: Path) -> None:
         ):
             assert k in d
         assert d["frames"] == 60 and d["method"] == method
+        if method == "proposed":  # a tracker with ids: identity metrics too
+            assert {"mota", "idf1", "hota"} <= set(d) and 0.0 <= d["hota"] <= 1.0
         assert d["tp"] + d["fn"] == 120
     assert d["hit"]["tp"] > 0
 

@@ -90,11 +90,16 @@ def main(argv: list[str] | None = None) -> int:
         print(json.dumps(d))
     else:
         h = res.evaluation.hit
+        ids = (
+            f"; MOTA {d['mota']:.3f} IDF1 {d['idf1']:.3f} HOTA {d['hota']:.3f}"
+            if "mota" in d
+            else ""
+        )
         print(
             f"{args.method} on {args.video.name} ({clip.size[0]}x{clip.size[1]}, "
             f"{d['frames']} frames): IoU>={args.iou} P {d['precision']:.3f} R {d['recall']:.3f} "
             f"F {d['f1']:.3f} (TP {d['tp']} FP {d['fp']} FN {d['fn']}); hit F "
-            f"{h.f1:.3f}; {d['ms_per_frame']:.2f} ms/frame"
+            f"{h.f1:.3f}{ids}; {d['ms_per_frame']:.2f} ms/frame"
         )
     return 0
 
