@@ -1,4 +1,6 @@
-"""The dependency boundary: importing the tracker library loads no web stack and no service."""
+"""The dependency boundary: importing the tracker library loads no web stack, no service and
+no evaluation-only dependency (the library is numpy + OpenCV; the service's image installs
+only those besides the web stack)."""
 
 from __future__ import annotations
 
@@ -9,7 +11,17 @@ import sys
 
 import tracker
 
-FORBIDDEN = ("fastapi", "starlette", "pydantic", "uvicorn", "service")
+FORBIDDEN = (
+    "fastapi",
+    "starlette",
+    "pydantic",
+    "uvicorn",
+    "service",
+    "scipy",
+    "matplotlib",
+    "motmetrics",
+    "trackeval",
+)
 
 _PROBE = """
 import importlib, json, sys
@@ -53,3 +65,23 @@ def test_tracker_imports_no_web_stack() -> None:
 def test_probe_detects_a_violation() -> None:
     # The same probe must notice a forbidden import, or the test above could never fail.
     assert _loaded_forbidden(["tracker", "pydantic"]) == ["pydantic"]
+
+
+def test_a_tracker_step_imports_no_eval_dependency() -> None:
+    # Some imports happen only when code runs: step a tracker over a synthetic scene.
+    probe = (
+        "import json, sys\n"
+        "from tracker import Tracker\n"
+        "from tracker.synth import demo_scene\n"
+        "t = Tracker()\n"
+        "for f in demo_scene(frames=30): t.step(f)\n"
+        "loaded = {m.split('.')[0] for m in sys.modules}\n"
+        "print(json.dumps(sorted(loaded & set(json.loads(sys.argv[1])))))\n"
+    )
+    out = subprocess.run(
+        [sys.executable, "-c", probe, json.dumps(FORBIDDEN)],
+        capture_output=True,
+        text=True,
+        check=True,
+    )
+    assert json.loads(out.stdout) == []

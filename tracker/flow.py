@@ -18,6 +18,15 @@ import numpy.typing as npt
 from .config import TrackerConfig
 
 
+def column_median(a: npt.NDArray[np.float32]) -> npt.NDArray[np.float32]:
+    """``np.median(a, axis=0)`` for a small (K >= 1, D) array, without its overhead (it is
+    called per track and per frame)."""
+    s = np.sort(a, axis=0)
+    k = s.shape[0]
+    out: npt.NDArray[np.float32] = (s[(k - 1) // 2] + s[k // 2]) / 2
+    return out
+
+
 def _lk(
     a: npt.NDArray[np.uint8],
     b: npt.NDArray[np.uint8],
@@ -74,7 +83,7 @@ def track_points(
         # point "moved" (and the check as costly as checking all of them).
         d = new_xy - pts
         if ok.any():
-            d = d - np.median(d[ok], axis=0)
+            d = d - column_median(d[ok])
         moved = ok & (np.linalg.norm(d, axis=1) >= cfg.fb_min_motion_px)
         idx = np.flatnonzero(moved)
         if idx.size:

@@ -163,7 +163,7 @@ class Foreground:
         fg = self._mog.apply(aligned, learningRate=self._rate)
         self._frames += 1
         mask = (fg > _SHADOW).astype(np.uint8)
-        self.flooded = self.ready and float(mask.mean()) > _FLOOD_FRACTION
+        self.flooded = self.ready and cv2.countNonZero(mask) > _FLOOD_FRACTION * mask.size
         # An upright person's head, torso and legs contrast differently with the background
         # and often come out as separate pieces one above the other: a vertical closing
         # joins them (1 px wide, so people side by side stay apart).
@@ -224,7 +224,7 @@ class Foreground:
         for ox, oy in sorted(cand):
             cur = small[m + oy : h - m + oy : 2, m + ox : w - m + ox : 2]
             hh, ww = min(cur.shape[0], ref.shape[0]), min(cur.shape[1], ref.shape[1])
-            cost = float(cv2.absdiff(cur[:hh, :ww], ref[:hh, :ww]).mean())
+            cost = float(cv2.norm(cur[:hh, :ww], ref[:hh, :ww], cv2.NORM_L1)) / (hh * ww)
             if cost < best_cost:
                 best, best_cost = (ox, oy), cost
         self._offset = best

@@ -11,7 +11,7 @@ Per frame:
 
 1. **Predict.** Each track's box moves with the camera and with the median flow of its own
    reported points (its smoothed velocity when it has fewer than two).
-2. **Match.** Tracks and blobs are matched one-to-one (Hungarian), maximising the IoU of the
+2. **Match.** Tracks and blobs are matched one-to-one (best score first), scoring the IoU of the
    predicted box with the blob plus the share of the track's points that lie in the blob
    (not while it is merged with another object, whose points LK may have taken over); a
    lost track may also take a blob near its predicted position (an object coming back from
@@ -40,8 +40,8 @@ from dataclasses import dataclass
 
 import numpy as np
 import numpy.typing as npt
-from scipy.optimize import linear_sum_assignment
 
+from .flow import column_median
 from .foreground import Blob
 from .types import Box, Track
 
@@ -91,6 +91,24 @@ def boxes_iou(a: npt.NDArray[np.float64], b: npt.NDArray[np.float64]) -> npt.NDA
     area_b = (b[:, 2] - b[:, 0]) * (b[:, 3] - b[:, 1])
     union = area_a[:, None] + area_b[None, :] - inter
     out: npt.NDArray[np.float64] = np.where(union > 0, inter / np.maximum(union, 1e-12), 0.0)
+    return out
+
+
+def greedy_assignment(score: npt.NDArray[np.float64], min_score: float) -> dict[int, int]:
+    """One-to-one ``{row: column}`` pairs taken best score first, while >= ``min_score``.
+
+    The library depends on numpy and OpenCV only (no scipy Hungarian); with the few tracks
+    and blobs of a frame, best-first matching is what most online trackers use.
+    """
+    s = score.copy()
+    out: dict[int, int] = {}
+    for _ in range(min(s.shape)):
+        r, c = np.unravel_index(int(np.argmax(s)), s.shape)
+        if s[r, c] < min_score:
+            break
+        out[int(r)] = int(c)
+        s[r, :] = -np.inf
+        s[:, c] = -np.inf
     return out
 
 
@@ -215,7 +233,7 @@ class ObjectTracker:
             sel = o & reported
             flow: tuple[float, float] | None = None
             if int(sel.sum()) >= 2:
-                d = np.median(point_flow[sel], axis=0)
+                d = column_median(point_flow[sel])
                 flow = (float(d[0]), float(d[1]))
             flows.append(flow)
             dx, dy = flow if flow is not None else t.velocity
@@ -243,10 +261,7 @@ class ObjectTracker:
                             if np.hypot(bx - cx, by - cy) <= reach:
                                 score[ti, bi] = _NEAR_SCORE
             score[:, ~big] = 0.0
-            rows, cols = linear_sum_assignment(score, maximize=True)
-            for r, c in zip(rows, cols, strict=True):
-                if score[r, c] >= _MATCH_MIN_SCORE:
-                    assigned[int(r)] = int(c)
+            assigned = greedy_assignment(score, _MATCH_MIN_SCORE)
         owner_of_blob = {b: t for t, b in assigned.items()}
 
         # 3. Merges.

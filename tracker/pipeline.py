@@ -118,7 +118,7 @@ class Tracker:
             )
         self._frame_index += 1
         h, w = gray.shape
-        level = float(gray[::8, ::8].mean())
+        level = float(cv2.mean(gray)[0])
         if self._prev is None:
             self._prev, self._prev_level = gray, level
             self._seed(gray)
@@ -131,7 +131,8 @@ class Tracker:
         # 2. Flow.
         n_before = int(self._xy.shape[0])
         new_xy, ok = track_points(self._prev, gray, self._xy, cfg)
-        if n_before >= cfg.guard_min_points and 1.0 - ok.mean() > cfg.guard_lost_fraction:
+        lost = 1.0 - np.count_nonzero(ok) / max(n_before, 1)
+        if n_before >= cfg.guard_min_points and lost > cfg.guard_lost_fraction:
             flags.append("flow_failure")
 
         # 3. Camera motion, removed from the window memory before the new positions go in.
