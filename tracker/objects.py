@@ -304,10 +304,9 @@ class ObjectTracker:
             t.age += 1
             bi = assigned.get(ti, -1)
             t.merged = t.confirmed and (bi in merged_blobs or ti in merged_into)
-            # Merged but not the one matched to the blob, for long: never seen apart from
-            # the other object again, so most likely a piece of it.
-            inside = ti in merged_into
-            t.merged_frames = t.merged_frames + 1 if inside else 0
+            # Frames spent inside another object's blob without a blob of its own: a track
+            # never seen apart again for long is most likely a piece of it (dropped below).
+            t.merged_frames = t.merged_frames + 1 if ti in merged_into else 0
             if bi >= 0 and not t.merged:
                 box = blobs[bi].box
                 members = point_blob == bi
