@@ -156,8 +156,8 @@ class Foreground:
     def update(self, gray: npt.NDArray[np.uint8], camera: npt.NDArray[np.float64] | None) -> None:
         """Add a frame; ``camera`` is the previous->current 2x3 motion (None: identity)."""
         small, f = self._reduce(gray)
+        self._align(small, camera, f)  # may restart the model
         self.factor = f
-        self._align(small, camera, f)
         aligned = self._shift(small, self._offset, inverse=True)
         self._ref = aligned[::2, ::2]
         fg = self._mog.apply(aligned, learningRate=self._rate)
@@ -171,8 +171,8 @@ class Foreground:
         mask = cv2.morphologyEx(mask, cv2.MORPH_CLOSE, np.ones((k, 1), np.uint8))
         mask = self._shift(mask, self._offset, inverse=False)
         self.blobs = []
-        self.labels = np.zeros(small.shape, np.int32)
         if self._frames <= 1:
+            self.labels = np.zeros(small.shape, np.int32)
             return
         n, labels, stats, _ = cv2.connectedComponentsWithStats(mask, connectivity=8)
         min_area = self.min_area_fraction * small.shape[0] * small.shape[1]

@@ -73,7 +73,6 @@ class _Track:
     velocity: tuple[float, float] = (0.0, 0.0)
     age: int = 0
     lost: int = 0
-    seen: int = 1  # frames matched to a blob
     moving_frames: int = 0  # frames matched to a blob in which one of its points moved
     n_points: int = 0
     moving: bool = False
@@ -145,6 +144,14 @@ def _warp_box(b: Box, m: npt.NDArray[np.float64] | None) -> Box:
     nx = float(m[0, 0] * cx + m[0, 1] * cy + m[0, 2])
     ny = float(m[1, 0] * cx + m[1, 1] * cy + m[1, 2])
     return _sized((nx, ny), (b[2] - b[0], b[3] - b[1]))
+
+
+def _kept_inside(pred: Box, size: tuple[float, float], blob: Box) -> Box:
+    """A box of the remembered ``size`` at the predicted centre, the centre clamped into
+    ``blob`` (an object sharing its blob with another one, or with its shadow)."""
+    c = _centre(pred)
+    c = (min(max(c[0], blob[0]), blob[2]), min(max(c[1], blob[1]), blob[3]))
+    return _sized(c, size)
 
 
 def _contain(box: Box, inner: Box) -> Box:
@@ -315,15 +322,11 @@ class ObjectTracker:
                     members |= point_blob == bj
                 self._observe(t, box, pred[ti], flows[ti])
                 t.lost = 0
-                t.seen += 1
             elif t.merged:
                 blob = blobs[bi if bi >= 0 else merged_into[ti]].box
-                c = _centre(pred[ti])
-                c = (min(max(c[0], blob[0]), blob[2]), min(max(c[1], blob[1]), blob[3]))
-                self._follow(t, _sized(c, t.size), flows[ti])
+                self._follow(t, _kept_inside(pred[ti], t.size, blob), flows[ti])
                 members = own[ti] & (point_blob >= 0)
                 t.lost = 0
-                t.seen += 1
             else:
                 self._follow(t, pred[ti], flows[ti])
                 members = own[ti] & reported
@@ -395,9 +398,7 @@ class ObjectTracker:
             box = _contain(_sized(_centre(pred), t.size), box)
         elif t.confirmed and _area(box) > _GROWN_AREA * remembered:
             # Suddenly much larger: another object joined the blob (or its shadow did).
-            c = _centre(pred)
-            c = (min(max(c[0], box[0]), box[2]), min(max(c[1], box[1]), box[3]))
-            box = _sized(c, t.size)
+            box = _kept_inside(pred, t.size, box)
             t.size = (t.size[0] * _GROWTH_STEP, t.size[1] * _GROWTH_STEP)
         else:
             w, h = box[2] - box[0], box[3] - box[1]

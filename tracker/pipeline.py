@@ -180,9 +180,10 @@ class Tracker:
         blobs: list[Blob] = []
         if self._fg.ready and not flags:
             blobs = self._fg.blobs
+        point_blob = self._fg.blob_of(self._xy) if blobs else np.full(len(self._xy), -1, np.int32)
         self._track_of, tracks = self._objects.update(
             blobs,
-            self._fg.blob_of(self._xy) if blobs else np.full(len(self._xy), -1, np.int32),
+            point_blob,
             self._track_of,
             flow,
             moving,
@@ -203,20 +204,23 @@ class Tracker:
         elif (
             cfg.motion_seed_frames and self._frame_index % cfg.motion_seed_frames == 0 and not flags
         ):
-            self._seed_in_blobs(gray)
+            self._seed_in_blobs(gray, point_blob)
         return result
 
     # -- internals ---------------------------------------------------------------------
 
-    def _seed_in_blobs(self, gray: npt.NDArray[np.uint8]) -> None:
-        """New corners inside change blobs that have few points, so that moving objects get
-        points of their own; idle points (not reported, not in a track) make room."""
+    def _seed_in_blobs(
+        self, gray: npt.NDArray[np.uint8], point_blob: npt.NDArray[np.int32]
+    ) -> None:
+        """New corners inside foreground blobs that have few points (``point_blob``: the
+        blob under each live point, -1 none), so that moving objects get points of their
+        own; idle points (not reported, not in a track) make room."""
         cfg = self.config
         blobs = self._fg.blobs
         if not blobs:
             return
         f = self._fg.factor
-        counts = np.bincount(self._fg.blob_of(self._xy) + 1, minlength=len(blobs) + 1)[1:]
+        counts = np.bincount(point_blob + 1, minlength=len(blobs) + 1)[1:]
         h, w = gray.shape
         found: list[npt.NDArray[np.float32]] = []
         radius = max(1, int(round(cfg.min_distance_px / 2)))
