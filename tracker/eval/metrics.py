@@ -23,23 +23,16 @@ import numpy as np
 import numpy.typing as npt
 from scipy.optimize import linear_sum_assignment
 
+from ..objects import boxes_iou
 from ..types import Box
 
 
 def iou_matrix(a: Sequence[Box], b: Sequence[Box]) -> npt.NDArray[np.float64]:
-    """(len(a), len(b)) IoU of every pair of ``(x1, y1, x2, y2)`` boxes."""
+    """(len(a), len(b)) IoU of every pair of ``(x1, y1, x2, y2)`` boxes (the tracker's own
+    :func:`tracker.objects.boxes_iou`, for sequences that may be empty)."""
     if not a or not b:
         return np.zeros((len(a), len(b)))
-    aa = np.asarray(a, np.float64)[:, None, :]
-    bb = np.asarray(b, np.float64)[None, :, :]
-    iw = np.clip(np.minimum(aa[..., 2], bb[..., 2]) - np.maximum(aa[..., 0], bb[..., 0]), 0, None)
-    ih = np.clip(np.minimum(aa[..., 3], bb[..., 3]) - np.maximum(aa[..., 1], bb[..., 1]), 0, None)
-    inter = iw * ih
-    area_a = (aa[..., 2] - aa[..., 0]) * (aa[..., 3] - aa[..., 1])
-    area_b = (bb[..., 2] - bb[..., 0]) * (bb[..., 3] - bb[..., 1])
-    union = area_a + area_b - inter
-    out: npt.NDArray[np.float64] = np.where(union > 0, inter / np.where(union > 0, union, 1), 0.0)
-    return out
+    return boxes_iou(np.asarray(a, np.float64), np.asarray(b, np.float64))
 
 
 def hit_matrix(gt: Sequence[Box], pred: Sequence[Box]) -> npt.NDArray[np.float64]:
@@ -133,14 +126,20 @@ class Evaluation:
         d: dict[str, object] = {"frames": self.frames}
         for name in ("iou50", "iou30", "hit"):
             d[name] = getattr(self, name).as_dict()
-        if self.mota is not None:
-            d["mota"] = round(self.mota, 4)
-            d["idf1"] = round(self.idf1 or 0.0, 4)
-            d["id_switches"] = self.id_switches
-        if self.hota is not None:
-            d["hota"] = round(self.hota, 4)
+        d.update(self.identity())
         d.update(self.extra)
         return d
+
+    def identity(self) -> dict[str, object]:
+        """MOTA, IDF1, identity switches and HOTA, rounded; empty without track ids."""
+        if self.mota is None:
+            return {}
+        return {
+            "mota": round(self.mota, 4),
+            "idf1": round(self.idf1 or 0.0, 4),
+            "id_switches": self.id_switches,
+            "hota": round(self.hota or 0.0, 4),
+        }
 
 
 def count(

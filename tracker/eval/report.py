@@ -39,7 +39,7 @@ HEAD = (
 
 def _caviar_section(doc: dict[str, Any]) -> list[str]:
     from .paper import PAPER_CAVIAR
-    from .paths import CAVIAR_VIDEO_NUMBER
+    from .paths import CAVIAR_VIDEO_NUMBER, VIDEO_SUFFIXES
 
     lines = ["## CAVIAR (384x288), Table 1's videos 1-3", ""]
     runs = _runs(doc, "caviar")
@@ -47,7 +47,8 @@ def _caviar_section(doc: dict[str, Any]) -> list[str]:
         lines.append(
             f"Not run: no CAVIAR video was found under `{doc.get('caviar_dir', 'CAVIAR')}` "
             "(the ground-truth XML files are there, the videos are not). A clip is included "
-            "as soon as its video (`.mpg`, `.avi`, `.mp4`, ...) sits next to its XML file."
+            f"as soon as its video ({', '.join(f'`{x}`' for x in VIDEO_SUFFIXES)}) sits next "
+            "to its XML file."
         )
         return lines
     lines += [
@@ -184,26 +185,23 @@ def render_markdown(doc: dict[str, Any]) -> str:
     for t in doc["tuning"]:
         ((k, v),) = t["job"]["params"].items()
         lines.append(f"| {t['method']} | {k} | {v} | {t['hit']['f1']:.3f} | {t['f1']:.3f} |")
-    gaps = []
+    gaps: list[str] = []  # baselines minus the paper
+    ours: list[str] = []  # ours minus the paper, per table
     for (table, m), paper in PAPER.items():
-        if m == "proposed":
-            continue
         for r in _runs(doc, table):
             if r["method"] == m:
-                gaps.append(f"{m} {r['hit']['f1'] - paper['f']:+.2f}")
-    ours = []
+                gap = f"{r['hit']['f1'] - paper['f']:+.2f}"
+                (ours if m == "proposed" else gaps).append(
+                    f"{table if m == 'proposed' else m} {gap}"
+                )
     vs_mog2 = []
     for table in ("table1", "table2"):
         rows = {r["method"]: r for r in _runs(doc, table)}
-        if "proposed" in rows:
-            ours.append(
-                f"{table} {rows['proposed']['hit']['f1'] - PAPER[(table, 'proposed')]['f']:+.2f}"
+        if "proposed" in rows and "mog2" in rows:
+            vs_mog2.append(
+                f"{table} {rows['proposed']['hit']['f1'] - rows['mog2']['hit']['f1']:+.2f} / "
+                f"{rows['proposed']['f1'] - rows['mog2']['f1']:+.2f}"
             )
-            if "mog2" in rows:
-                vs_mog2.append(
-                    f"{table} {rows['proposed']['hit']['f1'] - rows['mog2']['hit']['f1']:+.2f} / "
-                    f"{rows['proposed']['f1'] - rows['mog2']['f1']:+.2f}"
-                )
     lines += ["", f"Chosen: `{doc['tuned_baselines']}`.", ""]
     lines.append(
         DISCUSSION.format(

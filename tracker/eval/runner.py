@@ -52,11 +52,7 @@ class RunResult:
         d["ms_per_frame"] = round(self.ms_per_frame, 3)
         d["iou30"] = e.iou30.as_dict()
         d["hit"] = e.hit.as_dict()
-        if e.mota is not None:
-            d["mota"] = round(e.mota, 4)
-            d["idf1"] = round(e.idf1 or 0.0, 4)
-            d["id_switches"] = e.id_switches
-            d["hota"] = round(e.hota or 0.0, 4)
+        d.update(e.identity())
         return d
 
 
