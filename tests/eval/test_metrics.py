@@ -1,5 +1,6 @@
 from __future__ import annotations
 
+from collections.abc import Callable
 from pathlib import Path
 
 import numpy as np
@@ -7,6 +8,7 @@ import pytest
 
 from tracker.eval.datasets import read_mot
 from tracker.eval.metrics import TrackedBox, count, evaluate, hota, iou_matrix, match
+from tracker.types import Box
 
 
 def test_iou_hand_computed() -> None:
@@ -48,25 +50,41 @@ def _mm() -> object:
     return mm
 
 
+def _perturbed(
+    gt: dict[int, list[tuple[int, Box]]],
+    seed: int,
+    drop: float,
+    sigma: float,
+    relabel: Callable[[int, int], int],
+) -> dict[int, list[tuple[int, Box]]]:
+    """Predictions made from the ground truth: boxes jittered by ``sigma`` px, a fraction
+    ``drop`` left out, ids changed by ``relabel(frame, id)``, and in 30 % of the frames one
+    false box (id 999)."""
+    rng = np.random.default_rng(seed)
+    pred: dict[int, list[tuple[int, Box]]] = {}
+    for f, boxes in gt.items():
+        out: list[tuple[int, Box]] = []
+        for tid, b in boxes:
+            if rng.random() < drop:
+                continue
+            d = rng.normal(0, sigma, 4)
+            out.append((relabel(f, tid), tuple(float(v) for v in np.add(b, d))))  # type: ignore[misc]
+        if rng.random() < 0.3:
+            out.append((999, (10.0, 10.0, 40.0, 90.0)))
+        pred[f] = out
+    return pred
+
+
 def test_counts_and_mota_match_motmetrics(data_root: Path) -> None:
     mm = _mm()
     gt_all = read_mot(data_root / "PETS2009/S2L1_View001/gt.txt")
-    rng = np.random.default_rng(0)
     frames = list(range(0, 795, 3))
     gt = {f: [(g.track_id, g.box) for g in gt_all.get(f, [])] for f in frames}
     # Predictions: gt boxes jittered, some dropped, some false ones, ids partly swapped.
-    pred: dict[int, list[TrackedBox]] = {}
-    for f in frames:
-        out = []
-        for tid, b in gt[f]:
-            if rng.random() < 0.15:
-                continue
-            d = rng.normal(0, 4, 4)
-            pid = tid + 100 if f > 400 and tid % 3 == 0 else tid
-            out.append(TrackedBox(tuple(float(v) for v in np.add(b, d)), pid))  # type: ignore[arg-type]
-        if rng.random() < 0.3:
-            out.append(TrackedBox((10.0, 10.0, 40.0, 90.0), 999))
-        pred[f] = out
+    noisy = _perturbed(
+        gt, 0, 0.15, 4.0, lambda f, tid: tid + 100 if f > 400 and tid % 3 == 0 else tid
+    )
+    pred = {f: [TrackedBox(b, pid) for pid, b in v] for f, v in noisy.items()}
     ours = evaluate(gt, pred, frames, with_ids=True)
 
     acc = mm.MOTAccumulator(auto_id=True)  # type: ignore[attr-defined]
@@ -109,22 +127,13 @@ def _trackeval_hota() -> object:
 def test_hota_matches_trackeval(data_root: Path) -> None:
     hota_metric = _trackeval_hota()
     gt_all = read_mot(data_root / "PETS2009/S2L1_View001/gt.txt")
-    rng = np.random.default_rng(1)
     frames = list(range(0, 795, 2))
     gt = {f: [(g.track_id, g.box) for g in gt_all.get(f, [])] for f in frames}
-    pred: dict[int, list[tuple[int, tuple[float, float, float, float]]]] = {}
-    for f in frames:
-        out = []
-        for tid, b in gt[f]:
-            if rng.random() < 0.1:
-                continue
-            d = rng.normal(0, 6, 4)
-            pid = tid + 50 if (f // 100) % 2 and tid % 2 else tid  # identity changes
-            out.append((pid, tuple(float(v) for v in np.add(b, d))))
-        if rng.random() < 0.3:
-            out.append((999, (10.0, 10.0, 40.0, 90.0)))
-        pred[f] = out  # type: ignore[assignment]
-    ours = hota(gt, pred, frames)  # type: ignore[arg-type]
+    # identity changes every other 100 frames for odd ids
+    pred = _perturbed(
+        gt, 1, 0.1, 6.0, lambda f, tid: tid + 50 if (f // 100) % 2 and tid % 2 else tid
+    )
+    ours = hota(gt, pred, frames)
 
     gt_ids = sorted({i for f in frames for i, _ in gt[f]})
     pr_ids = sorted({i for f in frames for i, _ in pred[f]})
