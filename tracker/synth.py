@@ -68,7 +68,9 @@ class Scene:
     jitter_px: float = 0.0
     noise_sigma: float = 0.0
     lighting_steps: tuple[tuple[int, float], ...] = ()
-    _cache: dict[str, npt.NDArray[np.uint8]] = field(
+    # Textures by everything they are made from, so that a copy made with
+    # ``dataclasses.replace`` (which shares this dict) never gets one of the wrong size.
+    _cache: dict[tuple[str, int, int, int, float], npt.NDArray[np.uint8]] = field(
         default_factory=dict, compare=False, repr=False
     )
 
@@ -78,13 +80,14 @@ class Scene:
     def _texture(
         self, key: str, h: int, w: int, seed: int, contrast: float
     ) -> npt.NDArray[np.uint8]:
-        if key not in self._cache:
+        ck = (key, h, w, seed, contrast)
+        if ck not in self._cache:
             rng = np.random.default_rng(seed)
             t = rng.random((h, w)).astype(np.float32)
             t = cv2.GaussianBlur(t, (0, 0), 1.2)
             t = (t - t.mean()) / (t.std() + 1e-6)
-            self._cache[key] = np.clip(128 + contrast * t, 0, 255).astype(np.uint8)
-        return self._cache[key]
+            self._cache[ck] = np.clip(128 + contrast * t, 0, 255).astype(np.uint8)
+        return self._cache[ck]
 
     def background(self) -> npt.NDArray[np.uint8]:
         pad = int(np.ceil(self.jitter_px)) + 1

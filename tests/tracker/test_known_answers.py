@@ -203,3 +203,15 @@ def test_bad_frames_raise(frame: object, exc: type[Exception], match: str) -> No
 def test_config_type_is_checked() -> None:
     with pytest.raises(TypeError, match="TrackerConfig"):
         Tracker({"max_corners": 10})  # type: ignore[arg-type]
+
+
+def test_scene_copied_with_replace_after_rendering_keeps_its_frame_size() -> None:
+    # dataclasses.replace shares the texture cache; a jittered copy of a scene already
+    # rendered once needs a larger background than the one cached (regression).
+    import dataclasses
+
+    base = Scene(width=320, height=200, frames=5)
+    base.frame(0)
+    jittered = dataclasses.replace(base, jitter_px=2.0)
+    assert {jittered.frame(i).shape for i in range(5)} == {(200, 320)}
+    assert base.frame(0).shape == (200, 320)
