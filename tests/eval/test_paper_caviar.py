@@ -79,3 +79,31 @@ def test_caviar_jobs_run_and_render(tmp_path: Path) -> None:
 def test_missing_caviar_videos_are_said_not_run() -> None:
     text = "\n".join(_caviar_section({"runs": [], "caviar_dir": "/data/CAVIAR"}))
     assert "Not run" in text and "/data/CAVIAR" in text
+
+
+def test_a_broken_caviar_video_stops_paper_at_once(data_root: Path, tmp_path: Path) -> None:
+    import subprocess
+    import sys
+
+    data = tmp_path / "data"
+    (data / "CAVIAR" / "Walk1").mkdir(parents=True)
+    (data / "PETS2009").symlink_to(data_root / "PETS2009")
+    (data / "CAVIAR" / "Walk1" / "Walk1.mpg").write_bytes(b"\0not a video" * 100)
+    (data / "CAVIAR" / "Walk1" / "wk1gt.xml").write_text("<dataset/>")
+    r = subprocess.run(
+        [
+            sys.executable,
+            "-m",
+            "tracker.eval",
+            "paper",
+            "--data",
+            str(data),
+            "--out",
+            str(tmp_path / "out"),
+        ],
+        capture_output=True,
+        text=True,
+        timeout=120,
+    )
+    assert r.returncode == 2
+    assert "error:" in r.stderr and "Walk1.mpg" in r.stderr and "Traceback" not in r.stderr

@@ -25,7 +25,7 @@ from ..baselines import FarnebackBaseline, HaarBaseline, HOGBaseline, LKBaseline
 from ..config import TrackerConfig
 from ..pipeline import Tracker
 from .clip import Clip, prepare
-from .datasets import load_video
+from .datasets import load_video, read_ground_truth
 from .paths import caviar_clips, pets_paths
 from .runner import Method, run, summary, time_method
 
@@ -225,13 +225,17 @@ def main(data: Path, out: Path, workers: int) -> int:
     if not video.exists() or not gt.exists():
         print(f"error: PETS09 not found under {data} (expected {video} and {gt})", file=sys.stderr)
         return 2
-    print(f"decoding {video} ...", file=sys.stderr)
-    _SRC.raw["PETS09-S2L1"] = load_video(video)
-    _SRC.gt["PETS09-S2L1"] = gt
     caviar = caviar_clips(data) if data.exists() else []
-    for name, cvideo, cgt in caviar:
+    # Every clip is decoded and its ground truth read before any run starts, so that a
+    # broken file stops the command at once, saying which.
+    for name, cvideo, cgt in [("PETS09-S2L1", video, gt), *caviar]:
         print(f"decoding {cvideo} ...", file=sys.stderr)
-        _SRC.raw[name] = load_video(cvideo)
+        try:
+            _SRC.raw[name] = load_video(cvideo)
+            read_ground_truth(cgt)
+        except (ValueError, OSError) as exc:
+            print(f"error: {exc}", file=sys.stderr)
+            return 2
         _SRC.gt[name] = cgt
     t_start = time.perf_counter()
 
