@@ -42,11 +42,11 @@ class TrackerConfig:
     # frames (0 = never), so that moving objects get points of their own.
     foreground_width_px: int = 384
     min_object_area_fraction: float = 4e-4
-    motion_seed_frames: int = 2
+    motion_seed_frames: int = 3
     points_per_blob: int = 10
 
     # Pyramidal Lucas-Kanade (Bouguet 2000).
-    lk_win_size_px: int = 15
+    lk_win_size_px: int = 9
     lk_max_level: int = 2
     lk_max_iterations: int = 20
     lk_epsilon: float = 0.03

@@ -1,12 +1,21 @@
 """Foreground blobs: where the moving objects are, and how big.
 
 Sparse corners say *that* something moves and where; on a person there are often only one
-or two of them, so they cannot say how big it is. A background model can: this module runs
-OpenCV's adaptive Gaussian-mixture background subtractor (MOG2: Zivkovic, "Improved adaptive
-Gaussian mixture model for background subtraction", ICPR 2004; Zivkovic & van der Heijden,
-Pattern Recognition Letters 27, 2006) on the frame reduced to about ``work_width`` pixels
-(INTER_AREA, which also averages sensor noise away), drops the pixels it labels as shadow, and
-returns the connected components of what is left.
+or two of them, so they cannot say how big it is. A background model can. This module keeps
+one on the frame reduced to about ``work_width`` pixels (INTER_AREA, which also averages
+sensor noise away) and returns the connected components of the foreground.
+
+The model (:class:`SigmaDelta`) is the sigma-delta background estimator of Manzanera &
+Richefeu ("A new motion detection algorithm based on Sigma-Delta background estimation",
+Pattern Recognition Letters 28, 2007): per pixel, a background value and a spread that move
+by one gray level per frame towards the image (the spread towards N times the absolute
+difference), all in 8-bit integers, so it costs about a fifth of OpenCV's MOG2 at 384x288
+(see ``docs/tracker.md``). On top of it, the behaviour a Gaussian mixture gives for free:
+the background follows only pixels that match it (a passing person leaves no trail), a
+pixel that stays foreground and still long enough joins the background (a parked object, a
+lighting drift), and the background it covered is remembered so that it comes back at once
+when the object leaves. Pixels darker than the background but not below half of it are
+dropped (MOG2's shadow rule for one channel), and so are isolated pixels (impulse noise).
 
 A vertical closing then joins the pieces an upright person often falls into (head, torso
 and legs contrast differently with the background); measured on PETS09 it lifts the
@@ -30,20 +39,101 @@ import numpy.typing as npt
 
 from .types import Box
 
-_MOG2_HISTORY = 500
-_MOG2_VAR_THRESHOLD = 16.0
-# OpenCV's five Gaussians per pixel. Three cost two thirds of the time (1.4 vs 2.2 ms at
-# 384x288) for the same PETS09 accuracy, but under the Gaussian noise of Table 3 hit F fell
-# from 0.91 to 0.76 (four: 0.90): kept at five.
-_MOG2_MIXTURES = 5
-_SHADOW = 127
-_CLOSE_HEIGHT_FRACTION = 5 / 288
+_CLOSE_HEIGHT_FRACTION = 0.035
 _STILL_PX = 0.3
 _FLOOD_FRACTION = 0.4
 # The background image is the alignment reference once the model has seen this many
 # frames; it is fetched again every so many frames (it costs more than a frame update).
 _BACKGROUND_AFTER = 10
 _BACKGROUND_EVERY = 16
+
+
+# The model's time scale, frames (as MOG2's default history).
+_HISTORY = 500
+# Spread = N x |image - background| on average (Manzanera & Richefeu use N = 2 to 4), bounded.
+_SPREAD_N = 4
+_SPREAD_MIN = 8
+_SPREAD_MAX = 200
+# A pixel foreground and still for this fraction of min(2 x frames seen, history) frames
+# joins the background (MOG2 with its defaults takes a tenth to a fifth of its history).
+_ABSORB_FRACTION = 0.2
+# How long the background an absorbed object covered is remembered, frames (<= 255).
+_COVERED_FRAMES = 255
+_ISOLATED = np.array([[1], [0], [1]], np.uint8)  # a pixel's vertical neighbours
+
+
+class SigmaDelta:
+    """Sigma-delta background model of 8-bit frames (see the module docstring).
+
+    Parameters
+    ----------
+    first : the first frame; it is the initial background.
+    mature : start as if ``history`` frames had been seen (slow absorption from the start;
+        used when the background is known, after a lighting change).
+    """
+
+    def __init__(self, first: npt.NDArray[np.uint8], mature: bool = False) -> None:
+        self.mean = first.copy()
+        self.spread = np.full(first.shape, 2 * _SPREAD_MIN, np.uint8)
+        self._count = np.zeros(first.shape, np.uint8)  # frames foreground and still
+        self._covered = first.copy()  # the background an absorbed object hid
+        self._covered_left = np.zeros(first.shape, np.uint8)  # frames it is remembered
+        self._remembered = False
+        self._one = np.ones(first.shape, np.uint8)
+        self._prev = first
+        self.frames = _HISTORY if mature else 1
+
+    def apply(self, img: npt.NDArray[np.uint8]) -> npt.NDArray[np.uint8]:
+        """Add a frame of the model's size; returns its foreground mask (0 / 255)."""
+        self.frames += 1
+        m, v, one = self.mean, self.spread, self._one
+        fg = cv2.compare(cv2.absdiff(img, m), v, cv2.CMP_GT)
+        bg = cv2.bitwise_not(fg)
+        up = cv2.compare(img, m, cv2.CMP_GT)
+        # The background steps towards the image where it matches (selective update).
+        cv2.add(m, cv2.bitwise_and(cv2.bitwise_and(up, bg), one), dst=m)
+        down = cv2.compare(img, m, cv2.CMP_LT)
+        cv2.subtract(m, cv2.bitwise_and(cv2.bitwise_and(down, bg), one), dst=m)
+        # The spread steps towards N x |image - background|.
+        nd = cv2.absdiff(img, m)
+        for _ in range(_SPREAD_N.bit_length() - 1):
+            nd = cv2.add(nd, nd)
+        cv2.add(v, cv2.bitwise_and(cv2.compare(nd, v, cv2.CMP_GT), one), dst=v)
+        cv2.subtract(v, cv2.bitwise_and(cv2.compare(nd, v, cv2.CMP_LT), one), dst=v)
+        cv2.max(v, _SPREAD_MIN, dst=v)
+        cv2.min(v, _SPREAD_MAX, dst=v)
+        # Foreground that is still (unchanged since the last frame) counts towards absorption.
+        still = cv2.compare(cv2.absdiff(img, self._prev), v, cv2.CMP_LE)
+        self._prev = img
+        cv2.add(self._count, cv2.bitwise_and(cv2.bitwise_and(fg, still), one), dst=self._count)
+        cv2.bitwise_and(self._count, fg, dst=self._count)
+        if self._remembered:
+            # The remembered background is back (the object left): restore it at once.
+            cv2.subtract(self._covered_left, one, dst=self._covered_left)
+            back = cv2.bitwise_and(fg, still)
+            back = cv2.bitwise_and(back, cv2.compare(cv2.absdiff(img, self._covered), v, cv2.CMP_LE))
+            back = cv2.bitwise_and(back, cv2.compare(self._covered_left, 0, cv2.CMP_GT))
+            if cv2.countNonZero(back):
+                cv2.copyTo(self._covered, back, m)
+                not_back = cv2.bitwise_not(back)
+                cv2.bitwise_and(self._covered_left, not_back, dst=self._covered_left)
+                cv2.bitwise_and(self._count, not_back, dst=self._count)
+                cv2.bitwise_and(fg, not_back, dst=fg)
+            self._remembered = cv2.countNonZero(self._covered_left) > 0
+        limit = max(2, round(_ABSORB_FRACTION * min(2 * self.frames, _HISTORY)))
+        done = cv2.compare(self._count, limit, cv2.CMP_GE)
+        if cv2.countNonZero(done):
+            cv2.copyTo(m, done, self._covered)
+            self._covered_left[done > 0] = _COVERED_FRAMES
+            self._remembered = True
+            cv2.copyTo(img, done, m)
+            cv2.bitwise_and(self._count, cv2.bitwise_not(done), dst=self._count)
+        # Shadow rule: darker than the background but not below half of it is not an object.
+        keep = cv2.bitwise_or(up, cv2.compare(cv2.add(img, img), m, cv2.CMP_LT))
+        cv2.bitwise_and(fg, keep, dst=fg)
+        # Isolated pixels (impulse noise) are dropped: a pixel needs a vertical neighbour.
+        out: npt.NDArray[np.uint8] = cv2.bitwise_and(fg, cv2.dilate(fg, _ISOLATED))
+        return out
 
 
 @dataclass(frozen=True)
@@ -77,13 +167,9 @@ class Foreground:
         self.reset()
 
     def reset(self) -> None:
-        self._mog = cv2.createBackgroundSubtractorMOG2(
-            _MOG2_HISTORY, _MOG2_VAR_THRESHOLD, detectShadows=True
-        )
-        self._mog.setNMixtures(_MOG2_MIXTURES)
+        self._model: SigmaDelta | None = None
         self._frames = 0
         self.flooded = False  # most of the last frame was foreground (a lighting change)
-        self._rate = -1.0  # MOG2's own schedule: 1 / min(frames, history)
         # Where the current frame sits relative to the background model, whole working
         # pixels (current = background shifted by it), and the last aligned frame.
         self._offset = (0, 0)
@@ -105,21 +191,20 @@ class Foreground:
             self.reset()
             return
         small, _ = self._reduce(gray)
-        bg = self._mog.getBackgroundImage()
-        if bg is None or bg.shape != small.shape:
+        if self._model is None or self._model.mean.shape != small.shape:
             self.reset()
             return
+        bg = self._model.mean
         aligned = self._shift(small, self._offset, inverse=True)
         delta = float(np.median(aligned.astype(np.int16) - bg.astype(np.int16)))
         corrected = np.clip(bg.astype(np.float32) + delta, 0, 255).astype(np.uint8)
         offset = self._offset
         self.reset()
         self._offset = offset
-        self._mog.apply(corrected, learningRate=1.0)
+        # A mature model: a young one absorbs still pixels fast, as after any start, and
+        # the objects in view would fade into the background. It has one already.
+        self._model = SigmaDelta(corrected, mature=True)
         self._frames = 1
-        # MOG2 would learn the next frames fast, as after any start (rate 1/n): the objects
-        # in view would fade into the background. It has one already.
-        self._rate = 1.0 / _MOG2_HISTORY
 
     def _reduce(self, gray: npt.NDArray[np.uint8]) -> tuple[npt.NDArray[np.uint8], int]:
         """The frame at working resolution, and the integer reduction factor."""
@@ -160,9 +245,12 @@ class Foreground:
         self.factor = f
         aligned = self._shift(small, self._offset, inverse=True)
         self._ref = aligned[::2, ::2]
-        fg = self._mog.apply(aligned, learningRate=self._rate)
+        if self._model is None:
+            self._model = SigmaDelta(aligned)
+            mask = np.zeros(aligned.shape, np.uint8)
+        else:
+            mask = self._model.apply(aligned)
         self._frames += 1
-        mask = (fg > _SHADOW).astype(np.uint8)
         self.flooded = self.ready and cv2.countNonZero(mask) > _FLOOD_FRACTION * mask.size
         # An upright person's head, torso and legs contrast differently with the background
         # and often come out as separate pieces one above the other: a vertical closing
@@ -174,7 +262,11 @@ class Foreground:
         if self._frames <= 1:
             self.labels = np.zeros(small.shape, np.int32)
             return
-        n, labels, stats, _ = cv2.connectedComponentsWithStats(mask, connectivity=8)
+        # 16-bit labels where they cannot overflow: 2-3x faster than 32-bit at 384x288.
+        ltype = cv2.CV_16U if mask.size < 4 * 65535 else cv2.CV_32S
+        n, labels, stats, _ = cv2.connectedComponentsWithStatsWithAlgorithm(
+            mask, 8, ltype, cv2.CCL_DEFAULT
+        )
         min_area = self.min_area_fraction * small.shape[0] * small.shape[1]
         keep = np.flatnonzero(stats[1:, 4] >= min_area) + 1
         self._remap = np.zeros(n, np.int32)
@@ -233,7 +325,8 @@ class Foreground:
         """The image the frame is aligned to, at half the working resolution."""
         if self._frames >= _BACKGROUND_AFTER:
             if self._bg_ref is None or self._frames - self._bg_ref_at >= _BACKGROUND_EVERY:
-                self._bg_ref = np.ascontiguousarray(self._mog.getBackgroundImage()[::2, ::2])
+                assert self._model is not None
+                self._bg_ref = np.ascontiguousarray(self._model.mean[::2, ::2])
                 self._bg_ref_at = self._frames
             return self._bg_ref
         return self._ref

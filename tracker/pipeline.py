@@ -222,10 +222,12 @@ class Tracker:
         f = self._fg.factor
         counts = np.bincount(point_blob + 1, minlength=len(blobs) + 1)[1:]
         h, w = gray.shape
+        # Only blobs that can be objects on their own: pieces join one and need no points.
+        min_area = cfg.min_object_area_fraction * w * h
         found: list[npt.NDArray[np.float32]] = []
         radius = max(1, int(round(cfg.min_distance_px / 2)))
         for k, b in enumerate(blobs):
-            if b.area < 4 * f * f or counts[k] >= cfg.points_per_blob:
+            if b.area < min_area or counts[k] >= cfg.points_per_blob:
                 continue
             x1, y1 = max(int(b.box[0]) - f, 0), max(int(b.box[1]) - f, 0)
             x2, y2 = min(int(b.box[2]) + f, w), min(int(b.box[3]) + f, h)
