@@ -57,7 +57,8 @@ _SPREAD_MAX = 200
 # A pixel foreground and still for this fraction of min(2 x frames seen, history) frames
 # joins the background (MOG2 with its defaults takes a tenth to a fifth of its history).
 _ABSORB_FRACTION = 0.2
-# How long the background an absorbed object covered is remembered, frames (<= 255).
+# How long the background an absorbed object covered is remembered, frames (the 8-bit
+# countdown starts at 255).
 _COVERED_FRAMES = 255
 _ISOLATED = np.array([[1], [0], [1]], np.uint8)  # a pixel's vertical neighbours
 
@@ -78,7 +79,7 @@ class SigmaDelta:
         self._count = np.zeros(first.shape, np.uint8)  # frames foreground and still
         self._covered = first.copy()  # the background an absorbed object hid
         self._covered_left = np.zeros(first.shape, np.uint8)  # frames it is remembered
-        self._remembered = False
+        self._absorbed_at = -_COVERED_FRAMES  # frame of the last absorption
         self._one = np.ones(first.shape, np.uint8)
         self._prev = first
         self.frames = _HISTORY if mature else 1
@@ -107,7 +108,7 @@ class SigmaDelta:
         self._prev = img
         cv2.add(self._count, cv2.bitwise_and(cv2.bitwise_and(fg, still), one), dst=self._count)
         cv2.bitwise_and(self._count, fg, dst=self._count)
-        if self._remembered:
+        if self.frames - self._absorbed_at <= _COVERED_FRAMES:
             # The remembered background is back (the object left): restore it at once.
             cv2.subtract(self._covered_left, one, dst=self._covered_left)
             back = cv2.bitwise_and(fg, still)
@@ -119,13 +120,12 @@ class SigmaDelta:
                 cv2.bitwise_and(self._covered_left, not_back, dst=self._covered_left)
                 cv2.bitwise_and(self._count, not_back, dst=self._count)
                 cv2.bitwise_and(fg, not_back, dst=fg)
-            self._remembered = cv2.countNonZero(self._covered_left) > 0
         limit = max(2, round(_ABSORB_FRACTION * min(2 * self.frames, _HISTORY)))
         done = cv2.compare(self._count, limit, cv2.CMP_GE)
         if cv2.countNonZero(done):
             cv2.copyTo(m, done, self._covered)
-            self._covered_left[done > 0] = _COVERED_FRAMES
-            self._remembered = True
+            cv2.bitwise_or(self._covered_left, done, dst=self._covered_left)  # 255 frames
+            self._absorbed_at = self.frames
             cv2.copyTo(img, done, m)
             cv2.bitwise_and(self._count, cv2.bitwise_not(done), dst=self._count)
         # Shadow rule: darker than the background but not below half of it is not an object.

@@ -160,8 +160,8 @@ class Tracker:
         self._keep(ok)
         # Each point's motion this frame relative to the camera.
         before = self._xy[ok]
-        if matrix is not None:
-            before = before @ matrix[:, :2].T.astype(np.float32) + matrix[:, 2].astype(np.float32)
+        if matrix is not None and len(before):
+            before = cv2.transform(before.reshape(-1, 1, 2), matrix).reshape(-1, 2)
         self._xy = new_xy[ok]
         flow = self._xy - before
         self._window.push(self._xy)

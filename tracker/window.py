@@ -10,6 +10,7 @@ slots behind it.
 
 from __future__ import annotations
 
+import cv2
 import numpy as np
 import numpy.typing as npt
 
@@ -57,9 +58,9 @@ class MovingWindow:
 
     def transform(self, matrix: npt.NDArray[np.float64]) -> None:
         """Map every stored position through the 2x3 affine ``matrix`` (camera motion)."""
-        a = matrix[:, :2].astype(np.float32)
-        t = matrix[:, 2].astype(np.float32)
-        self.buf = self.buf @ a.T + t
+        if len(self):
+            flat = cv2.transform(self.buf.reshape(-1, 1, 2), matrix)
+            self.buf = flat.reshape(self.buf.shape)
 
     def displacement(self) -> npt.NDArray[np.float32]:
         """(N,) float32, pixels: ``dist(oldest, newest)`` for every point (eq. 2)."""

@@ -29,8 +29,8 @@ def test_demo_scene_accuracy() -> None:
         pred[i] = [TrackedBox(t.box, t.id) for t in r.tracks]
         gt[i] = [(g.id, g.box) for g in scene.ground_truth(i)]
     ev = evaluate(gt, pred, list(range(len(scene))), with_ids=True)
-    assert ev.hit.f1 == pytest.approx(0.876, abs=TOL)
-    assert ev.iou50.f1 == pytest.approx(0.836, abs=TOL)
+    assert ev.hit.f1 == pytest.approx(0.940, abs=TOL)
+    assert ev.iou50.f1 == pytest.approx(0.906, abs=TOL)
 
 
 def test_pets09_small_accuracy(pets: tuple[Path, Path]) -> None:
@@ -38,5 +38,5 @@ def test_pets09_small_accuracy(pets: tuple[Path, Path]) -> None:
     clip = prepare(video, gt, size=(384, 288))
     assert sum(len(v) for v in clip.gt.values()) == 4650
     ev = run(Tracker(), clip, "proposed", with_ids=False).evaluation
-    assert ev.hit.f1 == pytest.approx(0.902, abs=TOL)
-    assert ev.iou50.f1 == pytest.approx(0.823, abs=TOL)
+    assert ev.hit.f1 == pytest.approx(0.919, abs=TOL)
+    assert ev.iou50.f1 == pytest.approx(0.830, abs=TOL)

@@ -1,5 +1,5 @@
-"""``python -m tracker.eval clip ...`` (one result) and ``python -m tracker.eval paper`` (the
-paper's tables and studies)."""
+"""``python -m tracker.eval clip ...`` (one result), ``python -m tracker.eval paper`` (the
+paper's tables and studies) and ``python -m tracker.eval speed`` (the cost table alone)."""
 
 from __future__ import annotations
 
@@ -53,12 +53,25 @@ def main(argv: list[str] | None = None) -> int:
     )
     p.add_argument("--out", type=Path, default=Path("out/paper"))
     p.add_argument("--workers", type=int, default=os.cpu_count() or 1)
+    s = sub.add_parser(
+        "speed", help="the speed table of `paper` alone: ms/frame and ratios to bare LK"
+    )
+    s.add_argument("--data", type=Path, default=None, help="as for paper")
+    s.add_argument("--repeats", type=int, default=7, help="timed runs per method (>= 1)")
+    s.add_argument("--frames", type=int, default=200, help="frames per run (2-795)")
     args = ap.parse_args(argv)
 
     if args.cmd == "paper":
         from .paper import main as paper_main
 
         return paper_main(args.data or data_dir(), args.out, max(1, args.workers))
+    if args.cmd == "speed":
+        from .paper import speed_main
+
+        if args.repeats < 1 or not 2 <= args.frames <= 795:
+            print("error: --repeats must be >= 1 and --frames in [2, 795]", file=sys.stderr)
+            return 2
+        return speed_main(args.data or data_dir(), args.repeats, args.frames)
 
     for path in (args.video, args.gt):
         if not path.exists():

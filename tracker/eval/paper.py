@@ -11,6 +11,7 @@ from __future__ import annotations
 import json
 import multiprocessing as mp
 import os
+import statistics
 import sys
 import time
 from collections.abc import Callable
@@ -147,43 +148,51 @@ def _pool_map(jobs: list[Job], workers: int, label: str) -> list[tuple[Job, dict
     return out
 
 
-def _bare_lk_reference(clip: Clip, repeats: int, frames: int) -> list[float]:
+def _bare_lk_reference(clip: Clip, frames: int) -> float:
     """ms/frame of one bare calcOpticalFlowPyrLK per frame on 200 Shi-Tomasi points
     (winSize 15x15, maxLevel 2, corners detected once): the issue's speed reference."""
     cv2.setNumThreads(1)
     pts = cv2.goodFeaturesToTrack(clip.frames[0], 200, 0.01, 10)
-    out = []
-    for _ in range(repeats):
-        t0 = time.perf_counter()
-        for a, b in zip(clip.frames[: frames - 1], clip.frames[1:frames], strict=True):
-            cv2.calcOpticalFlowPyrLK(a, b, pts, None, winSize=(15, 15), maxLevel=2)
-        out.append((time.perf_counter() - t0) * 1000.0 / (frames - 1))
-    return out
+    t0 = time.perf_counter()
+    for a, b in zip(clip.frames[: frames - 1], clip.frames[1:frames], strict=True):
+        cv2.calcOpticalFlowPyrLK(a, b, pts, None, winSize=(15, 15), maxLevel=2)
+    return (time.perf_counter() - t0) * 1000.0 / (frames - 1)
 
 
-def speed_table(repeats: int = 5, frames: int = 200) -> dict[str, dict[str, object]]:
+def speed_table(repeats: int = 7, frames: int = 200) -> dict[str, dict[str, object]]:
     """Per-method ms/frame at both sizes, with ratios to the bare-LK reference and to the
-    plain-LK baseline measured in the same run."""
+    plain-LK baseline.
+
+    The reference and every method are timed in turn within each repeat, and a ratio is
+    the median over the repeats of the ratio within a repeat: the speed of this shared
+    machine drifts over seconds, and a ratio of two runs seconds apart carries that drift.
+    """
     out: dict[str, dict[str, object]] = {}
     for size in (SMALL, LARGE):
         clip = _clip(Job("speed", "proposed", size=size))
-        ref = summary(_bare_lk_reference(clip, repeats, frames))
-        row: dict[str, object] = {"bare_lk": {"mean_ms": ref[0], "sd_ms": ref[1]}}
         methods = ["proposed", "lk", "mog2"] + (["farneback"] if size == SMALL else [])
-        lk_mean = None
+        times: dict[str, list[float]] = {m: [] for m in ["bare_lk", *methods]}
+        for _ in range(repeats):
+            times["bare_lk"].append(_bare_lk_reference(clip, frames))
+            for m in methods:
+                make = lambda m=m: make_method(m, {})  # noqa: E731
+                times[m] += time_method(make, clip, 1, frames)  # type: ignore[misc]
+        ref = summary(times["bare_lk"])
+        row: dict[str, object] = {"bare_lk": {"mean_ms": ref[0], "sd_ms": ref[1]}}
         for m in methods:
-            mean, sd = summary(
-                time_method(lambda m=m: make_method(m, {}), clip, repeats, frames)  # type: ignore[misc]
-            )
-            if m == "lk":
-                lk_mean = mean
-            row[m] = {"mean_ms": mean, "sd_ms": sd, "x_bare_lk": mean / ref[0]}
-        for m in methods:
-            cell = row[m]
-            assert isinstance(cell, dict) and lk_mean
-            cell["x_lk_baseline"] = cell["mean_ms"] / lk_mean
+            mean, sd = summary(times[m])
+            row[m] = {
+                "mean_ms": mean,
+                "sd_ms": sd,
+                "x_bare_lk": _median_ratio(times[m], times["bare_lk"]),
+                "x_lk_baseline": _median_ratio(times[m], times["lk"]),
+            }
         out[f"{size[0]}x{size[1]}"] = row
     return out
+
+
+def _median_ratio(a: list[float], b: list[float]) -> float:
+    return float(statistics.median(x / y for x, y in zip(a, b, strict=True)))
 
 
 CAVIAR_METHODS = ("proposed", "lk", "farneback", "mog2")
@@ -279,6 +288,26 @@ def main(data: Path, out: Path, workers: int) -> int:
     plots(doc, out)
     (out / "results.md").write_text(render_markdown(doc))
     print(f"wrote {out / 'results.md'}, results.json and plots in {elapsed:.0f} s", file=sys.stderr)
+    return 0
+
+
+def speed_main(data: Path, repeats: int, frames: int) -> int:
+    """``python -m tracker.eval speed``: the speed table on PETS09, printed as markdown."""
+    video, gt = pets_paths(data)
+    if not video.exists() or not gt.exists():
+        print(f"error: PETS09 not found under {data} (expected {video} and {gt})", file=sys.stderr)
+        return 2
+    print(f"decoding {video} ...", file=sys.stderr)
+    try:
+        _SRC.raw["PETS09-S2L1"] = load_video(video)
+    except (ValueError, OSError) as exc:
+        print(f"error: {exc}", file=sys.stderr)
+        return 2
+    _SRC.gt["PETS09-S2L1"] = gt
+    print(f"timing {repeats} runs of {frames} frames per method and size ...", file=sys.stderr)
+    from .report import speed_lines
+
+    print("\n".join(speed_lines({"speed": speed_table(repeats, frames)}, repeats, frames)))
     return 0
 
 

@@ -76,6 +76,31 @@ def _caviar_section(doc: dict[str, Any]) -> list[str]:
     return lines
 
 
+def speed_lines(doc: dict[str, Any], repeats: int, frames: int) -> list[str]:
+    """The speed table of ``doc["speed"]`` (see :func:`tracker.eval.paper.speed_table`)."""
+    lines = [
+        f"## Speed (single-threaded, frames decoded beforehand, {frames} frames x {repeats} "
+        "runs; a ratio is the median of the per-run ratios, the reference timed in each run)",
+        "",
+        "| size | method | ms/frame (mean ± sd) | x bare LK | x LK baseline |",
+        "|---|---|---|---|---|",
+    ]
+    for size, row in doc["speed"].items():
+        ref = row["bare_lk"]
+        lines.append(
+            f"| {size} | bare calcOpticalFlowPyrLK, 200 pts | "
+            f"{ref['mean_ms']:.2f} ± {ref['sd_ms']:.2f} | 1.00 | — |"
+        )
+        for m, c in row.items():
+            if m == "bare_lk":
+                continue
+            lines.append(
+                f"| {size} | {m} | {c['mean_ms']:.2f} ± {c['sd_ms']:.2f} | "
+                f"{c['x_bare_lk']:.2f} | {c['x_lk_baseline']:.2f} |"
+            )
+    return lines
+
+
 def render_markdown(doc: dict[str, Any]) -> str:
     from .paper import PAPER, PAPER_NOISE
 
@@ -132,26 +157,7 @@ def render_markdown(doc: dict[str, Any]) -> str:
                     f"| {g} {r['method']} | {r['mota']:.3f} | {r['idf1']:.3f} | "
                     f"{r.get('hota', 0.0):.3f} | {r['id_switches']} |"
                 )
-    lines += [
-        "",
-        "## Speed (single-threaded, frames decoded beforehand, 200 frames x 5 runs)",
-        "",
-        "| size | method | ms/frame (mean ± sd) | x bare LK | x LK baseline |",
-        "|---|---|---|---|---|",
-    ]
-    for size, row in doc["speed"].items():
-        ref = row["bare_lk"]
-        lines.append(
-            f"| {size} | bare calcOpticalFlowPyrLK, 200 pts | "
-            f"{ref['mean_ms']:.2f} ± {ref['sd_ms']:.2f} | 1.00 | — |"
-        )
-        for m, c in row.items():
-            if m == "bare_lk":
-                continue
-            lines.append(
-                f"| {size} | {m} | {c['mean_ms']:.2f} ± {c['sd_ms']:.2f} | "
-                f"{c['x_bare_lk']:.2f} | {c['x_lk_baseline']:.2f} |"
-            )
+    lines += ["", *speed_lines(doc, 7, 200)]
     lines += ["", "## Parameter studies (384x288; plots below)", ""]
     for g, title in (
         ("study_window", "window_frames"),
