@@ -2,7 +2,7 @@
 alternative settings, and the synthetic demo scene's variants (the figures of
 docs/tracker.md).
 
-    .venv/bin/python benchmarks/tracker_variants.py        # ~2 min on 2 cores
+    .venv/bin/python benchmarks/tracker_variants.py        # ~3 min
 
 PETS09 is read from $FLOWSENTRY_DATA (default ../shared/data). Prints markdown tables.
 """
@@ -22,21 +22,33 @@ from tracker.eval.paths import pets_paths
 from tracker.eval.runner import run
 from tracker.synth import Scene, demo_scene
 
-PETS_RUNS: list[tuple[str, tuple[int, int], dict[str, Any], float]] = [
-    ("192x144", (192, 144), {}, 0.0),
-    ("192x144, alpha 2 px", (192, 144), {"distance_threshold_px": 2.0}, 0.0),
-    ("320x240", (320, 240), {}, 0.0),
-    ("384x288", (384, 288), {}, 0.0),
-    ("640x480", (640, 480), {}, 0.0),
-    ("1024x768", (1024, 768), {}, 0.0),
-    ("384x288, foreground_width_px 192", (384, 288), {"foreground_width_px": 192}, 0.0),
-    ("384x288, track_min_moving_frames 6", (384, 288), {"track_min_moving_frames": 6}, 0.0),
-    ("384x288, 2 px jitter", (384, 288), {}, 2.0),
+PETS_RUNS: list[tuple[str, tuple[int, int], dict[str, Any], float, str | None]] = [
+    ("192x144", (192, 144), {}, 0.0, None),
+    ("192x144, alpha 2 px", (192, 144), {"distance_threshold_px": 2.0}, 0.0, None),
+    ("320x240", (320, 240), {}, 0.0, None),
+    ("384x288", (384, 288), {}, 0.0, None),
+    ("640x480", (640, 480), {}, 0.0, None),
+    ("1024x768", (1024, 768), {}, 0.0, None),
+    ("384x288, lk_win_size_px 15", (384, 288), {"lk_win_size_px": 15}, 0.0, None),
+    ("768x576, lk_win_size_px 15", (768, 576), {"lk_win_size_px": 15}, 0.0, None),
+    ("384x288, motion_seed_frames 2", (384, 288), {"motion_seed_frames": 2}, 0.0, None),
+    ("384x288, foreground_width_px 192", (384, 288), {"foreground_width_px": 192}, 0.0, None),
+    ("384x288, track_min_moving_frames 6", (384, 288), {"track_min_moving_frames": 6}, 0.0, None),
+    ("384x288, 2 px jitter", (384, 288), {}, 2.0, None),
     (
         "384x288, 2 px jitter, no forward-backward check",
         (384, 288),
         {"forward_backward": False},
         2.0,
+        None,
+    ),
+    ("384x288, Gaussian noise", (384, 288), {}, 0.0, "gaussian"),
+    (
+        "384x288, Gaussian noise, no forward-backward check",
+        (384, 288),
+        {"forward_backward": False},
+        0.0,
+        "gaussian",
     ),
 ]
 
@@ -65,8 +77,8 @@ def main() -> int:
     raw = load_video(video)
     print("PETS09-S2L1 (795 frames, 4,650 gt boxes)\n")
     print("| run | hit F (P / R) | IoU-0.5 F |\n|---|---|---|")
-    for k, (name, size, params, jitter) in enumerate(PETS_RUNS, 1):
-        clip = prepare(video, gt, size=size, jitter_px=jitter, raw_frames=raw)
+    for k, (name, size, params, jitter, noise) in enumerate(PETS_RUNS, 1):
+        clip = prepare(video, gt, size=size, noise=noise, jitter_px=jitter, raw_frames=raw)
         ev = run(Tracker(TrackerConfig().replace(**params)), clip, "proposed", False).evaluation
         h = ev.hit
         print(f"| {name} | {h.f1:.3f} ({h.precision:.2f} / {h.recall:.2f}) | {ev.iou50.f1:.3f} |")

@@ -112,7 +112,9 @@ class SigmaDelta:
             # The remembered background is back (the object left): restore it at once.
             cv2.subtract(self._covered_left, one, dst=self._covered_left)
             back = cv2.bitwise_and(fg, still)
-            back = cv2.bitwise_and(back, cv2.compare(cv2.absdiff(img, self._covered), v, cv2.CMP_LE))
+            back = cv2.bitwise_and(
+                back, cv2.compare(cv2.absdiff(img, self._covered), v, cv2.CMP_LE)
+            )
             back = cv2.bitwise_and(back, cv2.compare(self._covered_left, 0, cv2.CMP_GT))
             if cv2.countNonZero(back):
                 cv2.copyTo(self._covered, back, m)

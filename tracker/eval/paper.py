@@ -175,8 +175,7 @@ def speed_table(repeats: int = 7, frames: int = 200) -> dict[str, dict[str, obje
         for _ in range(repeats):
             times["bare_lk"].append(_bare_lk_reference(clip, frames))
             for m in methods:
-                make = lambda m=m: make_method(m, {})  # noqa: E731
-                times[m] += time_method(make, clip, 1, frames)  # type: ignore[misc]
+                times[m] += time_method(_maker(m), clip, 1, frames)
         ref = summary(times["bare_lk"])
         row: dict[str, object] = {"bare_lk": {"mean_ms": ref[0], "sd_ms": ref[1]}}
         for m in methods:
@@ -189,6 +188,10 @@ def speed_table(repeats: int = 7, frames: int = 200) -> dict[str, dict[str, obje
             }
         out[f"{size[0]}x{size[1]}"] = row
     return out
+
+
+def _maker(method: str) -> Callable[[], Method]:
+    return lambda: make_method(method, {})
 
 
 def _median_ratio(a: list[float], b: list[float]) -> float:

@@ -1,0 +1,146 @@
+"""Where a frame's time goes: ms per frame of each stage of ``Tracker.step`` on PETS09.
+
+    .venv/bin/python benchmarks/tracker_stages.py [--size 384x288] [--frames 300] [--runs 3]
+
+Each stage is timed by wrapping the function that implements it (single-threaded OpenCV,
+frames decoded and resized beforehand); "other" is the rest of ``step`` (bookkeeping between
+the stages). The bare-LK reference of the speed table (one ``calcOpticalFlowPyrLK`` per
+frame on 200 Shi-Tomasi points, 15x15, 2 levels) is timed before each run; the run with the
+median ratio is printed. Then the background models alone on the same frames: OpenCV's
+MOG2 (history 500, 5 mixtures, shadows detected: what the tracker used before) against the
+sigma-delta model that replaced it. PETS09 is read from $FLOWSENTRY_DATA (default
+../shared/data).
+"""
+
+from __future__ import annotations
+
+import argparse
+import collections
+import statistics
+import sys
+import time
+from collections.abc import Callable
+from typing import Any
+
+import cv2
+
+import tracker.pipeline as pipeline
+from tracker import Tracker
+from tracker.eval.datasets import load_video
+from tracker.eval.paths import pets_paths
+from tracker.foreground import SigmaDelta
+
+STAGES = [
+    (pipeline, "track_points", "LK flow + forward-backward check"),
+    (pipeline, "estimate_camera_motion", "camera motion fit"),
+    (pipeline.MovingWindow, "transform", "moving window"),
+    (pipeline.MovingWindow, "push", "moving window"),
+    (pipeline.MovingWindow, "detect", "moving window"),
+    (pipeline, "update_estimator", "estimator"),
+    (pipeline.Foreground, "update", "background model + blobs"),
+    (pipeline.Foreground, "blob_of", "blob lookup of the points"),
+    (pipeline.ObjectTracker, "update", "objects (matching, tracks)"),
+    (pipeline.Tracker, "_seed_in_blobs", "corners seeded in blobs"),
+    (pipeline.Tracker, "_seed", "corner reset"),
+]
+
+
+def _timed(acc: dict[str, float], label: str, fn: Callable[..., Any]) -> Callable[..., Any]:
+    def wrapper(*args: Any, **kwargs: Any) -> Any:
+        t0 = time.perf_counter()
+        try:
+            return fn(*args, **kwargs)
+        finally:
+            acc[label] += time.perf_counter() - t0
+
+    return wrapper
+
+
+def main() -> int:
+    ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    ap.add_argument("--size", default="384x288", help="WxH the frames are resized to")
+    ap.add_argument("--frames", type=int, default=300)
+    ap.add_argument("--runs", type=int, default=3)
+    args = ap.parse_args()
+    w, h = (int(v) for v in args.size.lower().split("x"))
+    video, _ = pets_paths()
+    if not video.exists():
+        print(f"error: PETS09 not found (expected {video})", file=sys.stderr)
+        return 2
+    cv2.setNumThreads(1)
+    raw = load_video(video)[: max(args.frames, 2)]
+    frames = [
+        cv2.resize(
+            f if f.ndim == 2 else cv2.cvtColor(f, cv2.COLOR_BGR2GRAY),
+            (w, h),
+            interpolation=cv2.INTER_AREA,
+        )
+        for f in raw
+    ]
+    acc: dict[str, float] = collections.defaultdict(float)
+    for owner, name, label in STAGES:
+        setattr(owner, name, _timed(acc, label, getattr(owner, name)))
+    pts = cv2.goodFeaturesToTrack(frames[0], 200, 0.01, 10)
+    runs = []
+    for _ in range(max(args.runs, 1)):
+        t0 = time.perf_counter()
+        for a, b in zip(frames[:-1], frames[1:], strict=True):
+            cv2.calcOpticalFlowPyrLK(a, b, pts, None, winSize=(15, 15), maxLevel=2)
+        bare = (time.perf_counter() - t0) * 1000 / (len(frames) - 1)
+        acc.clear()
+        tracker = Tracker()
+        t0 = time.perf_counter()
+        for f in frames:
+            tracker.step(f)
+        total = (time.perf_counter() - t0) * 1000 / len(frames)
+        runs.append(
+            (total / bare, bare, total, {k: v * 1000 / len(frames) for k, v in acc.items()})
+        )
+    ratios = [r[0] for r in runs]
+    ratio, bare, total, stages = sorted(runs, key=lambda r: r[0])[len(runs) // 2]
+    print(
+        f"{args.size}, {len(frames)} frames, {len(runs)} runs; ratios to bare LK: "
+        f"{', '.join(f'{r:.2f}' for r in ratios)} (median {statistics.median(ratios):.2f})"
+    )
+    print(f"\nmedian run: step {total:.2f} ms/frame, bare LK {bare:.2f} ms/frame\n")
+    print("| stage | ms/frame | share |\n|---|---|---|")
+    for label, ms in sorted(stages.items(), key=lambda kv: -kv[1]):
+        print(f"| {label} | {ms:.3f} | {ms / total:.0%} |")
+    other = total - sum(stages.values())
+    print(f"| other | {other:.3f} | {other / total:.0%} |")
+
+    print("\n| background model alone | ms/frame (median of runs) |\n|---|---|")
+    small = [
+        cv2.resize(
+            f,
+            (f.shape[1] // max(1, round(w / 384)), f.shape[0] // max(1, round(w / 384))),
+            interpolation=cv2.INTER_AREA,
+        )
+        for f in frames
+    ]
+    for name, make in (
+        ("OpenCV MOG2 (500, 5 mixtures, shadows)", _mog2),
+        ("sigma-delta (tracker.foreground.SigmaDelta)", lambda f: SigmaDelta(f).apply),
+    ):
+        times = []
+        for _ in range(max(args.runs, 1)):
+            apply = make(small[0])
+            t0 = time.perf_counter()
+            for f in small[1:]:
+                apply(f)
+            times.append((time.perf_counter() - t0) * 1000 / (len(small) - 1))
+        print(
+            f"| {name}, {small[0].shape[1]}x{small[0].shape[0]} | {statistics.median(times):.3f} |"
+        )
+    return 0
+
+
+def _mog2(first: Any) -> Callable[[Any], Any]:
+    mog = cv2.createBackgroundSubtractorMOG2(500, 16.0, detectShadows=True)
+    mog.setNMixtures(5)
+    mog.apply(first)
+    return mog.apply  # type: ignore[no-any-return]
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
