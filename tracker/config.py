@@ -23,8 +23,15 @@ def _check(cond: bool, name: str, expected: str, value: object) -> None:
 class TrackerConfig:
     """All tunable parameters of :class:`tracker.Tracker`.
 
-    Distances are in pixels of the frame passed to ``Tracker.step``; durations in frames.
+    Distances are in pixels of the processed frame (the frame passed to ``Tracker.step``,
+    reduced as ``processing_width_px`` says); durations in frames.
     """
+
+    # A frame at least twice this wide is reduced (INTER_AREA) by the largest integer
+    # factor that keeps it at least this wide, and processed at that size; results are
+    # given in the frame's own pixels. So the pixel parameters below mean the same on a
+    # 768x576 or a 1920x1080 camera, and the cost stays that of a ~384 px frame.
+    processing_width_px: int = 384
 
     # Shi-Tomasi corners (Shi & Tomasi 1994), regenerated every ``corner_reset_frames``.
     max_corners: int = 200
@@ -90,6 +97,7 @@ class TrackerConfig:
             "track_max_lost_frames": (0, 100_000),
             "guard_min_points": (1, 100_000),
             "foreground_width_px": (16, 100_000),
+            "processing_width_px": (16, 100_000),
             "track_min_moving_frames": (1, 100_000),
             "motion_seed_frames": (0, 100_000),
             "points_per_blob": (1, 1000),

@@ -16,6 +16,8 @@ Per frame (Choi, Kang & Kim, Sensors 2022, 22, 2878, section 3, plus our additio
 
 from __future__ import annotations
 
+import dataclasses
+
 import cv2
 import numpy as np
 import numpy.typing as npt
@@ -51,6 +53,20 @@ def as_gray(frame: object) -> npt.NDArray[np.uint8]:
     return np.ascontiguousarray(frame)
 
 
+def _scale_motion(motion: GlobalMotion, f: int) -> GlobalMotion:
+    """``motion`` (processed pixels) in the input frame's pixels, where a processed pixel
+    centre ``p`` is the input pixel centre ``f * p + c``, ``c = (f - 1) / 2``: the linear part
+    is unchanged and the translation becomes ``f * t + c - A c``."""
+    a = np.array(motion.matrix, np.float64)[:, :2]
+    c = (f - 1) / 2.0
+    t = f * np.array([motion.matrix[0][2], motion.matrix[1][2]]) + c - a @ np.array([c, c])
+    matrix = (
+        (float(a[0, 0]), float(a[0, 1]), float(t[0])),
+        (float(a[1, 0]), float(a[1, 1]), float(t[1])),
+    )
+    return dataclasses.replace(motion, matrix=matrix, dx=float(t[0]), dy=float(t[1]))
+
+
 class Tracker:
     """Sparse-optical-flow moving-object tracker with moving window and memorized estimator.
 
@@ -77,6 +93,8 @@ class Tracker:
         """Forget every point and track; the next frame may have any size."""
         cfg = self.config
         self._prev: npt.NDArray[np.uint8] | None = None
+        self._shape: tuple[int, int] | None = None  # the input frames' (H, W)
+        self._factor = 1  # input pixels per processed pixel
         self._prev_level = 0.0
         self._xy = np.zeros((0, 2), np.float32)
         self._ids = np.zeros(0, np.int32)
@@ -111,10 +129,19 @@ class Tracker:
         """
         gray = as_gray(frame)
         cfg = self.config
-        if self._prev is not None and gray.shape != self._prev.shape:
+        if self._shape is None:
+            ih, iw = gray.shape
+            self._shape = (ih, iw)
+            self._factor = max(1, min(iw // cfg.processing_width_px, ih // 8))
+        elif gray.shape != self._shape:
             raise ValueError(
-                f"frame: expected size {self._prev.shape[1]}x{self._prev.shape[0]} (as the "
+                f"frame: expected size {self._shape[1]}x{self._shape[0]} (as the "
                 f"previous frames), got {gray.shape[1]}x{gray.shape[0]}; call reset() first"
+            )
+        if self._factor > 1:
+            f = self._factor
+            gray = cv2.resize(
+                gray, (gray.shape[1] // f, gray.shape[0] // f), interpolation=cv2.INTER_AREA
             )
         self._frame_index += 1
         h, w = gray.shape
@@ -122,7 +149,7 @@ class Tracker:
         if self._prev is None:
             self._prev, self._prev_level = gray, level
             self._seed(gray)
-            return self._result(w, h, (), GlobalMotion.identity(), ())
+            return self._result((), GlobalMotion.identity(), ())
 
         flags: list[FrameFlag] = []
         if abs(level - self._prev_level) > cfg.guard_brightness_step:
@@ -194,7 +221,7 @@ class Tracker:
         )
 
         self._prev, self._prev_level = gray, level
-        result = self._result(w, h, tracks, motion, tuple(flags))
+        result = self._result(tracks, motion, tuple(flags))
 
         # 7. Corner reset (after the result, so new points show up from the next frame).
         self._since_reset += 1
@@ -291,15 +318,23 @@ class Tracker:
         self._track_of = np.concatenate([self._track_of, np.full(m, -1, np.int32)])
 
     def _result(
-        self,
-        w: int,
-        h: int,
-        tracks: tuple[Track, ...],
-        motion: GlobalMotion,
-        flags: tuple[FrameFlag, ...],
+        self, tracks: tuple[Track, ...], motion: GlobalMotion, flags: tuple[FrameFlag, ...]
     ) -> FrameResult:
+        """The frame's result in the input frame's pixels."""
+        assert self._shape is not None
+        f = self._factor
+        xy = self._xy
+        if f > 1:
+            # Processed pixel centres to input pixel centres (an INTER_AREA reduction by f
+            # puts processed pixel i at input pixels f*i .. f*i + f - 1); box edges scale.
+            xy = xy * f + (f - 1) / 2.0
+            tracks = tuple(
+                dataclasses.replace(t, box=(t.box[0] * f, t.box[1] * f, t.box[2] * f, t.box[3] * f))
+                for t in tracks
+            )
+            motion = _scale_motion(motion, f)
         points = PointSet(
-            xy=frozen_array(self._xy, np.float32),  # type: ignore[arg-type]
+            xy=frozen_array(xy, np.float32),  # type: ignore[arg-type]
             moving=frozen_array(self._moving, np.bool_),  # type: ignore[arg-type]
             estimator=frozen_array(self._estimator, np.int32),  # type: ignore[arg-type]
             track_id=frozen_array(self._track_of, np.int32),  # type: ignore[arg-type]
@@ -307,8 +342,8 @@ class Tracker:
         )
         return FrameResult(
             frame_index=self._frame_index,
-            width=w,
-            height=h,
+            width=self._shape[1],
+            height=self._shape[0],
             tracks=tracks,
             points=points,
             global_motion=motion,

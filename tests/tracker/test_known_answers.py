@@ -215,3 +215,37 @@ def test_scene_copied_with_replace_after_rendering_keeps_its_frame_size() -> Non
     jittered = dataclasses.replace(base, jitter_px=2.0)
     assert {jittered.frame(i).shape for i in range(5)} == {(200, 320)}
     assert base.frame(0).shape == (200, 320)
+
+
+def test_large_frames_are_processed_reduced_and_answered_in_their_own_pixels() -> None:
+    # 800x600 with the default processing width (384): processed at 400x300 (factor 2).
+    obj = SceneObject(1, (40, 100), ((0, 60.0, 200.0), (60, 540.0, 200.0)))
+    scene = Scene(width=800, height=600, frames=60, objects=(obj,))
+    tracker = Tracker()
+    ious = []
+    for i, frame in enumerate(scene):
+        r = tracker.step(frame)
+        assert (r.width, r.height) == (800, 600)
+        if len(r.points.xy):
+            assert r.points.xy[:, 0].max() < 800 and r.points.xy[:, 1].max() < 600
+        if i >= 15 and r.tracks:
+            gt = scene.ground_truth(i)[0].box
+            b = r.tracks[0].box
+            iw = max(0.0, min(b[2], gt[2]) - max(b[0], gt[0]))
+            ih = max(0.0, min(b[3], gt[3]) - max(b[1], gt[1]))
+            inter = iw * ih
+            union = (b[2] - b[0]) * (b[3] - b[1]) + (gt[2] - gt[0]) * (gt[3] - gt[1]) - inter
+            ious.append(inter / union)
+    assert len(ious) >= 40 and np.median(ious) > 0.7  # boxes in 800x600 pixels
+
+
+def test_camera_motion_is_reported_in_the_frames_own_pixels() -> None:
+    big = texture(700, 900, seed=3)
+    prev, cur = big[50:650, 50:850], big[52:652, 46:846]  # content moves by (+4, -2)
+    for width in (384, 10_000):  # reduced by 2, and processed at full size
+        tracker = Tracker(TrackerConfig(processing_width_px=width))
+        tracker.step(prev)
+        m = tracker.step(cur).global_motion
+        assert m.valid
+        assert m.dx == pytest.approx(4.0, abs=0.15) and m.dy == pytest.approx(-2.0, abs=0.15)
+        assert m.matrix[0][2] == m.dx and m.scale == pytest.approx(1.0, abs=0.01)
