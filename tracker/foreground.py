@@ -181,7 +181,10 @@ class Foreground:
         self.factor = 1
         # Connected-component labels of the mask (working resolution) and, per label, its
         # index in :attr:`blobs` plus one (0: background or a blob too small to keep).
+        # Labels of the part of the mask that holds foreground, whose top-left corner (working
+        # pixels) is ``_origin``.
         self.labels: npt.NDArray[np.int32] = np.zeros((0, 0), np.int32)
+        self._origin = (0, 0)
         self._remap = np.zeros(1, np.int32)
         self.blobs: list[Blob] = []
 
@@ -261,20 +264,30 @@ class Foreground:
         mask = cv2.morphologyEx(mask, cv2.MORPH_CLOSE, np.ones((k, 1), np.uint8))
         mask = self._shift(mask, self._offset, inverse=False)
         self.blobs = []
-        if self._frames <= 1:
-            self.labels = np.zeros(small.shape, np.int32)
+        x0, y0, cw, ch = cv2.boundingRect(mask)
+        if self._frames <= 1 or cw == 0 or ch == 0:
+            self.labels, self._origin = np.zeros((1, 1), np.int32), (0, 0)
             return
-        # 16-bit labels where they cannot overflow: 2-3x faster than 32-bit at 384x288.
-        ltype = cv2.CV_16U if mask.size < 4 * 65535 else cv2.CV_32S
+        # Components of the part of the mask that holds foreground only (people cover a
+        # fraction of the frame; the labelling costs per pixel), 16-bit labels where they
+        # cannot overflow (2-3x faster than 32-bit at 384x288).
+        # Even origin: the labelling scans 2x2 blocks, and aligned blocks number the
+        # components in the same order as on the whole mask.
+        cw, ch, x0, y0 = cw + x0 % 2, ch + y0 % 2, x0 - x0 % 2, y0 - y0 % 2
+        self._origin = (x0, y0)
+        crop = mask[y0 : y0 + ch, x0 : x0 + cw]
+        ltype = cv2.CV_16U if crop.size < 4 * 65535 else cv2.CV_32S
         n, labels, stats, _ = cv2.connectedComponentsWithStatsWithAlgorithm(
-            mask, 8, ltype, cv2.CCL_DEFAULT
+            crop, 8, ltype, cv2.CCL_DEFAULT
         )
         min_area = self.min_area_fraction * small.shape[0] * small.shape[1]
         keep = np.flatnonzero(stats[1:, 4] >= min_area) + 1
         self._remap = np.zeros(n, np.int32)
         self._remap[keep] = np.arange(1, keep.size + 1, dtype=np.int32)
         self.labels = labels
-        for x, y, bw, bh, area in (stats[keep] * np.array([f, f, f, f, f * f])).tolist():
+        scale = np.array([f, f, f, f, f * f])
+        for x, y, bw, bh, area in (stats[keep] * scale).tolist():
+            x, y = x + x0 * f, y + y0 * f
             self.blobs.append(Blob((float(x), float(y), float(x + bw), float(y + bh)), float(area)))
 
     def _align(
@@ -338,7 +351,9 @@ class Foreground:
         if not self.blobs or xy.shape[0] == 0:
             return np.full(xy.shape[0], -1, np.int32)
         h, w = self.labels.shape
-        c = np.clip((xy[:, 0] / self.factor).astype(np.int32), 0, w - 1)
-        r = np.clip((xy[:, 1] / self.factor).astype(np.int32), 0, h - 1)
-        out: npt.NDArray[np.int32] = self._remap[self.labels[r, c]] - 1
+        c = (xy[:, 0] / self.factor).astype(np.int32) - self._origin[0]
+        r = (xy[:, 1] / self.factor).astype(np.int32) - self._origin[1]
+        inside = (c >= 0) & (c < w) & (r >= 0) & (r < h)
+        label = self.labels[np.clip(r, 0, h - 1), np.clip(c, 0, w - 1)]
+        out: npt.NDArray[np.int32] = np.where(inside, self._remap[label] - 1, -1).astype(np.int32)
         return out

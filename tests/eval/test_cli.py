@@ -66,3 +66,21 @@ def test_clip_errors_are_clear(tmp_path: Path) -> None:
     assert r.returncode == 2 and "error:" in r.stderr
     r = _cli("clip", "--video", str(bad), "--gt", str(gt), "--size", "big")
     assert r.returncode == 2 and "WxH" in r.stderr
+
+
+def test_speed_prints_the_table_with_ratios(pets: tuple[Path, Path], data_root: Path) -> None:
+    r = _cli("speed", "--data", str(data_root), "--repeats", "2", "--frames", "12")
+    assert r.returncode == 0, r.stderr
+    rows = [line for line in r.stdout.splitlines() if line.startswith("| 384x288 |")]
+    assert len(rows) == 5  # bare LK, proposed, lk, mog2, farneback
+    proposed = next(line for line in rows if "| proposed |" in line)
+    ratio = float(proposed.split("|")[4])
+    assert 0.2 < ratio < 50  # a measured ratio, whatever this machine does
+    assert any(line.startswith("| 768x576 | proposed |") for line in r.stdout.splitlines())
+
+
+def test_speed_errors_are_clear(tmp_path: Path) -> None:
+    r = _cli("speed", "--data", str(tmp_path))
+    assert r.returncode == 2 and "PETS09 not found" in r.stderr
+    r = _cli("speed", "--repeats", "0")
+    assert r.returncode == 2 and "--repeats" in r.stderr
