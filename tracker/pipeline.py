@@ -2,6 +2,8 @@
 
 Per frame (Choi, Kang & Kim, Sensors 2022, 22, 2878, section 3, plus our additions):
 
+0. a frame at least twice ``processing_width_px`` wide is reduced by an integer factor
+   (results are given back in its own pixels);
 1. whole-frame change guard (brightness step, mass flow failure) -> frame flags;
 2. pyramidal LK of every live point, failed points dropped (:mod:`tracker.flow`);
 3. camera motion fitted on the points and removed from their window memory
