@@ -9,7 +9,7 @@ The model (:class:`SigmaDelta`) is the sigma-delta background estimator of Manza
 Richefeu ("A new motion detection algorithm based on Sigma-Delta background estimation",
 Pattern Recognition Letters 28, 2007): per pixel, a background value and a spread that move
 by one gray level per frame towards the image (the spread towards N times the absolute
-difference), all in 8-bit integers, so it costs about a fifth of OpenCV's MOG2 at 384x288
+difference), all in 8-bit integers, so it costs about a sixth of OpenCV's MOG2 at 384x288
 (see ``docs/tracker.md``). On top of it, the behaviour a Gaussian mixture gives for free:
 the background follows only pixels that match it (a passing person leaves no trail), a
 pixel that stays foreground and still long enough joins the background (a parked object, a
@@ -18,8 +18,9 @@ when the object leaves. Pixels darker than the background but not below half of 
 dropped (MOG2's shadow rule for one channel), and so are isolated pixels (impulse noise).
 
 A vertical closing then joins the pieces an upright person often falls into (head, torso
-and legs contrast differently with the background); measured on PETS09 it lifts the
-IoU-0.5 F of the bare blobs from 0.62 to 0.74.
+and legs contrast differently with the background); measured on PETS09 with MOG2's masks
+and a kernel of 1.7 % of the height, it lifted the IoU-0.5 F of the bare blobs from 0.62 to
+0.74 (``docs/tracker.md``).
 
 Camera shake: each reduced frame is shifted back into the background model's coordinates
 before it is compared (whole working pixels, chosen around the camera motion fitted on the
@@ -39,6 +40,7 @@ import numpy.typing as npt
 
 from .types import Box
 
+# Height of the vertical closing, as a fraction of the working height (10 px at 288).
 _CLOSE_HEIGHT_FRACTION = 0.035
 _STILL_PX = 0.3
 _FLOOD_FRACTION = 0.4
@@ -50,7 +52,8 @@ _BACKGROUND_EVERY = 16
 
 # The model's time scale, frames (as MOG2's default history).
 _HISTORY = 500
-# Spread = N x |image - background| on average (Manzanera & Richefeu use N = 2 to 4), bounded.
+# Spread = N x |image - background| on average (Manzanera & Richefeu use N = 2 to 4), in
+# [8, 200] gray levels (8: MOG2's smallest threshold, 4 sigma with sigma >= 2).
 _SPREAD_N = 4
 _SPREAD_MIN = 8
 _SPREAD_MAX = 200
