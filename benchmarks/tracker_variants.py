@@ -24,7 +24,13 @@ from tracker.synth import Scene, demo_scene
 
 PETS_RUNS: list[tuple[str, tuple[int, int], dict[str, Any], float, str | None]] = [
     ("192x144", (192, 144), {}, 0.0, None),
-    ("192x144, alpha 2 px", (192, 144), {"distance_threshold_px": 2.0}, 0.0, None),
+    (
+        "192x144, distance_threshold_px 8 (4 px here: the unscaled default)",
+        (192, 144),
+        {"distance_threshold_px": 8.0},
+        0.0,
+        None,
+    ),
     ("320x240", (320, 240), {}, 0.0, None),
     ("384x288", (384, 288), {}, 0.0, None),
     ("640x480", (640, 480), {}, 0.0, None),

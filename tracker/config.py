@@ -64,6 +64,8 @@ class TrackerConfig:
     fb_min_motion_px: float = 0.5
 
     # Moving window detector, eqs. (1)-(3): alpha = distance_threshold_px, n = window_frames.
+    # alpha is for a frame processing_width_px wide: on a narrower frame it shrinks in
+    # proportion (2 px at 192 wide), as the motion of the same scene does.
     window_frames: int = 10
     distance_threshold_px: float = 4.0
     # Memorized estimator, eq. (4): tau = estimation_frames.

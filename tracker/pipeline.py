@@ -97,6 +97,7 @@ class Tracker:
         self._prev: npt.NDArray[np.uint8] | None = None
         self._shape: tuple[int, int] | None = None  # the input frames' (H, W)
         self._factor = 1  # input pixels per processed pixel
+        self._alpha_px = cfg.distance_threshold_px  # alpha for this frame size
         self._prev_level = 0.0
         self._xy = np.zeros((0, 2), np.float32)
         self._ids = np.zeros(0, np.int32)
@@ -135,6 +136,10 @@ class Tracker:
             ih, iw = gray.shape
             self._shape = (ih, iw)
             self._factor = max(1, min(iw // cfg.processing_width_px, ih // 8))
+            # Motion in pixels shrinks with the image: on a frame narrower than
+            # processing_width_px, alpha shrinks in proportion.
+            narrow = (iw // self._factor) / cfg.processing_width_px
+            self._alpha_px = cfg.distance_threshold_px * min(1.0, narrow)
         elif gray.shape != self._shape:
             raise ValueError(
                 f"frame: expected size {self._shape[1]}x{self._shape[0]} (as the "
@@ -200,7 +205,7 @@ class Tracker:
             self._window.restart()
             moving = np.zeros(len(self._xy), bool)
         else:
-            moving = self._window.detect(cfg.distance_threshold_px)
+            moving = self._window.detect(self._alpha_px)
         self._moving = moving
         self._estimator = update_estimator(self._estimator, moving, cfg.estimation_frames)
         reported = moving | (self._estimator > 0)

@@ -249,3 +249,20 @@ def test_camera_motion_is_reported_in_the_frames_own_pixels() -> None:
         assert m.valid
         assert m.dx == pytest.approx(4.0, abs=0.15) and m.dy == pytest.approx(-2.0, abs=0.15)
         assert m.matrix[0][2] == m.dx and m.scale == pytest.approx(1.0, abs=0.01)
+
+
+@pytest.mark.parametrize(("width", "moves"), [(384, False), (192, True)])
+def test_alpha_shrinks_with_frames_narrower_than_the_processing_width(
+    width: int, moves: bool
+) -> None:
+    # The same motion in pixels: 0.3 px a frame, 3 px over the 10-frame window. alpha is
+    # 4 px at 384 wide and 2 px at 192 wide.
+    obj = SceneObject(1, (24, 40), ((0, 60.0, 40.0), (40, 72.0, 40.0)))
+    scene = Scene(width=width, height=144, frames=40, objects=(obj,))
+    tracker = Tracker()
+    moving = 0
+    for i, frame in enumerate(scene):
+        r = tracker.step(frame)
+        if i >= 20:
+            moving += int(r.points.moving.sum())
+    assert (moving > 0) == moves
