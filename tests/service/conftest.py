@@ -68,13 +68,16 @@ class Server:
         return dict(r.json())
 
     def wait_state(self, sid: str, *states: str, timeout_s: float = 20.0) -> dict[str, Any]:
-        return dict(
-            wait_until(
-                lambda: (s := self.stream(sid))["state"] in states and s,
-                timeout_s,
-                f"stream {sid} in {states}",
-            )
-        )
+        last: dict[str, Any] = {}
+
+        def reached() -> Any:
+            last.update(self.stream(sid))
+            return last["state"] in states and dict(last)
+
+        try:
+            return dict(wait_until(reached, timeout_s, f"stream {sid} in {states}"))
+        except AssertionError as exc:
+            raise AssertionError(f"{exc}; last seen: {last}") from None
 
     def stop(self) -> None:
         self._server.should_exit = True
