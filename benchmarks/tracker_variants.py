@@ -15,9 +15,8 @@ import time
 from typing import Any
 
 from tracker import Tracker, TrackerConfig
-from tracker.eval.clip import prepare
+from tracker.eval.clip import prepare, scene_clip
 from tracker.eval.datasets import load_video
-from tracker.eval.metrics import TrackedBox, evaluate
 from tracker.eval.paths import pets_paths
 from tracker.eval.runner import run
 from tracker.synth import Scene, demo_scene
@@ -93,14 +92,7 @@ def main() -> int:
     print("\nSynthetic demo scene (tracker.synth.demo_scene)\n")
     print("| variant | hit F | IoU-0.5 F |\n|---|---|---|")
     for name, scene in synthetic_runs():
-        tracker = Tracker()
-        pred = {}
-        truth = {}
-        for i in range(len(scene)):
-            r = tracker.step(scene.frame(i))
-            pred[i] = [TrackedBox(t.box, t.id) for t in r.tracks]
-            truth[i] = [(g.id, g.box) for g in scene.ground_truth(i)]
-        e = evaluate(truth, pred, list(range(len(scene))), with_ids=False)
+        e = run(Tracker(), scene_clip(scene), "proposed", False).evaluation
         print(f"| {name} | {e.hit.f1:.3f} | {e.iou50.f1:.3f} |")
     print(f"\n({time.perf_counter() - t0:.0f} s)", file=sys.stderr)
     return 0

@@ -11,8 +11,7 @@ from pathlib import Path
 import pytest
 
 from tracker import Tracker
-from tracker.eval.clip import prepare
-from tracker.eval.metrics import TrackedBox, evaluate
+from tracker.eval.clip import prepare, scene_clip
 from tracker.eval.runner import run
 from tracker.synth import demo_scene
 
@@ -20,15 +19,7 @@ TOL = 0.03
 
 
 def test_demo_scene_accuracy() -> None:
-    scene = demo_scene()
-    tracker = Tracker()
-    pred = {}
-    gt = {}
-    for i in range(len(scene)):
-        r = tracker.step(scene.frame(i))
-        pred[i] = [TrackedBox(t.box, t.id) for t in r.tracks]
-        gt[i] = [(g.id, g.box) for g in scene.ground_truth(i)]
-    ev = evaluate(gt, pred, list(range(len(scene))), with_ids=True)
+    ev = run(Tracker(), scene_clip(demo_scene()), "proposed", with_ids=True).evaluation
     assert ev.hit.f1 == pytest.approx(0.940, abs=TOL)
     assert ev.iou50.f1 == pytest.approx(0.906, abs=TOL)
 

@@ -8,8 +8,9 @@ from pathlib import Path
 import numpy as np
 import numpy.typing as npt
 
+from ..synth import Scene
 from ..types import Box
-from .datasets import GroundTruth, load_video, read_ground_truth, scale_ground_truth
+from .datasets import GroundTruth, GtBox, load_video, read_ground_truth, scale_ground_truth
 from .variants import add_noise, jitter, resize
 
 
@@ -73,4 +74,13 @@ def prepare(
         gt = shifted
     pairs = {f: [(g.track_id, g.box) for g in v] for f, v in gt.items() if f < len(frames)}
     name = Path(video).stem
+    return Clip(name, frames, pairs, gt)
+
+
+def scene_clip(scene: Scene, name: str = "synthetic") -> Clip:
+    """A synthetic scene (:mod:`tracker.synth`) as a clip: every frame rendered, its exact
+    ground truth as the clip's."""
+    frames = list(scene)
+    gt = {i: [GtBox(g.id, g.box) for g in scene.ground_truth(i)] for i in range(len(frames))}
+    pairs = {i: [(g.track_id, g.box) for g in v] for i, v in gt.items()}
     return Clip(name, frames, pairs, gt)
