@@ -26,8 +26,10 @@ import cv2
 
 import tracker.pipeline as pipeline
 from tracker import Tracker
-from tracker.eval.datasets import load_video
+from tracker.eval.__main__ import parse_size
+from tracker.eval.clip import prepare
 from tracker.eval.paths import pets_paths
+from tracker.eval.runner import bare_lk_ms
 from tracker.foreground import SigmaDelta
 
 STAGES = [
@@ -58,35 +60,25 @@ def _timed(acc: dict[str, float], label: str, fn: Callable[..., Any]) -> Callabl
 
 def main() -> int:
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
-    ap.add_argument("--size", default="384x288", help="WxH the frames are resized to")
+    ap.add_argument(
+        "--size", type=parse_size, default=(384, 288), help="WxH the frames are resized to"
+    )
     ap.add_argument("--frames", type=int, default=300)
     ap.add_argument("--runs", type=int, default=3)
     args = ap.parse_args()
-    w, h = (int(v) for v in args.size.lower().split("x"))
-    video, _ = pets_paths()
-    if not video.exists():
-        print(f"error: PETS09 not found (expected {video})", file=sys.stderr)
+    w, h = args.size
+    video, gt = pets_paths()
+    if not video.exists() or not gt.exists():
+        print(f"error: PETS09 not found (expected {video} and {gt})", file=sys.stderr)
         return 2
     cv2.setNumThreads(1)
-    raw = load_video(video)[: max(args.frames, 2)]
-    frames = [
-        cv2.resize(
-            f if f.ndim == 2 else cv2.cvtColor(f, cv2.COLOR_BGR2GRAY),
-            (w, h),
-            interpolation=cv2.INTER_AREA,
-        )
-        for f in raw
-    ]
+    frames = prepare(video, gt, size=(w, h), max_frames=max(args.frames, 2)).frames
     acc: dict[str, float] = collections.defaultdict(float)
     for owner, name, label in STAGES:
         setattr(owner, name, _timed(acc, label, getattr(owner, name)))
-    pts = cv2.goodFeaturesToTrack(frames[0], 200, 0.01, 10)
     runs = []
     for _ in range(max(args.runs, 1)):
-        t0 = time.perf_counter()
-        for a, b in zip(frames[:-1], frames[1:], strict=True):
-            cv2.calcOpticalFlowPyrLK(a, b, pts, None, winSize=(15, 15), maxLevel=2)
-        bare = (time.perf_counter() - t0) * 1000 / (len(frames) - 1)
+        bare = bare_lk_ms(frames)
         acc.clear()
         tracker = Tracker()
         t0 = time.perf_counter()
@@ -99,7 +91,7 @@ def main() -> int:
     ratios = [r[0] for r in runs]
     ratio, bare, total, stages = sorted(runs, key=lambda r: r[0])[len(runs) // 2]
     print(
-        f"{args.size}, {len(frames)} frames, {len(runs)} runs; ratios to bare LK: "
+        f"{w}x{h}, {len(frames)} frames, {len(runs)} runs; ratios to bare LK: "
         f"{', '.join(f'{r:.2f}' for r in ratios)} (median {statistics.median(ratios):.2f})"
     )
     print(f"\nmedian run: step {total:.2f} ms/frame, bare LK {bare:.2f} ms/frame\n")

@@ -11,11 +11,11 @@ from pathlib import Path
 
 from .clip import prepare
 from .paths import data_dir
-from .runner import METHODS, WITH_IDS, run
+from .runner import METHODS, SPEED_FRAMES, SPEED_REPEATS, WITH_IDS, run
 from .variants import NOISES
 
 
-def _size(text: str) -> tuple[int, int]:
+def parse_size(text: str) -> tuple[int, int]:
     try:
         w, h = (int(v) for v in text.lower().split("x"))
     except ValueError:
@@ -32,7 +32,7 @@ def main(argv: list[str] | None = None) -> int:
     c.add_argument("--video", required=True, type=Path)
     c.add_argument("--gt", required=True, type=Path)
     c.add_argument("--gt-format", choices=("mot", "caviar"), default=None)
-    c.add_argument("--size", type=_size, default=None, help="resize to WxH (INTER_AREA)")
+    c.add_argument("--size", type=parse_size, default=None, help="resize to WxH (INTER_AREA)")
     c.add_argument("--noise", choices=NOISES, default=None)
     c.add_argument("--jitter", type=float, default=0.0, help="camera jitter, px")
     c.add_argument("--method", choices=sorted(METHODS), default="proposed")
@@ -57,8 +57,10 @@ def main(argv: list[str] | None = None) -> int:
         "speed", help="the speed table of `paper` alone: ms/frame and ratios to bare LK"
     )
     s.add_argument("--data", type=Path, default=None, help="as for paper")
-    s.add_argument("--repeats", type=int, default=7, help="timed runs per method (>= 1)")
-    s.add_argument("--frames", type=int, default=200, help="frames per run (2-795)")
+    s.add_argument(
+        "--repeats", type=int, default=SPEED_REPEATS, help="timed runs per method (>= 1)"
+    )
+    s.add_argument("--frames", type=int, default=SPEED_FRAMES, help="frames per run (2-795)")
     args = ap.parse_args(argv)
 
     if args.cmd == "paper":

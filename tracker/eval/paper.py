@@ -28,7 +28,7 @@ from ..pipeline import Tracker
 from .clip import Clip, prepare
 from .datasets import load_video, read_ground_truth
 from .paths import caviar_clips, pets_paths
-from .runner import Method, run, summary, time_method
+from .runner import SPEED_FRAMES, SPEED_REPEATS, Method, bare_lk_ms, run, summary, time_method
 
 SMALL = (384, 288)
 LARGE = (768, 576)
@@ -148,18 +148,9 @@ def _pool_map(jobs: list[Job], workers: int, label: str) -> list[tuple[Job, dict
     return out
 
 
-def _bare_lk_reference(clip: Clip, frames: int) -> float:
-    """ms/frame of one bare calcOpticalFlowPyrLK per frame on 200 Shi-Tomasi points
-    (winSize 15x15, maxLevel 2, corners detected once): the issue's speed reference."""
-    cv2.setNumThreads(1)
-    pts = cv2.goodFeaturesToTrack(clip.frames[0], 200, 0.01, 10)
-    t0 = time.perf_counter()
-    for a, b in zip(clip.frames[: frames - 1], clip.frames[1:frames], strict=True):
-        cv2.calcOpticalFlowPyrLK(a, b, pts, None, winSize=(15, 15), maxLevel=2)
-    return (time.perf_counter() - t0) * 1000.0 / (frames - 1)
-
-
-def speed_table(repeats: int = 7, frames: int = 200) -> dict[str, dict[str, object]]:
+def speed_table(
+    repeats: int = SPEED_REPEATS, frames: int = SPEED_FRAMES
+) -> dict[str, dict[str, object]]:
     """Per-method ms/frame at both sizes, with ratios to the bare-LK reference and to the
     plain-LK baseline.
 
@@ -173,7 +164,7 @@ def speed_table(repeats: int = 7, frames: int = 200) -> dict[str, dict[str, obje
         methods = ["proposed", "lk", "mog2"] + (["farneback"] if size == SMALL else [])
         times: dict[str, list[float]] = {m: [] for m in ["bare_lk", *methods]}
         for _ in range(repeats):
-            times["bare_lk"].append(_bare_lk_reference(clip, frames))
+            times["bare_lk"].append(bare_lk_ms(clip.frames[:frames]))
             for m in methods:
                 times[m] += time_method(_maker(m), clip, 1, frames)
         ref = summary(times["bare_lk"])
@@ -231,15 +222,14 @@ def build_jobs(tuned: dict[str, dict[str, Any]], caviar: tuple[str, ...] = ()) -
     return jobs
 
 
-def main(data: Path, out: Path, workers: int) -> int:
-    out.mkdir(parents=True, exist_ok=True)
+def _load_sources(data: Path, caviar: list[tuple[str, Path, Path]]) -> bool:
+    """Decode PETS09 and the ``caviar`` clips and read their ground truth into ``_SRC``
+    before any run starts, so that a missing or broken file stops the command at once,
+    saying which (False, the message printed)."""
     video, gt = pets_paths(data)
     if not video.exists() or not gt.exists():
         print(f"error: PETS09 not found under {data} (expected {video} and {gt})", file=sys.stderr)
-        return 2
-    caviar = caviar_clips(data) if data.exists() else []
-    # Every clip is decoded and its ground truth read before any run starts, so that a
-    # broken file stops the command at once, saying which.
+        return False
     for name, cvideo, cgt in [("PETS09-S2L1", video, gt), *caviar]:
         print(f"decoding {cvideo} ...", file=sys.stderr)
         try:
@@ -247,8 +237,16 @@ def main(data: Path, out: Path, workers: int) -> int:
             read_ground_truth(cgt)
         except (ValueError, OSError) as exc:
             print(f"error: {exc}", file=sys.stderr)
-            return 2
+            return False
         _SRC.gt[name] = cgt
+    return True
+
+
+def main(data: Path, out: Path, workers: int) -> int:
+    out.mkdir(parents=True, exist_ok=True)
+    caviar = caviar_clips(data) if data.exists() else []
+    if not _load_sources(data, caviar):
+        return 2
     t_start = time.perf_counter()
 
     # 1. Baseline tuning (hit-rule F at 384x288), as the paper tuned its baselines.
@@ -296,17 +294,8 @@ def main(data: Path, out: Path, workers: int) -> int:
 
 def speed_main(data: Path, repeats: int, frames: int) -> int:
     """``python -m tracker.eval speed``: the speed table on PETS09, printed as markdown."""
-    video, gt = pets_paths(data)
-    if not video.exists() or not gt.exists():
-        print(f"error: PETS09 not found under {data} (expected {video} and {gt})", file=sys.stderr)
+    if not _load_sources(data, []):
         return 2
-    print(f"decoding {video} ...", file=sys.stderr)
-    try:
-        _SRC.raw["PETS09-S2L1"] = load_video(video)
-    except (ValueError, OSError) as exc:
-        print(f"error: {exc}", file=sys.stderr)
-        return 2
-    _SRC.gt["PETS09-S2L1"] = gt
     print(f"timing {repeats} runs of {frames} frames per method and size ...", file=sys.stderr)
     from .report import speed_lines
 

@@ -5,6 +5,8 @@ from __future__ import annotations
 from pathlib import Path
 from typing import Any
 
+from .runner import SPEED_FRAMES, SPEED_REPEATS
+
 NAMES = {
     "proposed": "proposed (ours)",
     "lk": "LK (frame-to-frame threshold)",
@@ -157,7 +159,7 @@ def render_markdown(doc: dict[str, Any]) -> str:
                     f"| {g} {r['method']} | {r['mota']:.3f} | {r['idf1']:.3f} | "
                     f"{r.get('hota', 0.0):.3f} | {r['id_switches']} |"
                 )
-    lines += ["", *speed_lines(doc, 7, 200)]
+    lines += ["", *speed_lines(doc, SPEED_REPEATS, SPEED_FRAMES)]
     lines += ["", "## Parameter studies (384x288; plots below)", ""]
     for g, title in (
         ("study_window", "window_frames"),

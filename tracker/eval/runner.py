@@ -9,6 +9,8 @@ from dataclasses import dataclass
 from typing import Any, Protocol
 
 import cv2
+import numpy as np
+import numpy.typing as npt
 
 from ..baselines import FarnebackBaseline, HaarBaseline, HOGBaseline, LKBaseline, MOG2Baseline
 from ..config import TrackerConfig
@@ -84,6 +86,23 @@ def time_method(make: Callable[[], Method], clip: Clip, repeats: int, frames: in
             m.step(f)
         out.append((time.perf_counter() - t0) * 1000.0 / len(subset))
     return out
+
+
+# The speed table's protocol: runs per method and size, frames per run.
+SPEED_REPEATS = 7
+SPEED_FRAMES = 200
+
+
+def bare_lk_ms(frames: list[npt.NDArray[np.uint8]]) -> float:
+    """ms/frame of one bare calcOpticalFlowPyrLK per frame on 200 Shi-Tomasi points
+    (winSize 15x15, maxLevel 2, corners detected once on the first frame): the issue's speed
+    reference, single-threaded."""
+    cv2.setNumThreads(1)
+    pts = cv2.goodFeaturesToTrack(frames[0], 200, 0.01, 10)
+    t0 = time.perf_counter()
+    for a, b in zip(frames[:-1], frames[1:], strict=True):
+        cv2.calcOpticalFlowPyrLK(a, b, pts, None, winSize=(15, 15), maxLevel=2)
+    return (time.perf_counter() - t0) * 1000.0 / (len(frames) - 1)
 
 
 def summary(values: list[float]) -> tuple[float, float]:
