@@ -33,6 +33,7 @@ restarts from the current frame.
 from __future__ import annotations
 
 from dataclasses import dataclass
+from typing import Any
 
 import cv2
 import numpy as np
@@ -182,11 +183,10 @@ class Foreground:
         self._bg_ref: npt.NDArray[np.uint8] | None = None
         self._bg_ref_at = 0
         self.factor = 1
-        # Connected-component labels of the mask (working resolution) and, per label, its
-        # index in :attr:`blobs` plus one (0: background or a blob too small to keep).
-        # Labels of the part of the mask that holds foreground, whose top-left corner (working
-        # pixels) is ``_origin``.
-        self.labels: npt.NDArray[np.int32] = np.zeros((0, 0), np.int32)
+        # Connected-component labels (16- or 32-bit) of the part of the mask that holds
+        # foreground, whose top-left corner in working pixels is ``_origin``, and per label
+        # its index in :attr:`blobs` plus one (0: background or a blob too small to keep).
+        self.labels: npt.NDArray[np.integer[Any]] = np.zeros((0, 0), np.int32)
         self._origin = (0, 0)
         self._remap = np.zeros(1, np.int32)
         self.blobs: list[Blob] = []
