@@ -84,62 +84,73 @@ class SigmaDelta:
         self._covered = first.copy()  # the background an absorbed object hid
         self._covered_left = np.zeros(first.shape, np.uint8)  # frames it is remembered
         self._absorbed_at = -_COVERED_FRAMES  # frame of the last absorption
-        self._one = np.ones(first.shape, np.uint8)
-        self._prev = first
+        self._prev = first.copy()
         self.frames = _HISTORY if mature else 1
+        # Constant images and scratch buffers: every operation below writes into one of
+        # them (dst=), because allocating a fresh frame-sized array per operation made
+        # the update twice as slow (``benchmarks/tracker_stages.py``).
+        self._one = np.ones(first.shape, np.uint8)
+        self._lo = np.full(first.shape, _SPREAD_MIN, np.uint8)
+        self._hi = np.full(first.shape, _SPREAD_MAX, np.uint8)
+        self._up = np.empty(first.shape, np.uint8)
+        self._t = tuple(np.empty(first.shape, np.uint8) for _ in range(4))
 
     def apply(self, img: npt.NDArray[np.uint8]) -> npt.NDArray[np.uint8]:
-        """Add a frame of the model's size; returns its foreground mask (0 / 255)."""
+        """Add a frame of the model's size; returns its foreground mask (0 / 255, a new
+        array)."""
         self.frames += 1
-        m, v, one = self.mean, self.spread, self._one
-        fg = cv2.compare(cv2.absdiff(img, m), v, cv2.CMP_GT)
-        bg = cv2.bitwise_not(fg)
-        up = cv2.compare(img, m, cv2.CMP_GT)
+        m, v, one, up = self.mean, self.spread, self._one, self._up
+        a, b, c, d = self._t
+        fg: npt.NDArray[np.uint8] = np.empty(img.shape, np.uint8)
+        cv2.compare(cv2.absdiff(img, m, dst=a), v, cv2.CMP_GT, dst=fg)
+        bg1 = cv2.subtract(one, fg, dst=b)  # 1 where the image matches the background
+        cv2.compare(img, m, cv2.CMP_GT, dst=up)
         # The background steps towards the image where it matches (selective update).
-        cv2.add(m, cv2.bitwise_and(cv2.bitwise_and(up, bg), one), dst=m)
-        down = cv2.compare(img, m, cv2.CMP_LT)
-        cv2.subtract(m, cv2.bitwise_and(cv2.bitwise_and(down, bg), one), dst=m)
-        # The spread steps towards N x |image - background|.
-        nd = cv2.absdiff(img, m)
+        cv2.add(m, cv2.bitwise_and(up, bg1, dst=a), dst=m)
+        down = cv2.compare(img, m, cv2.CMP_LT, dst=a)
+        cv2.subtract(m, cv2.bitwise_and(down, bg1, dst=a), dst=m)
+        # The spread steps towards N x |image - background|, bounded: the target is
+        # clamped, so the spread (which starts inside the bounds) never leaves them.
+        target = cv2.absdiff(img, m, dst=a)
         for _ in range(_SPREAD_N.bit_length() - 1):
-            nd = cv2.add(nd, nd)
-        cv2.add(v, cv2.bitwise_and(cv2.compare(nd, v, cv2.CMP_GT), one), dst=v)
-        cv2.subtract(v, cv2.bitwise_and(cv2.compare(nd, v, cv2.CMP_LT), one), dst=v)
-        cv2.max(v, _SPREAD_MIN, dst=v)
-        cv2.min(v, _SPREAD_MAX, dst=v)
+            cv2.add(target, target, dst=target)
+        cv2.min(cv2.max(target, self._lo, dst=target), self._hi, dst=target)
+        inc = cv2.bitwise_and(cv2.compare(target, v, cv2.CMP_GT, dst=b), one, dst=b)
+        dec = cv2.bitwise_and(cv2.compare(target, v, cv2.CMP_LT, dst=c), one, dst=c)
+        cv2.subtract(cv2.add(v, inc, dst=v), dec, dst=v)
         # Foreground that is still (unchanged since the last frame) counts towards absorption.
-        still = cv2.compare(cv2.absdiff(img, self._prev), v, cv2.CMP_LE)
-        self._prev = img
-        cv2.add(self._count, cv2.bitwise_and(cv2.bitwise_and(fg, still), one), dst=self._count)
+        still = cv2.compare(cv2.absdiff(img, self._prev, dst=b), v, cv2.CMP_LE, dst=b)
+        np.copyto(self._prev, img)
+        fg_still = cv2.bitwise_and(fg, still, dst=c)
+        cv2.add(self._count, cv2.bitwise_and(fg_still, one, dst=d), dst=self._count)
         cv2.bitwise_and(self._count, fg, dst=self._count)
         if self.frames - self._absorbed_at <= _COVERED_FRAMES:
             # The remembered background is back (the object left): restore it at once.
             cv2.subtract(self._covered_left, one, dst=self._covered_left)
-            back = cv2.bitwise_and(fg, still)
-            back = cv2.bitwise_and(
-                back, cv2.compare(cv2.absdiff(img, self._covered), v, cv2.CMP_LE)
-            )
-            back = cv2.bitwise_and(back, cv2.compare(self._covered_left, 0, cv2.CMP_GT))
+            seen = cv2.compare(cv2.absdiff(img, self._covered, dst=d), v, cv2.CMP_LE, dst=d)
+            back = cv2.bitwise_and(fg_still, seen, dst=c)
+            left = cv2.compare(self._covered_left, 0, cv2.CMP_GT, dst=d)
+            cv2.bitwise_and(back, left, dst=back)
             if cv2.countNonZero(back):
                 cv2.copyTo(self._covered, back, m)
-                not_back = cv2.bitwise_not(back)
+                not_back = cv2.bitwise_not(back, dst=d)
                 cv2.bitwise_and(self._covered_left, not_back, dst=self._covered_left)
                 cv2.bitwise_and(self._count, not_back, dst=self._count)
                 cv2.bitwise_and(fg, not_back, dst=fg)
         limit = max(2, round(_ABSORB_FRACTION * min(2 * self.frames, _HISTORY)))
-        done = cv2.compare(self._count, limit, cv2.CMP_GE)
+        done = cv2.compare(self._count, limit, cv2.CMP_GE, dst=c)
         if cv2.countNonZero(done):
             cv2.copyTo(m, done, self._covered)
             cv2.bitwise_or(self._covered_left, done, dst=self._covered_left)  # 255 frames
             self._absorbed_at = self.frames
             cv2.copyTo(img, done, m)
-            cv2.bitwise_and(self._count, cv2.bitwise_not(done), dst=self._count)
+            cv2.bitwise_and(self._count, cv2.bitwise_not(done, dst=d), dst=self._count)
         # Shadow rule: darker than the background but not below half of it is not an object.
-        keep = cv2.bitwise_or(up, cv2.compare(cv2.add(img, img), m, cv2.CMP_LT))
-        cv2.bitwise_and(fg, keep, dst=fg)
+        dark = cv2.compare(cv2.add(img, img, dst=d), m, cv2.CMP_LT, dst=d)
+        cv2.bitwise_and(fg, cv2.bitwise_or(up, dark, dst=d), dst=fg)
         # Isolated pixels (impulse noise) are dropped: a pixel needs a vertical neighbour.
-        out: npt.NDArray[np.uint8] = cv2.bitwise_and(fg, cv2.dilate(fg, _ISOLATED))
-        return out
+        cv2.bitwise_and(fg, cv2.dilate(fg, _ISOLATED, dst=d), dst=fg)
+        return fg
 
 
 @dataclass(frozen=True)
