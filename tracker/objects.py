@@ -85,7 +85,7 @@ def boxes_iou(a: npt.NDArray[np.float64], b: npt.NDArray[np.float64]) -> npt.NDA
     """(len(a), len(b)) IoU of two (K, 4) arrays of ``(x1, y1, x2, y2)`` boxes."""
     iw = np.minimum(a[:, None, 2], b[None, :, 2]) - np.maximum(a[:, None, 0], b[None, :, 0])
     ih = np.minimum(a[:, None, 3], b[None, :, 3]) - np.maximum(a[:, None, 1], b[None, :, 1])
-    inter = np.clip(iw, 0, None) * np.clip(ih, 0, None)
+    inter = np.maximum(iw, 0.0) * np.maximum(ih, 0.0)  # (np.clip costs ~10x more)
     area_a = (a[:, 2] - a[:, 0]) * (a[:, 3] - a[:, 1])
     area_b = (b[:, 2] - b[:, 0]) * (b[:, 3] - b[:, 1])
     union = area_a[:, None] + area_b[None, :] - inter
@@ -101,11 +101,12 @@ def greedy_assignment(score: npt.NDArray[np.float64], min_score: float) -> dict[
     """
     s = score.copy()
     out: dict[int, int] = {}
+    cols = s.shape[1]
     for _ in range(min(s.shape)):
-        r, c = np.unravel_index(int(np.argmax(s)), s.shape)
+        r, c = divmod(int(np.argmax(s)), cols)
         if s[r, c] < min_score:
             break
-        out[int(r)] = int(c)
+        out[r] = c
         s[r, :] = -np.inf
         s[:, c] = -np.inf
     return out
