@@ -34,7 +34,7 @@ class TrackerConfig:
     processing_width_px: int = 384
 
     # Shi-Tomasi corners (Shi & Tomasi 1994), regenerated every ``corner_reset_frames``.
-    max_corners: int = 200
+    max_corners: int = 150
     corner_quality: float = 0.01
     min_distance_px: float = 10.0
     corner_block_size: int = 7
