@@ -51,6 +51,39 @@ def _lk(
     return nxt.reshape(-1, 2).astype(np.float32, copy=False), status.reshape(-1).astype(bool)
 
 
+def _backward(
+    cur: npt.NDArray[np.uint8],
+    prev: npt.NDArray[np.uint8],
+    xy: npt.NDArray[np.float32],
+    start: npt.NDArray[np.float32],
+    cfg: TrackerConfig,
+) -> tuple[npt.NDArray[np.float32], npt.NDArray[np.bool_]]:
+    """The backward pass on the part of the frames that holds the points to check.
+
+    Building the two pyramids costs most of an LK call on a few dozen points, in
+    proportion to the area, and the moved points usually lie in a fraction of the frame.
+    The crop keeps ``margin`` pixels around them (LK's window at the coarsest level plus
+    the pyramid's border effects) and starts at a multiple of 2**maxLevel, so that its
+    pyramid levels sample the frame as the whole frame's do. The results differ from the
+    whole frame's only by LK's rounding (a few 1e-4 px; on PETS09 at 384x288, 10 of
+    18,167 checks changed their verdict and the scores did not move). It pays on PETS09,
+    where the crop is 40 % of the frame on average (``docs/tracker.md``).
+    """
+    h, w = cur.shape[:2]
+    step = 1 << cfg.lk_max_level
+    margin = (cfg.lk_win_size_px // 2 + 4) * step
+    both = np.concatenate([xy, start])
+    lo = np.floor(both.min(axis=0)) - margin
+    hi = np.ceil(both.max(axis=0)) + margin
+    x1, y1 = (max(int(v), 0) // step * step for v in lo)
+    x2, y2 = min(int(hi[0]) + 1, w), min(int(hi[1]) + 1, h)
+    if (x2 - x1) * (y2 - y1) > 0.8 * w * h:
+        return _lk(cur, prev, xy, cfg)
+    off = np.array([x1, y1], np.float32)
+    back, ok = _lk(cur[y1:y2, x1:x2], prev[y1:y2, x1:x2], xy - off, cfg)
+    return back + off, ok
+
+
 def track_points(
     prev: npt.NDArray[np.uint8],
     cur: npt.NDArray[np.uint8],
@@ -87,7 +120,7 @@ def track_points(
         moved = ok & (np.linalg.norm(d, axis=1) >= cfg.fb_min_motion_px)
         idx = np.flatnonzero(moved)
         if idx.size:
-            back, back_ok = _lk(cur, prev, new_xy[idx], cfg)
+            back, back_ok = _backward(cur, prev, new_xy[idx], pts[idx], cfg)
             err = np.linalg.norm(back - pts[idx], axis=1)
             ok[idx] &= back_ok & (err <= cfg.fb_max_error_px)
     return new_xy, ok
