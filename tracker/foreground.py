@@ -67,6 +67,29 @@ _COVERED_FRAMES = 255
 _ISOLATED = np.array([[1], [0], [1]], np.uint8)  # a pixel's vertical neighbours
 
 
+def _close_vertically(
+    mask: npt.NDArray[np.uint8], rect: tuple[int, int, int, int], k: int
+) -> tuple[npt.NDArray[np.uint8], tuple[int, int]]:
+    """The closing of ``mask`` by a k x 1 (vertical) kernel, computed on the part of it
+    that can hold foreground: ``rect`` (x, y, w, h), the bounding rectangle of its nonzero
+    pixels. Returns that part and its top-left corner; the closing is zero elsewhere.
+
+    The crop is extended by k // 2 rows each way (what the dilation reaches), the extra
+    rows dropped again unless they reach the image border: a closing is zero outside the
+    rectangle except where it runs into the top or bottom border (erosion treats the
+    outside as foreground), and inside it needs only the rows the kernel reaches.
+    """
+    x, y, w, h = rect
+    r = k // 2
+    top, bottom = max(y - r, 0), min(y + h + r, mask.shape[0])
+    closed: npt.NDArray[np.uint8] = cv2.morphologyEx(
+        mask[top:bottom, x : x + w], cv2.MORPH_CLOSE, np.ones((k, 1), np.uint8)
+    )
+    first = top if top == 0 else y
+    last = bottom if bottom == mask.shape[0] else y + h
+    return closed[first - top : last - top], (x, first)
+
+
 class SigmaDelta:
     """Sigma-delta background model of 8-bit frames (see the module docstring).
 
@@ -275,21 +298,34 @@ class Foreground:
         # and often come out as separate pieces one above the other: a vertical closing
         # joins them (1 px wide, so people side by side stay apart).
         k = max(3, int(round(small.shape[0] * _CLOSE_HEIGHT_FRACTION)) | 1)
-        mask = cv2.morphologyEx(mask, cv2.MORPH_CLOSE, np.ones((k, 1), np.uint8))
-        mask = self._shift(mask, self._offset, inverse=False)
         self.blobs = []
         x0, y0, cw, ch = cv2.boundingRect(mask)
         if self._frames <= 1 or cw == 0 or ch == 0:
             self.labels, self._origin = np.zeros((1, 1), np.int32), (0, 0)
             return
+        crop, (x0, y0) = _close_vertically(mask, (x0, y0, cw, ch), k)
+        # Back into the current frame's coordinates (the mask is the background model's),
+        # the part shifted out of the frame dropped.
+        h, w = mask.shape
+        x0, y0 = x0 + self._offset[0], y0 + self._offset[1]
+        cut_x, cut_y = max(-x0, 0), max(-y0, 0)
+        crop = crop[cut_y : max(h - y0, 0), cut_x : max(w - x0, 0)]
+        x0, y0 = x0 + cut_x, y0 + cut_y
+        bx, by, cw, ch = cv2.boundingRect(crop) if crop.size else (0, 0, 0, 0)
+        if cw == 0 or ch == 0:
+            self.labels, self._origin = np.zeros((1, 1), np.int32), (0, 0)
+            return
+        crop, x0, y0 = crop[by : by + ch, bx : bx + cw], x0 + bx, y0 + by
         # Components of the part of the mask that holds foreground only (people cover a
         # fraction of the frame; the labelling costs per pixel), 16-bit labels where they
         # cannot overflow (2-3x faster than 32-bit at 384x288).
         # Even origin: the labelling scans 2x2 blocks, and aligned blocks number the
         # components in the same order as on the whole mask.
-        cw, ch, x0, y0 = cw + x0 % 2, ch + y0 % 2, x0 - x0 % 2, y0 - y0 % 2
+        if x0 % 2 or y0 % 2:
+            padded = np.zeros((ch + y0 % 2, cw + x0 % 2), np.uint8)
+            padded[y0 % 2 :, x0 % 2 :] = crop
+            crop, x0, y0 = padded, x0 - x0 % 2, y0 - y0 % 2
         self._origin = (x0, y0)
-        crop = mask[y0 : y0 + ch, x0 : x0 + cw]
         ltype = cv2.CV_16U if crop.size < 4 * 65535 else cv2.CV_32S
         n, labels, stats, _ = cv2.connectedComponentsWithStatsWithAlgorithm(
             crop, 8, ltype, cv2.CCL_DEFAULT
@@ -365,9 +401,10 @@ class Foreground:
         if not self.blobs or xy.shape[0] == 0:
             return np.full(xy.shape[0], -1, np.int32)
         h, w = self.labels.shape
-        c = (xy[:, 0] / self.factor).astype(np.int32) - self._origin[0]
-        r = (xy[:, 1] / self.factor).astype(np.int32) - self._origin[1]
+        cr = (xy if self.factor == 1 else xy / self.factor).astype(np.int32)
+        c = cr[:, 0] - self._origin[0]
+        r = cr[:, 1] - self._origin[1]
         inside = (c >= 0) & (c < w) & (r >= 0) & (r < h)
-        label = self.labels[np.clip(r, 0, h - 1), np.clip(c, 0, w - 1)]
-        out: npt.NDArray[np.int32] = np.where(inside, self._remap[label] - 1, -1).astype(np.int32)
+        out = np.full(xy.shape[0], -1, np.int32)
+        out[inside] = self._remap[self.labels[r[inside], c[inside]]] - 1
         return out

@@ -92,3 +92,25 @@ def test_slow_lighting_drift_is_followed() -> None:
         frame = np.clip(bg + 0.2 * t, 0, 255).astype(np.uint8)
         worst = max(worst, np.count_nonzero(model.apply(frame)))
     assert worst < 0.01 * H * W
+
+
+def test_vertical_closing_on_the_foreground_part_equals_the_whole_frame_closing() -> None:
+    # Sparse random blobs placed anywhere, touching the top and bottom borders included:
+    # the cropped closing, put back in place, is the closing of the whole mask.
+    import cv2
+
+    from tracker.foreground import _close_vertically
+
+    rng = np.random.default_rng(3)
+    for trial in range(200):
+        mask = np.zeros((H, W), np.uint8)
+        for _ in range(int(rng.integers(1, 5))):
+            y, x = int(rng.integers(0, H)), int(rng.integers(0, W))
+            mask[y : y + int(rng.integers(1, 30)), x : x + int(rng.integers(1, 8))] = 255
+            mask[rng.random((H, W)) < 0.002] = 255
+        k = int(rng.choice([3, 5, 11, 21]))
+        want = cv2.morphologyEx(mask, cv2.MORPH_CLOSE, np.ones((k, 1), np.uint8))
+        part, (x0, y0) = _close_vertically(mask, cv2.boundingRect(mask), k)
+        got = np.zeros_like(mask)
+        got[y0 : y0 + part.shape[0], x0 : x0 + part.shape[1]] = part
+        assert np.array_equal(got, want), f"trial {trial}, k {k}"
