@@ -99,16 +99,21 @@ def greedy_assignment(score: npt.NDArray[np.float64], min_score: float) -> dict[
     The library depends on numpy and OpenCV only (no scipy Hungarian); with the few tracks
     and blobs of a frame, best-first matching is what most online trackers use.
     """
-    s = score.copy()
     out: dict[int, int] = {}
-    cols = s.shape[1]
-    for _ in range(min(s.shape)):
-        r, c = divmod(int(np.argmax(s)), cols)
-        if s[r, c] < min_score:
+    if score.size == 0:
+        return out
+    cols = score.shape[1]
+    flat = score.ravel().tolist()
+    taken: set[int] = set()
+    # Every pair once, best first (ties in row-major order, as argmax would take them).
+    for i in np.argsort(-score, axis=None, kind="stable").tolist():
+        if flat[i] < min_score:
             break
+        r, c = divmod(i, cols)
+        if r in out or c in taken:
+            continue
         out[r] = c
-        s[r, :] = -np.inf
-        s[:, c] = -np.inf
+        taken.add(c)
     return out
 
 
@@ -138,12 +143,14 @@ def _union(a: Box, b: Box) -> Box:
     return (min(a[0], b[0]), min(a[1], b[1]), max(a[2], b[2]), max(a[3], b[3]))
 
 
-def _warp_box(b: Box, m: npt.NDArray[np.float64] | None) -> Box:
+def _warp_box(b: Box, m: list[list[float]] | None) -> Box:
+    """``b`` with its centre moved by the 2x3 matrix ``m`` (nested lists: indexing a
+    numpy matrix element by element costs more than the arithmetic)."""
     if m is None:
         return b
     cx, cy = _centre(b)
-    nx = float(m[0, 0] * cx + m[0, 1] * cy + m[0, 2])
-    ny = float(m[1, 0] * cx + m[1, 1] * cy + m[1, 2])
+    nx = m[0][0] * cx + m[0][1] * cy + m[0][2]
+    ny = m[1][0] * cx + m[1][1] * cy + m[1][2]
     return _sized((nx, ny), (b[2] - b[0], b[3] - b[1]))
 
 
@@ -231,21 +238,23 @@ class ObjectTracker:
         tracks = self.tracks
         nt, nb = len(tracks), len(blobs)
         min_area = self.min_area_fraction * frame_wh[0] * frame_wh[1]
-        big = np.array([b.area >= min_area for b in blobs], bool)
+        is_big = [b.area >= min_area for b in blobs]
+        big = np.array(is_big, bool)
 
         # 1. Predict.
+        cam = None if camera is None else camera.tolist()
         own = [point_track == t.id for t in tracks]
         pred: list[Box] = []
         flows: list[tuple[float, float] | None] = []
         for t, o in zip(tracks, own, strict=True):
             sel = o & reported
             flow: tuple[float, float] | None = None
-            if int(sel.sum()) >= 2:
+            if np.count_nonzero(sel) >= 2:
                 d = column_median(point_flow[sel])
                 flow = (float(d[0]), float(d[1]))
             flows.append(flow)
             dx, dy = flow if flow is not None else t.velocity
-            wb = _warp_box(t.box, camera)
+            wb = _warp_box(t.box, cam)
             pred.append((wb[0] + dx, wb[1] + dy, wb[2] + dx, wb[3] + dy))
 
         # 2. Match.
@@ -254,7 +263,7 @@ class ObjectTracker:
             score = boxes_iou(np.asarray(pred, np.float64), np.asarray([b.box for b in blobs]))
             in_blob = point_blob >= 0
             for ti, (t, o) in enumerate(zip(tracks, own, strict=True)):
-                n_own = int(o.sum())
+                n_own = np.count_nonzero(o)
                 # While merged, an object's points may be hidden by the other one and LK
                 # drags them along with it: they do not vote on where it is.
                 if n_own and not t.merged:
@@ -264,7 +273,7 @@ class ObjectTracker:
                     cx, cy = _centre(pred[ti])
                     reach = _NEAR_FRACTION * max(t.size)
                     for bi, b in enumerate(blobs):
-                        if score[ti, bi] < _NEAR_SCORE and big[bi]:
+                        if score[ti, bi] < _NEAR_SCORE and is_big[bi]:
                             bx, by = _centre(b.box)
                             if np.hypot(bx - cx, by - cy) <= reach:
                                 score[ti, bi] = _NEAR_SCORE
@@ -297,7 +306,7 @@ class ObjectTracker:
                 continue
             best, best_cover = -1, _FRAGMENT_COVER
             for ti, bj in assigned.items():
-                if big[bi] and b.area >= _FRAGMENT_AREA * blobs[bj].area:
+                if is_big[bi] and b.area >= _FRAGMENT_AREA * blobs[bj].area:
                     continue  # an object of its own
                 cv = cover(b.box, pred[ti])
                 if cv > best_cover:
@@ -333,9 +342,9 @@ class ObjectTracker:
                 members = own[ti] & reported
                 t.lost += 1
             t.box = _clip(t.box, frame_wh)
-            n_moving = int((members & moving).sum())
+            n_moving = np.count_nonzero(members & moving)
             t.moving = n_moving >= (1 if t.lost == 0 else 2)
-            t.n_points = int(members.sum())
+            t.n_points = np.count_nonzero(members)
             out_track[members & (out_track < 0)] = t.id
             t.moving_frames += int(t.moving and t.lost == 0)
             if t.moving:
@@ -349,7 +358,7 @@ class ObjectTracker:
         # 7. Births.
         observed = [t.box for t in tracks if t.confirmed and t.lost == 0]
         for bi, b in enumerate(blobs):
-            if bi in taken or not allow_new or not big[bi]:
+            if bi in taken or not allow_new or not is_big[bi]:
                 continue
             if any(cover(b.box, o) >= _BIRTH_COVER for o in observed):
                 continue  # a piece of an object already tracked
@@ -359,7 +368,7 @@ class ObjectTracker:
             members = point_blob == bi
             t.moving = bool((members & moving).any())
             t.moving_frames = int(t.moving)
-            t.n_points = int(members.sum())
+            t.n_points = np.count_nonzero(members)
             out_track[members & (out_track < 0)] = t.id
             tracks.append(t)
 

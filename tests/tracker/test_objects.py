@@ -141,3 +141,32 @@ def test_gradual_brightening_that_floods_the_mask_is_flagged() -> None:
         if r.flags:
             flagged.append((i, r.flags))
     assert flagged == [(40, ("lighting_change",))]
+
+
+def test_greedy_assignment_takes_the_best_free_pair_first() -> None:
+    from tracker.objects import greedy_assignment
+
+    score = np.array([[0.9, 0.8, 0.0], [0.85, 0.1, 0.0], [0.0, 0.0, 0.04]])
+    # 0.9 takes row 0 / column 0; row 1's best free column is 1 (0.1); row 2 is below 0.05.
+    assert greedy_assignment(score, 0.05) == {0: 0, 1: 1}
+    assert greedy_assignment(np.zeros((0, 3)), 0.05) == {}
+
+
+def test_greedy_assignment_matches_repeated_argmax_on_random_scores_with_ties() -> None:
+    from tracker.objects import greedy_assignment
+
+    def by_argmax(score: np.ndarray, min_score: float) -> dict[int, int]:
+        s, out = score.copy(), {}
+        for _ in range(min(s.shape)):
+            r, c = np.unravel_index(int(np.argmax(s)), s.shape)
+            if s[r, c] < min_score:
+                break
+            out[int(r)] = int(c)
+            s[r, :], s[:, c] = -np.inf, -np.inf
+        return out
+
+    rng = np.random.default_rng(0)
+    for _ in range(500):
+        shape = (int(rng.integers(1, 9)), int(rng.integers(1, 12)))
+        score = np.round(rng.random(shape), 1)  # coarse values: many ties
+        assert greedy_assignment(score, 0.25) == by_argmax(score, 0.25)
