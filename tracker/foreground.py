@@ -306,7 +306,7 @@ class Foreground:
         crop, (x0, y0) = _close_vertically(mask, (x0, y0, cw, ch), k)
         # Back into the current frame's coordinates (the mask is the background model's),
         # the part shifted out of the frame dropped.
-        h, w = mask.shape
+        h, w = small.shape
         x0, y0 = x0 + self._offset[0], y0 + self._offset[1]
         cut_x, cut_y = max(-x0, 0), max(-y0, 0)
         crop = crop[cut_y : max(h - y0, 0), cut_x : max(w - x0, 0)]

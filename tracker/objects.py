@@ -263,7 +263,7 @@ class ObjectTracker:
             score = boxes_iou(np.asarray(pred, np.float64), np.asarray([b.box for b in blobs]))
             in_blob = point_blob >= 0
             for ti, (t, o) in enumerate(zip(tracks, own, strict=True)):
-                n_own = np.count_nonzero(o)
+                n_own = int(np.count_nonzero(o))
                 # While merged, an object's points may be hidden by the other one and LK
                 # drags them along with it: they do not vote on where it is.
                 if n_own and not t.merged:
@@ -342,9 +342,9 @@ class ObjectTracker:
                 members = own[ti] & reported
                 t.lost += 1
             t.box = _clip(t.box, frame_wh)
-            n_moving = np.count_nonzero(members & moving)
+            n_moving = int(np.count_nonzero(members & moving))
             t.moving = n_moving >= (1 if t.lost == 0 else 2)
-            t.n_points = np.count_nonzero(members)
+            t.n_points = int(np.count_nonzero(members))
             out_track[members & (out_track < 0)] = t.id
             t.moving_frames += int(t.moving and t.lost == 0)
             if t.moving:
@@ -368,7 +368,7 @@ class ObjectTracker:
             members = point_blob == bi
             t.moving = bool((members & moving).any())
             t.moving_frames = int(t.moving)
-            t.n_points = np.count_nonzero(members)
+            t.n_points = int(np.count_nonzero(members))
             out_track[members & (out_track < 0)] = t.id
             tracks.append(t)
 

@@ -77,6 +77,9 @@ def test_walking_object_is_tracked_with_one_stable_id() -> None:
             if found:
                 hits += 1
                 ids.append(found[0].id)
+            for t in r.tracks:  # plain Python values (they go to JSON as they are)
+                assert {type(t.id), type(t.n_points), type(t.age)} == {int}
+                assert {type(v) for v in t.box} == {float}
     assert hits >= 40
     assert len(set(ids)) == 1
 
