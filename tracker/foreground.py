@@ -128,19 +128,19 @@ class SigmaDelta:
         cv2.compare(cv2.absdiff(img, m, dst=a), v, cv2.CMP_GT, dst=fg)
         bg1 = cv2.subtract(one, fg, dst=b)  # 1 where the image matches the background
         cv2.compare(img, m, cv2.CMP_GT, dst=up)
-        # The background steps towards the image where it matches (selective update).
-        cv2.add(m, cv2.bitwise_and(up, bg1, dst=a), dst=m)
-        down = cv2.compare(img, m, cv2.CMP_LT, dst=a)
-        cv2.subtract(m, cv2.bitwise_and(down, bg1, dst=a), dst=m)
-        # The spread steps towards N x |image - background|, bounded: the target is
-        # clamped, so the spread (which starts inside the bounds) never leaves them.
+        # The background steps by one towards the image where it matches (selective
+        # update): m <- max(min(img, m + bg1), m - bg1), which leaves m alone elsewhere.
+        cv2.min(img, cv2.add(m, bg1, dst=a), dst=a)
+        cv2.max(a, cv2.subtract(m, bg1, dst=c), dst=m)
+        # The spread steps by one towards N x |image - background|, bounded:
+        # v <- max(min(target, v + 1), v - 1) with the target clamped into the bounds, so
+        # v (which starts inside them) never leaves them.
         target = cv2.absdiff(img, m, dst=a)
         for _ in range(_SPREAD_N.bit_length() - 1):
             cv2.add(target, target, dst=target)
         cv2.min(cv2.max(target, self._lo, dst=target), self._hi, dst=target)
-        inc = cv2.bitwise_and(cv2.compare(target, v, cv2.CMP_GT, dst=b), one, dst=b)
-        dec = cv2.bitwise_and(cv2.compare(target, v, cv2.CMP_LT, dst=c), one, dst=c)
-        cv2.subtract(cv2.add(v, inc, dst=v), dec, dst=v)
+        cv2.min(target, cv2.add(v, one, dst=c), dst=c)
+        cv2.max(c, cv2.subtract(v, one, dst=d), dst=v)
         # Foreground that is still (unchanged since the last frame) counts towards absorption.
         still = cv2.compare(cv2.absdiff(img, self._prev, dst=b), v, cv2.CMP_LE, dst=b)
         np.copyto(self._prev, img)
