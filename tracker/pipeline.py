@@ -254,12 +254,14 @@ class Tracker:
         if not blobs:
             return
         f = self._fg.factor
-        counts = np.bincount(point_blob + 1, minlength=len(blobs) + 1)[1:]
+        counts = np.bincount(point_blob + 1, minlength=len(blobs) + 1)[1:].tolist()
         h, w = gray.shape
         # Only blobs that can be objects on their own: pieces join one and need no points.
         min_area = cfg.min_object_area_fraction * w * h
         found: list[npt.NDArray[np.float32]] = []
         radius = max(1, int(round(cfg.min_distance_px / 2)))
+        px, py = self._xy[:, 0], self._xy[:, 1]
+        rounded = np.round(self._xy).astype(np.int32)
         for k, b in enumerate(blobs):
             if b.area < min_area or counts[k] >= cfg.points_per_blob:
                 continue
@@ -269,13 +271,13 @@ class Tracker:
                 continue
             roi = gray[y1:y2, x1:x2]
             mask = np.full(roi.shape, 255, np.uint8)
-            near = (self._xy[:, 0] >= x1 - radius) & (self._xy[:, 0] < x2 + radius)
-            near &= (self._xy[:, 1] >= y1 - radius) & (self._xy[:, 1] < y2 + radius)
-            for x, y in np.round(self._xy[near]).astype(np.int32):
-                cv2.circle(mask, (int(x) - x1, int(y) - y1), radius, 0, -1)
+            near = (px >= x1 - radius) & (px < x2 + radius) & (py >= y1 - radius)
+            near &= py < y2 + radius
+            for x, y in (rounded[near] - (x1, y1)).tolist():
+                cv2.circle(mask, (x, y), radius, 0, -1)
             c = cv2.goodFeaturesToTrack(
                 roi,
-                cfg.points_per_blob - int(counts[k]),
+                cfg.points_per_blob - counts[k],
                 cfg.corner_quality,
                 cfg.min_distance_px / 2,
                 mask=mask,
