@@ -41,7 +41,6 @@ from dataclasses import dataclass
 import numpy as np
 import numpy.typing as npt
 
-from .flow import column_median
 from .foreground import Blob
 from .types import Box, Track
 
@@ -180,6 +179,48 @@ def _clip(b: Box, wh: tuple[int, int]) -> Box:
     )
 
 
+def _track_index(point_track: npt.NDArray[np.int32], ids: list[int]) -> npt.NDArray[np.intp]:
+    """(N,) index into the tracks (whose ids are ``ids``) of each point's track, -1 none."""
+    out = np.full(point_track.shape[0], -1, np.intp)
+    if not ids:
+        return out
+    order = np.argsort(ids, kind="stable")
+    sorted_ids = np.asarray(ids)[order]
+    pos = np.minimum(np.searchsorted(sorted_ids, point_track), len(ids) - 1)
+    found = sorted_ids[pos] == point_track
+    out[found] = order[pos[found]]
+    return out
+
+
+def _median_flows(
+    index: npt.NDArray[np.intp],
+    reported: npt.NDArray[np.bool_],
+    flow: npt.NDArray[np.float32],
+    n_tracks: int,
+) -> list[tuple[float, float] | None]:
+    """Per track, the median flow (x and y apart) of its reported points, None for a track
+    with fewer than two: :func:`tracker.flow.column_median` of each group, all groups at
+    once (one sort per axis of the points sorted by track)."""
+    out: list[tuple[float, float] | None] = [None] * n_tracks
+    sel = (index >= 0) & reported
+    g = index[sel]
+    if g.size < 2:
+        return out
+    f = flow[sel]
+    counts = np.bincount(g, minlength=n_tracks)
+    starts = np.cumsum(counts) - counts
+    two = np.flatnonzero(counts >= 2)
+    lo = starts[two] + (counts[two] - 1) // 2
+    hi = starts[two] + counts[two] // 2
+    med = []
+    for axis in (0, 1):
+        v = f[np.lexsort((f[:, axis], g)), axis]
+        med.append(((v[lo] + v[hi]) / 2).tolist())
+    for ti, mx, my in zip(two.tolist(), med[0], med[1], strict=True):
+        out[ti] = (mx, my)
+    return out
+
+
 class ObjectTracker:
     """Track memory across frames: ids, boxes, the track-level estimator.
 
@@ -243,16 +284,10 @@ class ObjectTracker:
 
         # 1. Predict.
         cam = None if camera is None else camera.tolist()
-        own = [point_track == t.id for t in tracks]
+        index = _track_index(point_track, [t.id for t in tracks])  # (N,) into tracks, -1
+        flows = _median_flows(index, reported, point_flow, nt)
         pred: list[Box] = []
-        flows: list[tuple[float, float] | None] = []
-        for t, o in zip(tracks, own, strict=True):
-            sel = o & reported
-            flow: tuple[float, float] | None = None
-            if np.count_nonzero(sel) >= 2:
-                d = column_median(point_flow[sel])
-                flow = (float(d[0]), float(d[1]))
-            flows.append(flow)
+        for t, flow in zip(tracks, flows, strict=True):
             dx, dy = flow if flow is not None else t.velocity
             wb = _warp_box(t.box, cam)
             pred.append((wb[0] + dx, wb[1] + dy, wb[2] + dx, wb[3] + dy))
@@ -261,14 +296,17 @@ class ObjectTracker:
         assigned: dict[int, int] = {}
         if nt and nb:
             score = boxes_iou(np.asarray(pred, np.float64), np.asarray([b.box for b in blobs]))
-            in_blob = point_blob >= 0
-            for ti, (t, o) in enumerate(zip(tracks, own, strict=True)):
-                n_own = int(np.count_nonzero(o))
-                # While merged, an object's points may be hidden by the other one and LK
-                # drags them along with it: they do not vote on where it is.
-                if n_own and not t.merged:
-                    votes = np.bincount(point_blob[o & in_blob], minlength=nb)[:nb]
-                    score[ti] += _VOTE_WEIGHT * votes / n_own
+            # Votes: the share of a track's points in each blob. While merged, an object's
+            # points may be hidden by the other one and LK drags them along with it: they
+            # do not vote on where it is.
+            n_own = np.bincount(index[index >= 0], minlength=nt)
+            voting = np.array([not t.merged for t in tracks], bool) & (n_own > 0)
+            sel = (index >= 0) & (point_blob >= 0)
+            sel[sel] = voting[index[sel]]
+            votes = np.bincount(index[sel] * nb + point_blob[sel], minlength=nt * nb)
+            rows = np.flatnonzero(voting)
+            score[rows] += _VOTE_WEIGHT * votes.reshape(nt, nb)[rows] / n_own[rows, None]
+            for ti, t in enumerate(tracks):
                 if t.lost and t.confirmed:
                     cx, cy = _centre(pred[ti])
                     reach = _NEAR_FRACTION * max(t.size)
@@ -335,11 +373,11 @@ class ObjectTracker:
             elif t.merged:
                 blob = blobs[bi if bi >= 0 else merged_into[ti]].box
                 self._follow(t, _kept_inside(pred[ti], t.size, blob), flows[ti])
-                members = own[ti] & (point_blob >= 0)
+                members = (index == ti) & (point_blob >= 0)
                 t.lost = 0
             else:
                 self._follow(t, pred[ti], flows[ti])
-                members = own[ti] & reported
+                members = (index == ti) & reported
                 t.lost += 1
             t.box = _clip(t.box, frame_wh)
             n_moving = int(np.count_nonzero(members & moving))
