@@ -95,6 +95,10 @@ class Tracker:
         """Forget every point and track; the next frame may have any size."""
         cfg = self.config
         self._prev: npt.NDArray[np.uint8] | None = None
+        # Two frame buffers used in turn when the frame is processed as given: the caller's
+        # array may be refilled in place (a camera reader's buffer) while this one still
+        # needs the previous frame.
+        self._own: list[npt.NDArray[np.uint8]] = []
         self._shape: tuple[int, int] | None = None  # the input frames' (H, W)
         self._factor = 1  # input pixels per processed pixel
         self._alpha_px = cfg.distance_threshold_px  # alpha for this frame size
@@ -150,6 +154,12 @@ class Tracker:
             gray = cv2.resize(
                 gray, (gray.shape[1] // f, gray.shape[0] // f), interpolation=cv2.INTER_AREA
             )
+        elif np.may_share_memory(gray, frame):
+            if not self._own:
+                self._own = [np.empty_like(gray), np.empty_like(gray)]
+            self._own.reverse()
+            np.copyto(self._own[0], gray)
+            gray = self._own[0]
         self._frame_index += 1
         h, w = gray.shape
         level = float(cv2.mean(gray)[0])

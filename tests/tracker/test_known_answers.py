@@ -189,6 +189,20 @@ def test_results_do_not_alias_internal_buffers() -> None:
     np.testing.assert_array_equal(r.points.xy, xy)
 
 
+def test_a_caller_that_refills_one_frame_buffer_gets_the_same_tracks() -> None:
+    # A camera reader may hand over the same array every frame, refilled in place.
+    frames = list(_walker_scene())
+    fresh, reused = Tracker(), Tracker()
+    buf = np.empty_like(frames[0])
+    for frame in frames:
+        want = fresh.step(frame.copy())
+        np.copyto(buf, frame)
+        got = reused.step(buf)
+        assert [(t.id, t.box) for t in got.tracks] == [(t.id, t.box) for t in want.tracks]
+        np.testing.assert_array_equal(got.points.xy, want.points.xy)
+    assert want.tracks  # the walker is tracked at the end
+
+
 @pytest.mark.parametrize(
     ("frame", "exc", "match"),
     [
