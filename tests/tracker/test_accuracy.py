@@ -21,7 +21,7 @@ TOL = 0.03
 def test_demo_scene_accuracy() -> None:
     ev = run(Tracker(), scene_clip(demo_scene()), "proposed", with_ids=True).evaluation
     assert ev.hit.f1 == pytest.approx(0.940, abs=TOL)
-    assert ev.iou50.f1 == pytest.approx(0.906, abs=TOL)
+    assert ev.iou50.f1 == pytest.approx(0.908, abs=TOL)
 
 
 def test_pets09_small_accuracy(pets: tuple[Path, Path]) -> None:
@@ -29,5 +29,5 @@ def test_pets09_small_accuracy(pets: tuple[Path, Path]) -> None:
     clip = prepare(video, gt, size=(384, 288))
     assert sum(len(v) for v in clip.gt.values()) == 4650
     ev = run(Tracker(), clip, "proposed", with_ids=False).evaluation
-    assert ev.hit.f1 == pytest.approx(0.919, abs=TOL)
+    assert ev.hit.f1 == pytest.approx(0.918, abs=TOL)
     assert ev.iou50.f1 == pytest.approx(0.830, abs=TOL)
