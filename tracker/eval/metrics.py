@@ -23,13 +23,13 @@ import numpy as np
 import numpy.typing as npt
 from scipy.optimize import linear_sum_assignment
 
-from ..objects import boxes_iou
+from ..boxes import iou_matrix as boxes_iou
 from ..types import Box
 
 
 def iou_matrix(a: Sequence[Box], b: Sequence[Box]) -> npt.NDArray[np.float64]:
     """(len(a), len(b)) IoU of every pair of ``(x1, y1, x2, y2)`` boxes (the tracker's own
-    :func:`tracker.objects.boxes_iou`, for sequences that may be empty)."""
+    :func:`tracker.boxes.iou_matrix`, for sequences that may be empty)."""
     if not a or not b:
         return np.zeros((len(a), len(b)))
     return boxes_iou(np.asarray(a, np.float64), np.asarray(b, np.float64))
@@ -231,6 +231,52 @@ def identity_metrics(
         idtp = float(overlap[r, c].sum())
     idf1 = 2 * idtp / (n_gt + n_pred) if n_gt + n_pred else 0.0
     return mota, idf1, sw
+
+
+@dataclass(frozen=True)
+class FirstReports:
+    """How long each ground-truth identity waits for its first correct box.
+
+    ``delays`` are frames from an identity's first ground-truth box to its first match at
+    IoU >= 0.5 (one-to-one per frame), for the identities that were ever matched;
+    ``missed`` counts the others. ``at_start`` splits the same figures for the identities in
+    view in the first frame (a camera switched on with people already there)."""
+
+    delays: tuple[int, ...]
+    missed: int
+    delays_at_start: tuple[int, ...]
+    missed_at_start: int
+
+    def median_s(self, fps: float, at_start: bool = False) -> float | None:
+        d = self.delays_at_start if at_start else self.delays
+        return float(np.median(d)) / fps if d else None
+
+
+def first_reports(
+    gt: Mapping[int, Sequence[tuple[int, Box]]],
+    pred: Mapping[int, Sequence[Box]],
+    frames: Sequence[int],
+    iou_threshold: float = 0.5,
+) -> FirstReports:
+    """:class:`FirstReports` of ``pred`` (boxes per frame) against ``gt`` (``(id, box)``
+    per frame), over ``frames`` in order."""
+    first_seen: dict[int, int] = {}
+    first_match: dict[int, int] = {}
+    start = frames[0] if frames else 0
+    for f in frames:
+        g = list(gt.get(f, ()))
+        for gid, _ in g:
+            first_seen.setdefault(gid, f)
+        for a, _ in match([b for _, b in g], list(pred.get(f, ())), "iou", iou_threshold):
+            first_match.setdefault(g[a][0], f)
+    delays = {i: first_match[i] - f0 for i, f0 in first_seen.items() if i in first_match}
+    at_start = {i for i, f0 in first_seen.items() if f0 == start}
+    return FirstReports(
+        delays=tuple(sorted(delays.values())),
+        missed=len(first_seen) - len(delays),
+        delays_at_start=tuple(sorted(d for i, d in delays.items() if i in at_start)),
+        missed_at_start=len(at_start - set(delays)),
+    )
 
 
 HOTA_ALPHAS = tuple(np.round(np.arange(0.05, 0.96, 0.05), 2))
