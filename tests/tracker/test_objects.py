@@ -115,6 +115,8 @@ def test_lighting_step_keeps_the_walker(step: float) -> None:
         r = tracker.step(frame)
         if i == 50:
             assert "lighting_change" in r.flags
+        if not scene.ground_truth(i):
+            continue  # not in view yet
         g = scene.ground_truth(i)[0].box
         cx, cy = (g[0] + g[2]) / 2, (g[1] + g[3]) / 2
         on = [t.id for t in r.tracks if t.box[0] <= cx <= t.box[2] and t.box[1] <= cy <= t.box[3]]
