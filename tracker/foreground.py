@@ -64,6 +64,11 @@ _ABSORB_FRACTION = 0.2
 # How long the background an absorbed object covered is remembered, frames (the 8-bit
 # countdown starts at 255).
 _COVERED_FRAMES = 255
+# Bootstrap: every so many frames of the start are kept, and the median of those kept so
+# far becomes the background at these counts (the last one ends the bootstrap).
+_BOOT_EVERY = 3
+_BOOT_AT = (5, 9, 16)
+_BOOTSTRAP = False  # measured, not adopted (docs/tracker.md)
 _ISOLATED = np.array([[1], [0], [1]], np.uint8)  # a pixel's vertical neighbours
 
 
@@ -103,7 +108,7 @@ class SigmaDelta:
     def __init__(self, first: npt.NDArray[np.uint8], mature: bool = False) -> None:
         self.mean = first.copy()
         self.spread = np.full(first.shape, 2 * _SPREAD_MIN, np.uint8)
-        self._count = np.zeros(first.shape, np.uint8)  # frames foreground and still
+        self._count = np.zeros(first.shape, np.uint8)  # consecutive frames fg and still
         self._covered = first.copy()  # the background an absorbed object hid
         self._covered_left = np.zeros(first.shape, np.uint8)  # frames it is remembered
         self._absorbed_at = -_COVERED_FRAMES  # frame of the last absorption
@@ -117,11 +122,31 @@ class SigmaDelta:
         self._hi = np.full(first.shape, _SPREAD_MAX, np.uint8)
         self._up = np.empty(first.shape, np.uint8)
         self._t = tuple(np.empty(first.shape, np.uint8) for _ in range(4))
+        # Bootstrap: the first frames, kept to replace the first frame as the background
+        # by their median (people in view at the start are then not part of it).
+        self._boot: list[npt.NDArray[np.uint8]] = [] if mature else [first.copy()]
+
+    def _bootstrap(self, img: npt.NDArray[np.uint8]) -> None:
+        """Keep every ``_BOOT_EVERY``-th frame of the start; at a few counts, the median of
+        the kept frames becomes the background where it differs from it (a person who was
+        there at the start and has moved on for most of the time since)."""
+        if self.frames % _BOOT_EVERY:
+            return
+        self._boot.append(img.copy())
+        if len(self._boot) in _BOOT_AT:
+            median = np.median(np.stack(self._boot), axis=0).astype(np.uint8)
+            changed = cv2.compare(cv2.absdiff(median, self.mean), self.spread, cv2.CMP_GT)
+            cv2.copyTo(median, changed, self.mean)
+            self._count[changed > 0] = 0
+        if len(self._boot) >= _BOOT_AT[-1]:
+            self._boot = []
 
     def apply(self, img: npt.NDArray[np.uint8]) -> npt.NDArray[np.uint8]:
         """Add a frame of the model's size; returns its foreground mask (0 / 255, a new
         array)."""
         self.frames += 1
+        if self._boot and _BOOTSTRAP:
+            self._bootstrap(img)
         m, v, one, up = self.mean, self.spread, self._one, self._up
         a, b, c, d = self._t
         fg: npt.NDArray[np.uint8] = np.empty(img.shape, np.uint8)
@@ -141,12 +166,15 @@ class SigmaDelta:
         cv2.min(cv2.max(target, self._lo, dst=target), self._hi, dst=target)
         cv2.min(target, cv2.add(v, one, dst=c), dst=c)
         cv2.max(c, cv2.subtract(v, one, dst=d), dst=v)
-        # Foreground that is still (unchanged since the last frame) counts towards absorption.
+        # Foreground that is still (unchanged since the last frame) counts towards absorption;
+        # a change restarts the count, so a person walking slowly, whose uniform clothing
+        # looks still from one frame to the next most of the time, is not absorbed piece by
+        # piece on a fast camera (MOT17-09 at 30 fps: IoU-0.5 F 0.511 -> 0.542).
         still = cv2.compare(cv2.absdiff(img, self._prev, dst=b), v, cv2.CMP_LE, dst=b)
         np.copyto(self._prev, img)
         fg_still = cv2.bitwise_and(fg, still, dst=c)
         cv2.add(self._count, cv2.bitwise_and(fg_still, one, dst=d), dst=self._count)
-        cv2.bitwise_and(self._count, fg, dst=self._count)
+        cv2.bitwise_and(self._count, fg_still, dst=self._count)
         if self.frames - self._absorbed_at <= _COVERED_FRAMES:
             # The remembered background is back (the object left): restore it at once.
             cv2.subtract(self._covered_left, one, dst=self._covered_left)
@@ -395,6 +423,25 @@ class Foreground:
                 self._bg_ref_at = self._frames
             return self._bg_ref
         return self._ref
+
+    def mask_of(
+        self, indices: list[int], box: Box
+    ) -> tuple[npt.NDArray[np.uint8], tuple[float, float], int]:
+        """The 0/1 mask of the blobs ``indices`` (into :attr:`blobs`) inside ``box`` (frame
+        pixels), at working resolution; the frame position of its top-left pixel; and the
+        frame pixels per mask pixel."""
+        f = self.factor
+        h, w = self.labels.shape
+        ox, oy = self._origin
+        c1 = min(max(int(box[0] // f) - ox, 0), w)
+        r1 = min(max(int(box[1] // f) - oy, 0), h)
+        c2 = min(max(int(-(-box[2] // f)) - ox, c1), w)
+        r2 = min(max(int(-(-box[3] // f)) - oy, r1), h)
+        blob = self._remap[self.labels[r1:r2, c1:c2]]
+        wanted = np.zeros(len(self.blobs) + 1, np.uint8)
+        wanted[np.asarray(indices, np.intp) + 1] = 1
+        mask: npt.NDArray[np.uint8] = wanted[blob]
+        return mask, (float((c1 + ox) * f), float((r1 + oy) * f)), f
 
     def blob_of(self, xy: npt.NDArray[np.float32]) -> npt.NDArray[np.int32]:
         """(N,) int32: index into :attr:`blobs` of the blob under each point (N, 2), -1 none."""

@@ -1,37 +1,45 @@
-"""Objects: foreground blobs confirmed by moving points, tracked with stable ids.
+"""Objects: detections confirmed by moving points, tracked with stable ids.
 
 The paper draws a detection box around the reported points (PAPER.md, step 5) but does not
 say how points become one box per object, nor how a box keeps an identity. Here the
-foreground blobs (:mod:`tracker.foreground`) give each object its extent, and the points give
-what a background model cannot: whether the blob really moves (the moving-window test, which
-rejects flicker, ghosts and vibration), where an object goes while it is merged with another
-or hidden (its points' flow), and how long to keep it after it stopped (the estimator).
+foreground gives each object its extent (blobs, regrouped into detections by the scene's
+person scale: :mod:`tracker.detections`), and the points give what a background model
+cannot: whether the detection really moves (the moving-window test, which rejects flicker,
+ghosts and vibration), where an object goes while it is merged with another or hidden (its
+points' flow), which pieces move together, and how long to keep it after it stopped (the
+estimator).
 
-Per frame:
+Per frame, :meth:`ObjectTracker.update` runs these stages in order:
 
 1. **Predict.** Each track's box moves with the camera and with the median flow of its own
    reported points (its smoothed velocity when it has fewer than two).
-2. **Match.** Tracks and blobs are matched one-to-one (best score first), scoring the IoU of the
-   predicted box with the blob plus the share of the track's points that lie in the blob
-   (not while it is merged with another object, whose points LK may have taken over); a
-   lost track may also take a blob near its predicted position (an object coming back from
-   behind an obstacle). Blobs too small to be an object can only be fragments of one.
-3. **Merges.** A matched blob that is much larger than its track and covers most of another
-   track's predicted box holds several objects; each keeps its remembered size and follows
-   its points, inside the blob.
-4. **Fragments.** A small unmatched blob lying mostly inside a matched track's predicted box
-   is part of that object (a person cut in two by a lamp post) and joins its box.
-5. **Occlusion and growth.** A matched blob much smaller than the track's remembered size is
-   the part of the object still in view: the box keeps the remembered size, placed at the
-   prediction and moved as little as needed to contain the blob. A blob suddenly much larger
-   holds another object (or a shadow) as well: the box keeps its size inside it.
+2. **Match.** Tracks and detections are matched one-to-one (best score first), scoring the
+   IoU of the predicted box with the detection plus the share of the track's points that lie
+   in it (not while it is merged with another object, whose points LK may have taken over);
+   a lost track may also take a detection near its predicted position (an object coming
+   back from behind an obstacle). Detections too small to be an object can only be
+   fragments of one.
+3. **Merges.** A matched detection that is much larger than its track and covers most of
+   another track's predicted box holds several objects; each keeps its remembered size and
+   follows its points, inside the detection.
+4. **Fragments.** A small unmatched detection lying mostly inside a matched track's
+   predicted box is part of that object (a person cut in two by a lamp post) and joins it.
+5. **Observe.** A matched track takes its detection's box, its size smoothed; a detection
+   much smaller than the remembered size is the part still in view (the box keeps its size,
+   moved as little as needed to contain it); one much larger is followed when it is one
+   object (it fits the learned person scale, or no other track is near it), otherwise the
+   box keeps its size inside it.
 6. **Estimator.** A track's ``frames_left`` is eq. (4) at track level: tau while one of its
    points is moving, counted down otherwise. A track is reported while it moves or
    ``frames_left > 0``, and only once it has been seen moving in ``min_moving_frames``
-   frames (a blob whose points never move, such as a ghost left by the background model, is
-   not an object).
-7. **Births.** A blob large enough and not already inside a confirmed object starts a
+   frames (a detection whose points never move, such as a ghost, is not an object).
+7. **Duplicates.** Two tracks stacked into one upright object whose points moved together
+   over the window (legs and torso of one walker differ in instantaneous flow, not in
+   displacement over the window) become one: the older id keeps the union.
+8. **Births.** A detection large enough and not already inside a confirmed object starts a
    tentative track.
+9. **Scale.** Confirmed, moving, isolated tracks inside the frame teach the person scale
+   (:class:`tracker.scale.PersonScale`) what an upright object looks like at their row.
 """
 
 from __future__ import annotations
@@ -41,11 +49,14 @@ from dataclasses import dataclass
 import numpy as np
 import numpy.typing as npt
 
+from . import boxes
+from .detections import Detection, MaskOf, detect
 from .foreground import Blob
+from .scale import PersonScale
 from .types import Box, Track
 
 _MATCH_MIN_SCORE = 0.05
-_NEAR_SCORE = 0.06  # a lost track's weak claim on a blob near its prediction
+_NEAR_SCORE = 0.06  # a lost track's weak claim on a detection near its prediction
 _NEAR_FRACTION = 0.75  # "near": centre within this fraction of the track's larger side
 _VOTE_WEIGHT = 0.5
 _MERGE_COVER = 0.5
@@ -54,13 +65,37 @@ _FRAGMENT_COVER = 0.6
 _FRAGMENT_AREA = 0.3
 _OCCLUDED_AREA = 0.4
 _GROWN_AREA = 1.8
-_GROWTH_STEP = 1.02  # a real growth is followed, slowly
+_GROWTH_STEP = 1.02  # a growth inside a shared detection is followed, slowly
 _BIRTH_COVER = 0.5
 _VELOCITY_SMOOTHING = 0.7
 _SIZE_SMOOTHING = 0.5
 _TENTATIVE_MAX_LOST = 2
+# A track without a detection is moving, and reported at all, only while this many of its
+# points are (the estimator holds them): without them its box would be a guess.
+_LOST_MIN_POINTS = 2
+# A box is plausible for a person while its height is within these multiples of a
+# person's at its bottom row (where the person scale knows that row).
+_PLAUSIBLE = (0.4, 1.6)
 _MAX_MERGED_FRAMES = 20
 _VISIBLE_FRACTION = 0.3
+# Duplicates: stacked (sharing this much of the narrower one's columns), one upright object
+# (taller than wide), and the same displacement over the window (within this fraction of
+# the larger one, or of alpha).
+_DUPLICATE_X_OVERLAP = 0.6
+_DUPLICATE_ASPECT = 1.2
+_DUPLICATE_MOTION = 0.3
+# Scale samples: an upright box (height / width at least this), inside the frame by this
+# fraction of its height, its height within this fraction of the track's remembered one,
+# one sample per track every so many frames.
+_SAMPLE_ASPECT = 1.5
+_SAMPLE_MARGIN = 0.02
+_SAMPLE_STABLE = 0.2
+_SAMPLE_EVERY = 2
+# ... and no sizeable blob (this fraction of its own area) stacked on it: sharing this much
+# of the narrower one's columns, within this fraction of its height above or below.
+_STACKED_PIECE = 0.1
+_STACKED_X_OVERLAP = 0.3
+_STACKED_REACH = 0.5
 
 
 @dataclass
@@ -72,31 +107,72 @@ class _Track:
     velocity: tuple[float, float] = (0.0, 0.0)
     age: int = 0
     lost: int = 0
-    moving_frames: int = 0  # frames matched to a blob in which one of its points moved
+    moving_frames: int = 0  # frames matched to a detection in which one of its points moved
     n_points: int = 0
     moving: bool = False
     confirmed: bool = False
     merged: bool = False
-    merged_frames: int = 0  # consecutive frames inside another object's blob
+    merged_frames: int = 0  # consecutive frames inside another object's detection
+    sampled_at: int = -_SAMPLE_EVERY
+    gone: bool = False  # joined into another track this frame (dropped by _forget)
 
 
-def boxes_iou(a: npt.NDArray[np.float64], b: npt.NDArray[np.float64]) -> npt.NDArray[np.float64]:
-    """(len(a), len(b)) IoU of two (K, 4) arrays of ``(x1, y1, x2, y2)`` boxes."""
-    iw = np.minimum(a[:, None, 2], b[None, :, 2]) - np.maximum(a[:, None, 0], b[None, :, 0])
-    ih = np.minimum(a[:, None, 3], b[None, :, 3]) - np.maximum(a[:, None, 1], b[None, :, 1])
-    inter = np.maximum(iw, 0.0) * np.maximum(ih, 0.0)  # (np.clip costs ~10x more)
-    area_a = (a[:, 2] - a[:, 0]) * (a[:, 3] - a[:, 1])
-    area_b = (b[:, 2] - b[:, 0]) * (b[:, 3] - b[:, 1])
-    union = area_a[:, None] + area_b[None, :] - inter
-    out: npt.NDArray[np.float64] = np.where(union > 0, inter / np.maximum(union, 1e-12), 0.0)
-    return out
+@dataclass(frozen=True)
+class Observations:
+    """What the object layer is given for one frame.
+
+    Attributes
+    ----------
+    blobs : the frame's foreground blobs.
+    mask_of : their masks, for :func:`tracker.detections.detect`.
+    point_blob : (N,) int32, index into ``blobs`` of the blob under each point (-1 none).
+    point_track : (N,) int32, each point's track id in the previous frame (-1 none).
+    flow : (N, 2) float32, each point's motion this frame relative to the camera, pixels.
+    window_motion : (N, 2) float32, each point's displacement over its moving window,
+        pixels (camera motion removed).
+    moving, reported : (N,) bool, the moving-window and estimator states of the points.
+    camera : the 2x3 camera motion of this frame (None: unknown or none).
+    allow_new : False while the change guard is up (no track is born).
+    frame_wh : frame size, pixels.
+    alpha_px : the moving-window threshold for this frame size, pixels.
+    """
+
+    blobs: list[Blob]
+    mask_of: MaskOf
+    point_blob: npt.NDArray[np.int32]
+    point_track: npt.NDArray[np.int32]
+    flow: npt.NDArray[np.float32]
+    window_motion: npt.NDArray[np.float32]
+    moving: npt.NDArray[np.bool_]
+    reported: npt.NDArray[np.bool_]
+    camera: npt.NDArray[np.float64] | None
+    allow_new: bool
+    frame_wh: tuple[int, int]
+    alpha_px: float
+
+
+@dataclass
+class _Frame:
+    """One frame's working state, shared by the stages of :meth:`ObjectTracker.update`."""
+
+    obs: Observations
+    dets: list[Detection]
+    big: list[bool]  # detections large enough to be an object on their own
+    point_det: npt.NDArray[np.int32]  # (N,) detection under each point, -1 none
+    index: npt.NDArray[np.intp]  # (N,) index into the tracks of each point's track, -1
+    pred: list[Box]
+    flows: list[tuple[float, float] | None]
+    assigned: dict[int, int]  # track index -> detection index
+    merged_into: dict[int, int]  # unmatched track index -> the detection it is inside
+    extra: dict[int, list[int]]  # track index -> fragment detections joining it
+    out_track: npt.NDArray[np.int32]  # (N,) track id of each point this frame
 
 
 def greedy_assignment(score: npt.NDArray[np.float64], min_score: float) -> dict[int, int]:
     """One-to-one ``{row: column}`` pairs taken best score first, while >= ``min_score``.
 
     The library depends on numpy and OpenCV only (no scipy Hungarian); with the few tracks
-    and blobs of a frame, best-first matching is what most online trackers use.
+    and detections of a frame, best-first matching is what most online trackers use.
     """
     out: dict[int, int] = {}
     if score.size == 0:
@@ -116,69 +192,6 @@ def greedy_assignment(score: npt.NDArray[np.float64], min_score: float) -> dict[
     return out
 
 
-def cover(a: Box, b: Box) -> float:
-    """Fraction of box ``a``'s area that lies inside box ``b``."""
-    iw = min(a[2], b[2]) - max(a[0], b[0])
-    ih = min(a[3], b[3]) - max(a[1], b[1])
-    area = (a[2] - a[0]) * (a[3] - a[1])
-    if iw <= 0 or ih <= 0 or area <= 0:
-        return 0.0
-    return float(iw * ih / area)
-
-
-def _area(b: Box) -> float:
-    return max(b[2] - b[0], 0.0) * max(b[3] - b[1], 0.0)
-
-
-def _centre(b: Box) -> tuple[float, float]:
-    return ((b[0] + b[2]) / 2.0, (b[1] + b[3]) / 2.0)
-
-
-def _sized(c: tuple[float, float], size: tuple[float, float]) -> Box:
-    return (c[0] - size[0] / 2, c[1] - size[1] / 2, c[0] + size[0] / 2, c[1] + size[1] / 2)
-
-
-def _union(a: Box, b: Box) -> Box:
-    return (min(a[0], b[0]), min(a[1], b[1]), max(a[2], b[2]), max(a[3], b[3]))
-
-
-def _warp_box(b: Box, m: list[list[float]] | None) -> Box:
-    """``b`` with its centre moved by the 2x3 matrix ``m`` (nested lists: indexing a
-    numpy matrix element by element costs more than the arithmetic)."""
-    if m is None:
-        return b
-    cx, cy = _centre(b)
-    nx = m[0][0] * cx + m[0][1] * cy + m[0][2]
-    ny = m[1][0] * cx + m[1][1] * cy + m[1][2]
-    return _sized((nx, ny), (b[2] - b[0], b[3] - b[1]))
-
-
-def _kept_inside(pred: Box, size: tuple[float, float], blob: Box) -> Box:
-    """A box of the remembered ``size`` at the predicted centre, the centre clamped into
-    ``blob`` (an object sharing its blob with another one, or with its shadow)."""
-    c = _centre(pred)
-    c = (min(max(c[0], blob[0]), blob[2]), min(max(c[1], blob[1]), blob[3]))
-    return _sized(c, size)
-
-
-def _contain(box: Box, inner: Box) -> Box:
-    """``box`` moved as little as possible so that it contains ``inner`` (per axis, when it
-    is large enough to)."""
-    dx = max(inner[2] - box[2], 0.0) + min(inner[0] - box[0], 0.0)
-    dy = max(inner[3] - box[3], 0.0) + min(inner[1] - box[1], 0.0)
-    return (box[0] + dx, box[1] + dy, box[2] + dx, box[3] + dy)
-
-
-def _clip(b: Box, wh: tuple[int, int]) -> Box:
-    w, h = wh
-    return (
-        float(min(max(b[0], 0.0), w)),
-        float(min(max(b[1], 0.0), h)),
-        float(min(max(b[2], 0.0), w)),
-        float(min(max(b[3], 0.0), h)),
-    )
-
-
 def _track_index(point_track: npt.NDArray[np.int32], ids: list[int]) -> npt.NDArray[np.intp]:
     """(N,) index into the tracks (whose ids are ``ids``) of each point's track, -1 none."""
     out = np.full(point_track.shape[0], -1, np.intp)
@@ -192,22 +205,23 @@ def _track_index(point_track: npt.NDArray[np.int32], ids: list[int]) -> npt.NDAr
     return out
 
 
-def _median_flows(
+def _group_medians(
     index: npt.NDArray[np.intp],
-    reported: npt.NDArray[np.bool_],
-    flow: npt.NDArray[np.float32],
-    n_tracks: int,
+    sel: npt.NDArray[np.bool_],
+    values: npt.NDArray[np.float32],
+    n_groups: int,
 ) -> list[tuple[float, float] | None]:
-    """Per track, the median flow (x and y apart) of its reported points, None for a track
-    with fewer than two: :func:`tracker.flow.column_median` of each group, all groups at
-    once (one sort per axis of the points sorted by track)."""
-    out: list[tuple[float, float] | None] = [None] * n_tracks
-    sel = (index >= 0) & reported
+    """Per group (``index`` into ``n_groups``, -1 none), the median (x and y apart) of the
+    ``values`` (N, 2) of its points where ``sel``; None for a group with fewer than two:
+    :func:`tracker.flow.column_median` of each group, all groups at once (one sort per
+    axis of the points sorted by group)."""
+    out: list[tuple[float, float] | None] = [None] * n_groups
+    sel = (index >= 0) & sel
     g = index[sel]
     if g.size < 2:
         return out
-    f = flow[sel]
-    counts = np.bincount(g, minlength=n_tracks)
+    f = values[sel]
+    counts = np.bincount(g, minlength=n_groups)
     starts = np.cumsum(counts) - counts
     two = np.flatnonzero(counts >= 2)
     lo = starts[two] + (counts[two] - 1) // 2
@@ -221,209 +235,79 @@ def _median_flows(
     return out
 
 
+def _point_detections(
+    point_blob: npt.NDArray[np.int32], xy_inside: npt.NDArray[np.bool_], dets: list[Detection]
+) -> npt.NDArray[np.int32]:
+    """(N,) the detection each point belongs to (-1 none): the one made of its blob; where
+    a blob was split into several, the first whose box holds the point (``xy_inside``:
+    (len(dets), N) points inside the detection boxes)."""
+    n_blobs = max((max(d.blobs) for d in dets), default=-1) + 1
+    owner = np.full(n_blobs + 1, -1, np.int32)  # blob + 1 -> detection, -2 shared
+    for k, d in enumerate(dets):
+        for b in d.blobs:
+            owner[b + 1] = k if owner[b + 1] == -1 else -2
+    out = owner[np.minimum(point_blob + 1, n_blobs)]
+    out[point_blob < 0] = -1
+    shared = np.flatnonzero(out == -2)
+    if shared.size:
+        sub = xy_inside[:, shared]
+        for k, d in enumerate(dets):
+            member = np.isin(point_blob[shared], d.blobs)
+            sub[k] &= member
+        first = np.where(sub.any(axis=0), np.argmax(sub, axis=0), -1)
+        out[shared] = first
+    return out
+
+
 class ObjectTracker:
-    """Track memory across frames: ids, boxes, the track-level estimator.
+    """Track memory across frames: ids, boxes, the track-level estimator, the person scale.
 
     Parameters
     ----------
     tau : estimation time, frames (eq. 4 at track level).
     min_moving_frames : frames a track must have been seen moving before it is reported.
-    max_lost : frames a confirmed track survives without a blob.
-    min_area_fraction : smallest blob that can be an object on its own, as a fraction of the
-        frame area.
+    max_lost : frames a confirmed track survives without a detection.
+    min_area_fraction : smallest detection that can be an object on its own, as a fraction
+        of the frame area.
+    frame_height : rows of the frames, pixels (for the person scale).
     """
 
     def __init__(
-        self, tau: int, min_moving_frames: int, max_lost: int, min_area_fraction: float
+        self,
+        tau: int,
+        min_moving_frames: int,
+        max_lost: int,
+        min_area_fraction: float,
+        frame_height: int,
     ) -> None:
         self.tau = tau
         self.min_moving_frames = min_moving_frames
         self.max_lost = max_lost
         self.min_area_fraction = min_area_fraction
+        self.scale = PersonScale(frame_height)
         self.tracks: list[_Track] = []
         self.next_id = 1
-
-    def reset(self) -> None:
-        self.tracks = []
-        self.next_id = 1
+        self.frame = 0
 
     def update(
-        self,
-        blobs: list[Blob],
-        point_blob: npt.NDArray[np.int32],
-        point_track: npt.NDArray[np.int32],
-        point_flow: npt.NDArray[np.float32],
-        moving: npt.NDArray[np.bool_],
-        reported: npt.NDArray[np.bool_],
-        camera: npt.NDArray[np.float64] | None,
-        allow_new: bool,
-        frame_wh: tuple[int, int],
+        self, obs: Observations, xy: npt.NDArray[np.float32]
     ) -> tuple[npt.NDArray[np.int32], tuple[Track, ...]]:
-        """Advance every track by one frame.
+        """Advance every track by one frame; ``xy`` (N, 2) are the points' positions.
 
-        Parameters
-        ----------
-        blobs : this frame's foreground blobs.
-        point_blob : (N,) index into ``blobs`` of the blob under each point (-1 none).
-        point_track : (N,) each point's track id in the previous frame (-1 none).
-        point_flow : (N, 2) each point's motion this frame relative to the camera, pixels.
-        moving, reported : (N,) the moving-window and estimator states of the points.
-        camera : the 2x3 camera motion of this frame (None: unknown or none).
-        allow_new : False while the change guard is up (no track is born).
-        frame_wh : frame size, pixels.
-
-        Returns
-        -------
-        The track id of each point this frame (-1 none), and the reported tracks.
+        Returns the track id of each point this frame (-1 none), and the reported tracks.
         """
-        tracks = self.tracks
-        nt, nb = len(tracks), len(blobs)
-        min_area = self.min_area_fraction * frame_wh[0] * frame_wh[1]
-        is_big = [b.area >= min_area for b in blobs]
-        big = np.array(is_big, bool)
-
-        # 1. Predict.
-        cam = None if camera is None else camera.tolist()
-        index = _track_index(point_track, [t.id for t in tracks])  # (N,) into tracks, -1
-        flows = _median_flows(index, reported, point_flow, nt)
-        pred: list[Box] = []
-        for t, flow in zip(tracks, flows, strict=True):
-            dx, dy = flow if flow is not None else t.velocity
-            wb = _warp_box(t.box, cam)
-            pred.append((wb[0] + dx, wb[1] + dy, wb[2] + dx, wb[3] + dy))
-
-        # 2. Match.
-        assigned: dict[int, int] = {}
-        if nt and nb:
-            score = boxes_iou(np.asarray(pred, np.float64), np.asarray([b.box for b in blobs]))
-            # Votes: the share of a track's points in each blob. While merged, an object's
-            # points may be hidden by the other one and LK drags them along with it: they
-            # do not vote on where it is.
-            n_own = np.bincount(index[index >= 0], minlength=nt)
-            voting = np.array([not t.merged for t in tracks], bool) & (n_own > 0)
-            sel = (index >= 0) & (point_blob >= 0)
-            sel[sel] = voting[index[sel]]
-            votes = np.bincount(index[sel] * nb + point_blob[sel], minlength=nt * nb)
-            rows = np.flatnonzero(voting)
-            score[rows] += _VOTE_WEIGHT * votes.reshape(nt, nb)[rows] / n_own[rows, None]
-            for ti, t in enumerate(tracks):
-                if t.lost and t.confirmed:
-                    cx, cy = _centre(pred[ti])
-                    reach = _NEAR_FRACTION * max(t.size)
-                    for bi, b in enumerate(blobs):
-                        if score[ti, bi] < _NEAR_SCORE and is_big[bi]:
-                            bx, by = _centre(b.box)
-                            if np.hypot(bx - cx, by - cy) <= reach:
-                                score[ti, bi] = _NEAR_SCORE
-            score[:, ~big] = 0.0
-            assigned = greedy_assignment(score, _MATCH_MIN_SCORE)
-        owner_of_blob = {b: t for t, b in assigned.items()}
-
-        # 3. Merges.
-        merged_into: dict[int, int] = {}
-        for ti, t in enumerate(tracks):
-            if ti in assigned or not t.confirmed:
-                continue
-            best, best_cover = -1, _MERGE_COVER
-            for bi, tj in owner_of_blob.items():
-                o = tracks[tj]
-                if _area(blobs[bi].box) < _MERGE_GROWTH * o.size[0] * o.size[1]:
-                    continue  # no larger than the object matched to it: no room for another
-                cv = cover(pred[ti], blobs[bi].box)
-                if cv > best_cover:
-                    best, best_cover = bi, cv
-            if best >= 0:
-                merged_into[ti] = best
-        merged_blobs = set(merged_into.values())
-
-        # 4. Fragments.
-        extra: dict[int, list[int]] = {}
-        taken = set(owner_of_blob)
-        for bi, b in enumerate(blobs):
-            if bi in taken:
-                continue
-            best, best_cover = -1, _FRAGMENT_COVER
-            for ti, bj in assigned.items():
-                if is_big[bi] and b.area >= _FRAGMENT_AREA * blobs[bj].area:
-                    continue  # an object of its own
-                cv = cover(b.box, pred[ti])
-                if cv > best_cover:
-                    best, best_cover = ti, cv
-            if best >= 0:
-                extra.setdefault(best, []).append(bi)
-                taken.add(bi)
-
-        # 5-6. Update.
-        out_track = np.full(len(point_track), -1, np.int32)
-        for ti, t in enumerate(tracks):
-            t.age += 1
-            bi = assigned.get(ti, -1)
-            t.merged = t.confirmed and (bi in merged_blobs or ti in merged_into)
-            # Frames spent inside another object's blob without a blob of its own: a track
-            # never seen apart again for long is most likely a piece of it (dropped below).
-            t.merged_frames = t.merged_frames + 1 if ti in merged_into else 0
-            if bi >= 0 and not t.merged:
-                box = blobs[bi].box
-                members = point_blob == bi
-                for bj in extra.get(ti, []):
-                    box = _union(box, blobs[bj].box)
-                    members |= point_blob == bj
-                self._observe(t, box, pred[ti], flows[ti])
-                t.lost = 0
-            elif t.merged:
-                blob = blobs[bi if bi >= 0 else merged_into[ti]].box
-                self._follow(t, _kept_inside(pred[ti], t.size, blob), flows[ti])
-                members = (index == ti) & (point_blob >= 0)
-                t.lost = 0
-            else:
-                self._follow(t, pred[ti], flows[ti])
-                members = (index == ti) & reported
-                t.lost += 1
-            t.box = _clip(t.box, frame_wh)
-            n_moving = int(np.count_nonzero(members & moving))
-            t.moving = n_moving >= (1 if t.lost == 0 else 2)
-            t.n_points = int(np.count_nonzero(members))
-            out_track[members & (out_track < 0)] = t.id
-            t.moving_frames += int(t.moving and t.lost == 0)
-            if t.moving:
-                t.frames_left = self.tau
-            else:
-                t.frames_left = max(t.frames_left - 1, 0)
-            if not t.confirmed and t.moving_frames >= self.min_moving_frames:
-                t.confirmed = True
-                t.frames_left = self.tau
-
-        # 7. Births.
-        observed = [t.box for t in tracks if t.confirmed and t.lost == 0]
-        for bi, b in enumerate(blobs):
-            if bi in taken or not allow_new or not is_big[bi]:
-                continue
-            if any(cover(b.box, o) >= _BIRTH_COVER for o in observed):
-                continue  # a piece of an object already tracked
-            w, h = b.box[2] - b.box[0], b.box[3] - b.box[1]
-            t = _Track(self.next_id, b.box, (w, h))
-            self.next_id += 1
-            members = point_blob == bi
-            t.moving = bool((members & moving).any())
-            t.moving_frames = int(t.moving)
-            t.n_points = int(np.count_nonzero(members))
-            out_track[members & (out_track < 0)] = t.id
-            tracks.append(t)
-
-        # Forget.
-        keep: list[_Track] = []
-        for t in tracks:
-            if not t.confirmed and t.lost > _TENTATIVE_MAX_LOST:
-                continue
-            if t.confirmed and t.lost > 0 and (t.frames_left == 0 or t.lost > self.max_lost):
-                continue
-            if _area(t.box) < _VISIBLE_FRACTION * t.size[0] * t.size[1]:
-                continue  # it left the frame
-            if t.merged_frames > _MAX_MERGED_FRAMES:
-                continue
-            keep.append(t)
-        self.tracks = keep
-        reported_tracks = tuple(
+        self.frame += 1
+        fr = self._prepare(obs, xy)
+        self._predict(fr)
+        self._match(fr)
+        self._find_merges(fr)
+        self._find_fragments(fr)
+        self._observe_all(fr)
+        self._join_duplicates(fr)
+        self._births(fr)
+        self._learn_scale(fr)
+        self._forget()
+        reported = tuple(
             Track(
                 id=t.id,
                 box=t.box,
@@ -433,23 +317,312 @@ class ObjectTracker:
                 age=t.age,
             )
             for t in sorted(self.tracks, key=lambda t: t.id)
-            if t.confirmed and (t.moving or t.frames_left > 0)
+            if self._reportable(t, obs.frame_wh)
         )
-        return out_track, reported_tracks
+        return fr.out_track, reported
 
-    def _observe(self, t: _Track, box: Box, pred: Box, flow: tuple[float, float] | None) -> None:
+    # -- stages ------------------------------------------------------------------------
+
+    def _prepare(self, obs: Observations, xy: npt.NDArray[np.float32]) -> _Frame:
+        dets = detect(obs.blobs, self.scale, obs.mask_of, obs.frame_wh)
+        min_area = self.min_area_fraction * obs.frame_wh[0] * obs.frame_wh[1]
+        inside = (
+            boxes.centres_inside(np.asarray([d.box for d in dets], np.float64), xy)
+            if dets
+            else np.zeros((0, len(xy)), bool)
+        )
+        n = len(obs.point_track)
+        return _Frame(
+            obs=obs,
+            dets=dets,
+            big=[d.area >= min_area for d in dets],
+            point_det=_point_detections(obs.point_blob, inside, dets),
+            index=_track_index(obs.point_track, [t.id for t in self.tracks]),
+            pred=[],
+            flows=[],
+            assigned={},
+            merged_into={},
+            extra={},
+            out_track=np.full(n, -1, np.int32),
+        )
+
+    def _predict(self, fr: _Frame) -> None:
+        cam = None if fr.obs.camera is None else fr.obs.camera.tolist()
+        fr.flows = _group_medians(fr.index, fr.obs.reported, fr.obs.flow, len(self.tracks))
+        for t, flow in zip(self.tracks, fr.flows, strict=True):
+            dx, dy = flow if flow is not None else t.velocity
+            fr.pred.append(boxes.shifted(boxes.warp_centre(t.box, cam), dx, dy))
+
+    def _match(self, fr: _Frame) -> None:
+        tracks, dets = self.tracks, fr.dets
+        nt, nd = len(tracks), len(dets)
+        if not nt or not nd:
+            return
+        score = boxes.iou_matrix(np.asarray(fr.pred, np.float64), np.asarray([d.box for d in dets]))
+        # Votes: the share of a track's points in each detection. While merged, an object's
+        # points may be hidden by the other one and LK drags them along with it: they do
+        # not vote on where it is.
+        index, pdet = fr.index, fr.point_det
+        n_own = np.bincount(index[index >= 0], minlength=nt)
+        voting = np.array([not t.merged for t in tracks], bool) & (n_own > 0)
+        sel = (index >= 0) & (pdet >= 0)
+        sel[sel] = voting[index[sel]]
+        votes = np.bincount(index[sel] * nd + pdet[sel], minlength=nt * nd)
+        rows = np.flatnonzero(voting)
+        score[rows] += _VOTE_WEIGHT * votes.reshape(nt, nd)[rows] / n_own[rows, None]
+        for ti, t in enumerate(tracks):
+            if t.lost and t.confirmed:
+                cx, cy = boxes.centre(fr.pred[ti])
+                reach = _NEAR_FRACTION * max(t.size)
+                for di, d in enumerate(dets):
+                    if score[ti, di] < _NEAR_SCORE and fr.big[di]:
+                        dx, dy = boxes.centre(d.box)
+                        if np.hypot(dx - cx, dy - cy) <= reach:
+                            score[ti, di] = _NEAR_SCORE
+        score[:, ~np.array(fr.big, bool)] = 0.0
+        fr.assigned = greedy_assignment(score, _MATCH_MIN_SCORE)
+
+    def _find_merges(self, fr: _Frame) -> None:
+        """Unmatched confirmed tracks inside a matched detection large enough to hold them
+        too."""
+        owner = {d: t for t, d in fr.assigned.items()}
+        for ti, t in enumerate(self.tracks):
+            if ti in fr.assigned or not t.confirmed:
+                continue
+            best, best_cover = -1, _MERGE_COVER
+            for di, tj in owner.items():
+                o = self.tracks[tj]
+                if boxes.area(fr.dets[di].box) < _MERGE_GROWTH * o.size[0] * o.size[1]:
+                    continue  # no larger than the object matched to it: no room for another
+                cv = boxes.cover(fr.pred[ti], fr.dets[di].box)
+                if cv > best_cover:
+                    best, best_cover = di, cv
+            if best >= 0:
+                fr.merged_into[ti] = best
+
+    def _find_fragments(self, fr: _Frame) -> None:
+        """Small unmatched detections lying mostly inside a matched track's prediction."""
+        taken = set(fr.assigned.values())
+        for di, d in enumerate(fr.dets):
+            if di in taken:
+                continue
+            best, best_cover = -1, _FRAGMENT_COVER
+            for ti, dj in fr.assigned.items():
+                if fr.big[di] and d.area >= _FRAGMENT_AREA * fr.dets[dj].area:
+                    continue  # an object of its own
+                cv = boxes.cover(d.box, fr.pred[ti])
+                if cv > best_cover:
+                    best, best_cover = ti, cv
+            if best >= 0:
+                fr.extra.setdefault(best, []).append(di)
+
+    def _observe_all(self, fr: _Frame) -> None:
+        """Stages 5-6: every track moved to what was seen of it, its estimator stepped."""
+        merged_dets = set(fr.merged_into.values())
+        moving, pdet = fr.obs.moving, fr.point_det
+        for ti, t in enumerate(self.tracks):
+            t.age += 1
+            di = fr.assigned.get(ti, -1)
+            t.merged = t.confirmed and (di in merged_dets or ti in fr.merged_into)
+            # Frames spent inside another object's detection without one of its own: a
+            # track never seen apart again for long is most likely a piece of it.
+            t.merged_frames = t.merged_frames + 1 if ti in fr.merged_into else 0
+            if di >= 0 and not t.merged:
+                box = fr.dets[di].box
+                members = pdet == di
+                for dj in fr.extra.get(ti, []):
+                    box = boxes.union(box, fr.dets[dj].box)
+                    members |= pdet == dj
+                self._observe(t, box, fr.pred[ti], fr.flows[ti], self._alone(ti, box, fr))
+                t.lost = 0
+            elif t.merged:
+                region = fr.dets[di if di >= 0 else fr.merged_into[ti]].box
+                inside = boxes.clamp_centre_into(fr.pred[ti], t.size, region)
+                self._follow(t, inside, fr.flows[ti])
+                members = (fr.index == ti) & (pdet >= 0)
+                t.lost = 0
+            else:
+                self._follow(t, fr.pred[ti], fr.flows[ti])
+                members = (fr.index == ti) & fr.obs.reported
+                t.lost += 1
+            t.box = boxes.clip(t.box, fr.obs.frame_wh)
+            n_moving = int(np.count_nonzero(members & moving))
+            t.moving = n_moving >= (1 if t.lost == 0 else _LOST_MIN_POINTS)
+            t.n_points = int(np.count_nonzero(members))
+            fr.out_track[members & (fr.out_track < 0)] = t.id
+            t.moving_frames += int(t.moving and t.lost == 0)
+            t.frames_left = self.tau if t.moving else max(t.frames_left - 1, 0)
+            if not t.confirmed and t.moving_frames >= self.min_moving_frames:
+                t.confirmed = True
+                t.frames_left = self.tau
+
+    def _alone(self, ti: int, box: Box, fr: _Frame) -> bool:
+        """Whether ``box`` is one object: it fits the person scale, or no other track's
+        prediction reaches into it."""
+        if self.scale.holds_one(box):
+            return True
+        return not any(
+            j != ti and boxes.intersection_area(p, box) > 0 for j, p in enumerate(fr.pred)
+        )
+
+    def _join_duplicates(self, fr: _Frame) -> None:
+        """Stage 7: stacked tracks whose points moved together over the window become one."""
+        seen = [
+            ti for ti, t in enumerate(self.tracks) if t.confirmed and t.lost == 0 and not t.merged
+        ]
+        if len(seen) < 2:
+            return
+        motion = _group_medians(fr.index, fr.obs.reported, fr.obs.window_motion, len(self.tracks))
+        for a in seen:
+            for b in seen:
+                ta, tb = self.tracks[a], self.tracks[b]
+                if b <= a or ta.gone or tb.gone:
+                    continue
+                if not self._one_object(ta.box, tb.box, motion[a], motion[b], fr.obs.alpha_px):
+                    continue
+                keep, drop = (ta, tb) if ta.id < tb.id else (tb, ta)
+                keep.box = boxes.union(keep.box, drop.box)
+                keep.size = (boxes.width(keep.box), boxes.height(keep.box))
+                keep.n_points += drop.n_points
+                fr.out_track[fr.out_track == drop.id] = keep.id
+                drop.gone = True
+
+    def _one_object(
+        self,
+        a: Box,
+        b: Box,
+        ma: tuple[float, float] | None,
+        mb: tuple[float, float] | None,
+        alpha_px: float,
+    ) -> bool:
+        if ma is None or mb is None or boxes.x_overlap(a, b) < _DUPLICATE_X_OVERLAP:
+            return False
+        u = boxes.union(a, b)
+        if boxes.height(u) < _DUPLICATE_ASPECT * boxes.width(u):
+            return False
+        if self.scale.knows(u[3]):
+            if not self.scale.holds_one(u):
+                return False
+        elif boxes.intersection_area(a, b) == 0 and (
+            max(a[1], b[1]) - min(a[3], b[3]) > 0.25 * min(boxes.height(a), boxes.height(b))
+        ):
+            return False  # apart, with no scale to say they are one object
+        diff = float(np.hypot(ma[0] - mb[0], ma[1] - mb[1]))
+        larger = max(float(np.hypot(*ma)), float(np.hypot(*mb)))
+        return diff <= max(_DUPLICATE_MOTION * larger, alpha_px)
+
+    def _births(self, fr: _Frame) -> None:
+        taken = set(fr.assigned.values()) | {d for v in fr.extra.values() for d in v}
+        observed = [t.box for t in self.tracks if t.confirmed and t.lost == 0 and not t.gone]
+        moving = fr.obs.moving
+        for di, d in enumerate(fr.dets):
+            if di in taken or not fr.obs.allow_new or not fr.big[di]:
+                continue
+            if any(boxes.cover(d.box, o) >= _BIRTH_COVER for o in observed):
+                continue  # a piece of an object already tracked
+            t = _Track(self.next_id, d.box, (boxes.width(d.box), boxes.height(d.box)))
+            self.next_id += 1
+            members = (fr.point_det == di) & (fr.out_track < 0)
+            t.moving = bool((members & moving).any())
+            t.moving_frames = int(t.moving)
+            t.n_points = int(np.count_nonzero(members))
+            fr.out_track[members] = t.id
+            self.tracks.append(t)
+
+    def _learn_scale(self, fr: _Frame) -> None:
+        """Stage 9: samples of the person scale from confident, isolated tracks."""
+        for ti, t in enumerate(self.tracks[: len(fr.pred)]):
+            if t.gone or not (t.confirmed and t.moving and t.lost == 0 and not t.merged):
+                continue
+            if self.frame - t.sampled_at < _SAMPLE_EVERY or ti not in fr.assigned:
+                continue
+            b = t.box
+            w, h = boxes.width(b), boxes.height(b)
+            if h < _SAMPLE_ASPECT * w or abs(h - t.size[1]) > _SAMPLE_STABLE * t.size[1]:
+                continue
+            if boxes.touches_border(b, fr.obs.frame_wh, _SAMPLE_MARGIN * h):
+                continue
+            if fr.dets[fr.assigned[ti]].split:
+                continue  # its size came from the scale: learning it back would feed a bias
+            if any(j != ti and boxes.intersection_area(p, b) > 0 for j, p in enumerate(fr.pred)):
+                continue
+            if self._stacked(ti, b, fr):
+                continue
+            t.sampled_at = self.frame
+            self.scale.add(t.id, b[3], h, w)
+
+    def _reportable(self, t: _Track, wh: tuple[int, int]) -> bool:
+        """Stage 10: a confirmed track is reported while it moves; while it does not, the
+        estimator holds it (``frames_left > 0``) once it has been seen moving in at least
+        tau frames (a track that barely moved is more often a fragment, a reflection or a
+        ghost than a person who stopped). Without a detection it needs points the
+        estimator holds; and its box must be plausible for a person at its row."""
+        if not t.confirmed:
+            return False
+        held = t.frames_left > 0 and t.moving_frames >= self.tau
+        if not (t.moving or held):
+            return False
+        if t.lost and t.n_points < _LOST_MIN_POINTS:
+            return False
+        return self._plausible(t.box, wh)
+
+    def _plausible(self, b: Box, wh: tuple[int, int]) -> bool:
+        """Whether ``b`` can be a person: the scale does not know its row, or it is cut by
+        the frame's edge, or its height is within bounds of a person's at its row."""
+        if not self.scale.knows(b[3]) or boxes.touches_border(b, wh, 1.0):
+            return True
+        h = self.scale.height_at(b[3])
+        return _PLAUSIBLE[0] * h <= boxes.height(b) <= _PLAUSIBLE[1] * h
+
+    def _stacked(self, ti: int, b: Box, fr: _Frame) -> bool:
+        """Whether a sizeable blob not part of track ``ti`` lies just above or below its box
+        ``b`` in its columns: then the box is likely a piece of a person (legs under a torso),
+        not a whole one."""
+        own = set(fr.dets[fr.assigned[ti]].blobs)
+        for dj in fr.extra.get(ti, []):
+            own.update(fr.dets[dj].blobs)
+        piece = _STACKED_PIECE * sum(fr.obs.blobs[k].area for k in own)
+        reach = _STACKED_REACH * boxes.height(b)
+        for k, o in enumerate(fr.obs.blobs):
+            if k in own or o.area < piece or boxes.x_overlap(o.box, b) < _STACKED_X_OVERLAP:
+                continue
+            gap = max(o.box[1] - b[3], b[1] - o.box[3])
+            if gap <= reach:
+                return True
+        return False
+
+    def _forget(self) -> None:
+        keep: list[_Track] = []
+        for t in self.tracks:
+            if t.gone or (not t.confirmed and t.lost > _TENTATIVE_MAX_LOST):
+                continue
+            if t.confirmed and t.lost > 0 and (t.frames_left == 0 or t.lost > self.max_lost):
+                continue
+            if boxes.area(t.box) < _VISIBLE_FRACTION * t.size[0] * t.size[1]:
+                continue  # it left the frame
+            if t.merged_frames > _MAX_MERGED_FRAMES:
+                continue
+            keep.append(t)
+        self.tracks = keep
+
+    # -- one track -----------------------------------------------------------------------
+
+    def _observe(
+        self, t: _Track, box: Box, pred: Box, flow: tuple[float, float] | None, alone: bool
+    ) -> None:
         """A measured box: the position from it, the size smoothed, unless it is much smaller
         than the remembered size (partly hidden: the box keeps its size, placed at the
-        prediction and moved to contain what is seen)."""
+        prediction and moved to contain what is seen) or much larger while not alone (the
+        box keeps its size inside it)."""
         remembered = t.size[0] * t.size[1]
-        if t.confirmed and _area(box) < _OCCLUDED_AREA * remembered:
-            box = _contain(_sized(_centre(pred), t.size), box)
-        elif t.confirmed and _area(box) > _GROWN_AREA * remembered:
-            # Suddenly much larger: another object joined the blob (or its shadow did).
-            box = _kept_inside(pred, t.size, box)
+        if t.confirmed and boxes.area(box) < _OCCLUDED_AREA * remembered:
+            box = boxes.contain(boxes.sized(boxes.centre(pred), t.size), box)
+        elif t.confirmed and boxes.area(box) > _GROWN_AREA * remembered and not alone:
+            # Suddenly much larger: another object joined the detection (or its shadow did).
+            box = boxes.clamp_centre_into(pred, t.size, box)
             t.size = (t.size[0] * _GROWTH_STEP, t.size[1] * _GROWTH_STEP)
         else:
-            w, h = box[2] - box[0], box[3] - box[1]
+            w, h = boxes.width(box), boxes.height(box)
             a = _SIZE_SMOOTHING
             t.size = (a * t.size[0] + (1 - a) * w, a * t.size[1] + (1 - a) * h)
         self._follow(t, box, flow)
@@ -458,7 +631,7 @@ class ObjectTracker:
         """Move the track to ``box``; its velocity from its points' flow when it has one,
         else from the change of its box centre."""
         if flow is None:
-            c0, c1 = _centre(t.box), _centre(box)
+            c0, c1 = boxes.centre(t.box), boxes.centre(box)
             flow = (c1[0] - c0[0], c1[1] - c0[1])
         v = _VELOCITY_SMOOTHING
         t.velocity = (

@@ -30,9 +30,10 @@ from .corners import seed_corners
 from .estimator import update_estimator
 from .flow import track_points
 from .foreground import Blob, Foreground
-from .objects import ObjectTracker
+from .objects import ObjectTracker, Observations
 from .types import FrameFlag, FrameResult, GlobalMotion, PointSet, Track, frozen_array
 from .window import MovingWindow
+from .window import moving as window_moving
 
 
 def as_gray(frame: object) -> npt.NDArray[np.uint8]:
@@ -109,13 +110,7 @@ class Tracker:
         self._moving = np.zeros(0, bool)
         self._track_of = np.zeros(0, np.int32)
         self._window = MovingWindow(cfg.window_frames)
-        max_lost = cfg.track_max_lost_frames or cfg.estimation_frames
-        self._objects = ObjectTracker(
-            cfg.estimation_frames,
-            cfg.track_min_moving_frames,
-            max_lost,
-            cfg.min_object_area_fraction,
-        )
+        self._objects: ObjectTracker | None = None  # made for the first frame's size
         self._fg = Foreground(cfg.foreground_width_px)
         self._next_point_id = 0
         self._since_reset = 0
@@ -139,11 +134,18 @@ class Tracker:
         if self._shape is None:
             ih, iw = gray.shape
             self._shape = (ih, iw)
-            self._factor = max(1, min(iw // cfg.processing_width_px, ih // 8))
+            self._factor = max(1, min(round(iw / cfg.processing_width_px), ih // 8))
             # Motion in pixels shrinks with the image: on a frame narrower than
             # processing_width_px, alpha shrinks in proportion.
             narrow = (iw // self._factor) / cfg.processing_width_px
             self._alpha_px = cfg.distance_threshold_px * min(1.0, narrow)
+            self._objects = ObjectTracker(
+                cfg.estimation_frames,
+                cfg.track_min_moving_frames,
+                cfg.track_max_lost_frames or cfg.estimation_frames,
+                cfg.min_object_area_fraction,
+                ih // self._factor,
+            )
         elif gray.shape != self._shape:
             raise ValueError(
                 f"frame: expected size {self._shape[1]}x{self._shape[0]} (as the "
@@ -213,9 +215,10 @@ class Tracker:
         # 4-5. Moving window and estimator; the guard suspends detection for this frame.
         if flags:
             self._window.restart()
-            moving = np.zeros(len(self._xy), bool)
-        else:
-            moving = self._window.detect(self._alpha_px)
+        window_motion = self._window.motion()
+        moving = (
+            np.zeros(len(self._xy), bool) if flags else window_moving(window_motion, self._alpha_px)
+        )
         self._moving = moving
         self._estimator = update_estimator(self._estimator, moving, cfg.estimation_frames)
         reported = moving | (self._estimator > 0)
@@ -225,17 +228,22 @@ class Tracker:
         if self._fg.ready and not flags:
             blobs = self._fg.blobs
         point_blob = self._fg.blob_of(self._xy) if blobs else np.full(len(self._xy), -1, np.int32)
-        self._track_of, tracks = self._objects.update(
-            blobs,
-            point_blob,
-            self._track_of,
-            flow,
-            moving,
-            reported,
-            matrix,
+        obs = Observations(
+            blobs=blobs,
+            mask_of=self._fg.mask_of,
+            point_blob=point_blob,
+            point_track=self._track_of,
+            flow=flow,
+            window_motion=window_motion,
+            moving=moving,
+            reported=reported,
+            camera=matrix,
             allow_new=not flags,
             frame_wh=(w, h),
+            alpha_px=self._alpha_px,
         )
+        assert self._objects is not None
+        self._track_of, tracks = self._objects.update(obs, self._xy)
 
         self._prev, self._prev_level = gray, level
         result = self._result(tracks, motion, tuple(flags))

@@ -62,31 +62,33 @@ class MovingWindow:
             flat = cv2.transform(self.buf.reshape(-1, 1, 2), matrix)
             self.buf = flat.reshape(self.buf.shape)
 
-    def displacement(self) -> npt.NDArray[np.float32]:
-        """(N,) float32, pixels: ``dist(oldest, newest)`` for every point (eq. 2)."""
-        n = len(self)
-        if n == 0:
-            return np.zeros(0, np.float32)
-        oldest = (self.head - (self.fill - 1)) % self.slots
-        rows = np.arange(n)
-        d = self.buf[rows, self.head] - self.buf[rows, oldest]
-        out: npt.NDArray[np.float32] = np.sqrt((d * d).sum(axis=1)).astype(np.float32)
-        return out
-
-    def velocity(self) -> npt.NDArray[np.float32]:
-        """(N, 2) float32, pixels/frame: mean velocity over each point's window."""
+    def motion(self) -> npt.NDArray[np.float32]:
+        """(N, 2) float32, pixels: ``P[t] - P[t-n]`` (the newest minus the oldest position)
+        for every point, the vector whose length eq. (2) takes."""
         n = len(self)
         if n == 0:
             return np.zeros((0, 2), np.float32)
         oldest = (self.head - (self.fill - 1)) % self.slots
         rows = np.arange(n)
-        span = np.maximum(self.fill - 1, 1).astype(np.float32)[:, None]
-        out: npt.NDArray[np.float32] = (
-            (self.buf[rows, self.head] - self.buf[rows, oldest]) / span
-        ).astype(np.float32)
+        out: npt.NDArray[np.float32] = self.buf[rows, self.head] - self.buf[rows, oldest]
         return out
+
+    def displacement(self) -> npt.NDArray[np.float32]:
+        """(N,) float32, pixels: ``dist(oldest, newest)`` for every point (eq. 2)."""
+        return displacement(self.motion())
 
     def detect(self, alpha_px: float) -> npt.NDArray[np.bool_]:
         """(N,) bool: eq. (3), ``D = L >= alpha``."""
-        out: npt.NDArray[np.bool_] = self.displacement() >= alpha_px
-        return out
+        return moving(self.motion(), alpha_px)
+
+
+def displacement(motion: npt.NDArray[np.float32]) -> npt.NDArray[np.float32]:
+    """(N,) float32: eq. (2), the length of each point's window motion (N, 2)."""
+    out: npt.NDArray[np.float32] = np.sqrt((motion * motion).sum(axis=1)).astype(np.float32)
+    return out
+
+
+def moving(motion: npt.NDArray[np.float32], alpha_px: float) -> npt.NDArray[np.bool_]:
+    """(N,) bool: eq. (3), ``D = L >= alpha`` for the window motions (N, 2)."""
+    out: npt.NDArray[np.bool_] = displacement(motion) >= alpha_px
+    return out

@@ -1,0 +1,135 @@
+"""What an upright object looks like in this camera, learned from the scene itself.
+
+On a camera that sees a ground plane, the image height of a person grows linearly with the
+row of their feet: for a pinhole camera with a small tilt, a person of height ``H`` at
+distance ``Z`` is ``f H / Z`` pixels tall and stands ``f c / Z`` pixels below the horizon
+(``c`` the camera's height), so ``h = (H / c) (y_bottom - y_horizon)``. Across the people of
+one scene ``H`` varies by ~10 %, so one line ``h(y) = slope * y + intercept`` describes
+them all (on PETS09's ground truth, 90 % of the boxes lie within 7 % of the fitted line; on
+MOT17-09's within 19 %), and the width is a fraction of the height (``docs/tracker.md``).
+
+The object layer feeds the model with the boxes of confident, isolated tracks
+(:mod:`tracker.objects` decides which); the fit is robust (trimmed least squares) and is
+only used once enough samples from enough tracks agree, so that a scene without people,
+or one the line does not describe, keeps the model unused (:attr:`PersonScale.ready`).
+"""
+
+from __future__ import annotations
+
+from collections import deque
+
+import numpy as np
+
+from .types import Box
+
+# Samples kept (the newest), and what the model needs before it is used.
+_MAX_SAMPLES = 400
+_MIN_SAMPLES = 30
+_MIN_TRACKS = 3
+# The model is used once its samples lie this close to the line (median relative residual
+# of the kept samples), and until they spread beyond the second value.
+_MAX_SPREAD = (0.2, 0.3)
+# The part of the samples, the furthest from the line, ignored by the fit (fragments and
+# merged pairs that passed the object layer's checks).
+_TRIM = 0.25
+# The quantile of the samples' height over the fitted line that the line is raised to.
+_UPPER = 0.8
+# Rows spanned by the samples below which the slope is not trusted: the height is then
+# the median one, whatever the row (fraction of the frame height).
+_MIN_ROW_SPAN = 0.1
+_REFIT_EVERY = 10
+# The rows the model speaks for: those of its samples (from the 5th to the 95th percentile)
+# and this fraction of the frame height beyond them; it does not extrapolate further.
+_ROW_MARGIN = 0.1
+# A box holds one person while it is no wider / taller than these multiples of one.
+_ONE_WIDTH = 1.5
+_ONE_HEIGHT = 1.35
+
+
+class PersonScale:
+    """Online model of an upright person's image size as a function of the bottom row.
+
+    Parameters
+    ----------
+    frame_height : rows of the frame the boxes are in, pixels.
+    """
+
+    def __init__(self, frame_height: int) -> None:
+        self.frame_height = frame_height
+        self._samples: deque[tuple[int, float, float, float]] = deque(maxlen=_MAX_SAMPLES)
+        self._since_fit = 0
+        self.slope = 0.0
+        self.intercept = 0.0
+        self.aspect = 0.0  # width / height
+        self.spread = 1.0  # median relative residual of the kept samples
+        self.min_height = 0.0
+        self.rows = (0.0, 0.0)  # bottom rows it speaks for
+        self.ready = False
+
+    def __len__(self) -> int:
+        return len(self._samples)
+
+    def add(self, track_id: int, bottom: float, height: float, width: float) -> None:
+        """One observation of a whole, upright object: its box's bottom row, height and
+        width, pixels."""
+        if height <= 0 or width <= 0:
+            return
+        self._samples.append((track_id, bottom, height, width))
+        self._since_fit += 1
+        if self._since_fit >= _REFIT_EVERY:
+            self.fit()
+
+    def fit(self) -> None:
+        """Refit the line to the samples (trimmed least squares)."""
+        self._since_fit = 0
+        s = np.array(self._samples, np.float64).reshape(-1, 4)
+        tracks = len(set(s[:, 0].tolist()))
+        if len(s) < _MIN_SAMPLES or tracks < _MIN_TRACKS:
+            self.ready = False
+            return
+        y, h, w = s[:, 1], s[:, 2], s[:, 3]
+        keep = np.ones(len(s), bool)
+        slope, intercept = 0.0, float(np.median(h))
+        for _ in range(3):
+            yk, hk = y[keep], h[keep]
+            if yk.max() - yk.min() >= _MIN_ROW_SPAN * self.frame_height:
+                slope, intercept = (float(v) for v in np.polyfit(yk, hk, 1))
+            else:
+                slope, intercept = 0.0, float(np.median(hk))
+            pred = np.maximum(slope * y + intercept, 1e-6)
+            resid = np.abs(h / pred - 1.0)
+            keep = resid <= np.quantile(resid, 1.0 - _TRIM)
+        # Pieces of people pass the object layer's checks more often than merged pairs do
+        # (legs under a torso, a person half hidden), so the line is raised to the upper
+        # part of the samples: most whole people lie at or below it.
+        c = float(np.quantile(h / np.maximum(slope * y + intercept, 1e-6), _UPPER))
+        self.slope, self.intercept = slope * c, intercept * c
+        self.spread = float(np.median(resid[keep]))
+        self.aspect = float(np.median(w[keep] / h[keep]))
+        self.min_height = float(h[keep].min())
+        lo, hi = np.quantile(y[keep], (0.05, 0.95))
+        margin = _ROW_MARGIN * self.frame_height
+        self.rows = (float(lo) - margin, float(hi) + margin)
+        self.ready = self.spread <= _MAX_SPREAD[int(self.ready)]
+
+    def knows(self, bottom: float) -> bool:
+        """Whether the model is ready and speaks for the row ``bottom``."""
+        return self.ready and self.rows[0] <= bottom <= self.rows[1]
+
+    def height_at(self, bottom: float) -> float:
+        """Expected height, pixels, of a person whose box ends at row ``bottom``; never
+        less than half the smallest height seen (above the horizon the line reaches 0)."""
+        return max(self.slope * bottom + self.intercept, 0.5 * self.min_height)
+
+    def size_at(self, bottom: float) -> tuple[float, float]:
+        """Expected ``(width, height)``, pixels, of a person whose box ends at ``bottom``."""
+        h = self.height_at(bottom)
+        return self.aspect * h, h
+
+    def holds_one(self, box: Box) -> bool:
+        """Whether ``box`` is no larger than one person standing on its bottom row (False
+        where the model does not know that row)."""
+        if not self.knows(box[3]):
+            return False
+        pw, ph = self.size_at(box[3])
+        return box[2] - box[0] <= _ONE_WIDTH * pw and box[3] - box[1] <= _ONE_HEIGHT * ph
