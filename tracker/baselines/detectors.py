@@ -84,11 +84,17 @@ class FarnebackBaseline:
 
 @dataclass
 class MOG2Baseline:
-    """MOG2 background subtraction (shadows removed) + opening + connected components."""
+    """Plain background subtraction: MOG2 (shadows removed), an optional opening, a closing
+    with an elliptic kernel of ``close_fraction`` of the frame height, connected components
+    of at least ``min_area_fraction`` of the frame. Sizes are fractions of the frame so that
+    one setting serves every camera; the defaults were chosen on every clip at once
+    (``docs/results.md``, baseline tuning)."""
 
-    history: int = 200
+    history: int = 500
     var_threshold: float = 16.0
-    min_area_fraction: float = 0.0005
+    open_px: int = 0
+    close_fraction: float = 0.01
+    min_area_fraction: float = 0.002
 
     def __post_init__(self) -> None:
         self.reset()
@@ -103,8 +109,12 @@ class MOG2Baseline:
         h, w = gray.shape
         fg = self._mog.apply(gray)
         mask = (fg == 255).astype(np.uint8)  # 127 = shadow
-        mask = cv2.morphologyEx(mask, cv2.MORPH_OPEN, np.ones((3, 3), np.uint8))
-        mask = cv2.morphologyEx(mask, cv2.MORPH_CLOSE, np.ones((5, 5), np.uint8))
+        if self.open_px > 1:
+            kernel = np.ones((self.open_px, self.open_px), np.uint8)
+            mask = cv2.morphologyEx(mask, cv2.MORPH_OPEN, kernel)
+        k = max(3, int(round(self.close_fraction * h)) | 1)
+        ellipse = cv2.getStructuringElement(cv2.MORPH_ELLIPSE, (k, k))
+        mask = cv2.morphologyEx(mask, cv2.MORPH_CLOSE, ellipse)
         boxes = _components(mask, self.min_area_fraction) if self._index > 0 else []
         return _detections(self._index, w, h, boxes)
 

@@ -53,6 +53,13 @@ def main(argv: list[str] | None = None) -> int:
     )
     p.add_argument("--out", type=Path, default=Path("out/paper"))
     p.add_argument("--workers", type=int, default=os.cpu_count() or 1)
+    u = sub.add_parser(
+        "suite",
+        help="every clip with ground truth and the synthetic scenes, beside the MOG2 baseline",
+    )
+    u.add_argument("--data", type=Path, default=None, help="as for paper")
+    u.add_argument("--out", type=Path, default=None, help="also write suite.md and suite.json")
+    u.add_argument("--workers", type=int, default=os.cpu_count() or 1)
     s = sub.add_parser(
         "speed", help="the speed table of `paper` alone: ms/frame and ratios to bare LK"
     )
@@ -67,6 +74,10 @@ def main(argv: list[str] | None = None) -> int:
         from .paper import main as paper_main
 
         return paper_main(args.data or data_dir(), args.out, max(1, args.workers))
+    if args.cmd == "suite":
+        from .suite import main as suite_main
+
+        return suite_main(args.data or data_dir(), args.out, max(1, args.workers))
     if args.cmd == "speed":
         from .paper import speed_main
 

@@ -5,6 +5,8 @@ from a Poisson distribution with the pixel value as mean; Gaussian = zero mean, 
 0.01 on intensities scaled to [0, 1]; salt & pepper = density 0.05 (5 % of the pixels set
 to black or white, half each). Jitter = a random integer translation of up to ``px``
 pixels per frame (border replicated), which is what a vibrating camera does to the image.
+Sway = a smooth sub-pixel translation, ``px`` sin(2 pi i / 50) across and half of it at
+another period up and down, which is what a pole-mounted camera in the wind does.
 """
 
 from __future__ import annotations
@@ -50,6 +52,18 @@ def jitter(frame: Image, px: float, rng: np.random.Generator) -> tuple[Image, tu
     shift too so that ground truth can follow it."""
     r = int(np.floor(px))
     dx, dy = (int(v) for v in rng.integers(-r, r + 1, size=2)) if r > 0 else (0, 0)
+    m = np.array([[1.0, 0.0, dx], [0.0, 1.0, dy]])
+    out: Image = cv2.warpAffine(
+        frame, m, (frame.shape[1], frame.shape[0]), borderMode=cv2.BORDER_REPLICATE
+    )
+    return out, (dx, dy)
+
+
+def sway(frame: Image, index: int, px: float) -> tuple[Image, tuple[float, float]]:
+    """Frame ``index`` of a camera swaying by up to ``px`` pixels (bilinear, border
+    replicated); returns the shift too so that ground truth can follow it."""
+    dx = px * float(np.sin(2 * np.pi * index / 50.0))
+    dy = 0.5 * px * float(np.sin(2 * np.pi * index / 37.0))
     m = np.array([[1.0, 0.0, dx], [0.0, 1.0, dy]])
     out: Image = cv2.warpAffine(
         frame, m, (frame.shape[1], frame.shape[0]), borderMode=cv2.BORDER_REPLICATE
