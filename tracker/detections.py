@@ -99,29 +99,40 @@ def _wide(box: Box, scale: PersonScale, frame_height: int) -> bool:
 def _join(blobs: list[Blob], scale: PersonScale) -> list[list[int]]:
     """Blob indices grouped: each group is a blob and the blobs within a person's reach
     above it, lowest blobs first."""
-    order = sorted(range(len(blobs)), key=lambda k: -blobs[k].box[3])
-    free = set(order)
+    n = len(blobs)
+    b = np.array([blob.box for blob in blobs], np.float64).reshape(n, 4)
+    order = np.argsort(-b[:, 3], kind="stable").tolist()
+    # reach[k]: the rows a person standing on blob k's bottom covers, over its columns.
+    known = scale.knows_all(b[:, 3])
+    ph = scale.heights_at(b[:, 3])
+    pw = scale.aspect * ph
+    reach = np.stack(
+        [
+            b[:, 0] - _REACH_WIDEN * pw,
+            b[:, 3] - _REACH_HEIGHTS * ph,
+            b[:, 2] + _REACH_WIDEN * pw,
+            b[:, 3],
+        ],
+        axis=1,
+    )
+    # inside[j, k]: the share of blob j inside blob k's reach.
+    iw = np.minimum(b[:, None, 2], reach[None, :, 2]) - np.maximum(b[:, None, 0], reach[None, :, 0])
+    ih = np.minimum(b[:, None, 3], reach[None, :, 3]) - np.maximum(b[:, None, 1], reach[None, :, 1])
+    area = np.maximum((b[:, 2] - b[:, 0]) * (b[:, 3] - b[:, 1]), 1e-9)
+    inside = (np.maximum(iw, 0) * np.maximum(ih, 0) / area[:, None] >= _JOIN_COVER).tolist()
+    free = [True] * n
+    known_k = known.tolist()
     groups: list[list[int]] = []
     for k in order:
-        if k not in free:
+        if not free[k]:
             continue
-        free.discard(k)
-        b = blobs[k].box
-        if not scale.knows(b[3]):
-            groups.append([k])
-            continue
-        pw, ph = scale.size_at(b[3])
-        reach = (
-            b[0] - _REACH_WIDEN * pw,
-            b[3] - _REACH_HEIGHTS * ph,
-            b[2] + _REACH_WIDEN * pw,
-            b[3],
-        )
+        free[k] = False
         members = [k]
-        for j in order:
-            if j in free and boxes.cover(blobs[j].box, reach) >= _JOIN_COVER:
-                members.append(j)
-                free.discard(j)
+        if known_k[k]:
+            for j in order:
+                if free[j] and inside[j][k]:
+                    members.append(j)
+                    free[j] = False
         groups.append(members)
     return groups
 

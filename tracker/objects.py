@@ -44,6 +44,7 @@ Per frame, :meth:`ObjectTracker.update` runs these stages in order:
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 
 import numpy as np
@@ -84,9 +85,11 @@ _VISIBLE_FRACTION = 0.3
 _DUPLICATE_X_OVERLAP = 0.6
 _DUPLICATE_ASPECT = 1.2
 _DUPLICATE_MOTION = 0.3
+# Without the person scale, stacked means at most this fraction of the smaller height apart.
+_DUPLICATE_GAP = 0.25
 # Scale samples: an upright box (height / width at least this), inside the frame by this
 # fraction of its height, its height within this fraction of the track's remembered one,
-# one sample per track every so many frames.
+# sampled every so many frames.
 _SAMPLE_ASPECT = 1.5
 _SAMPLE_MARGIN = 0.02
 _SAMPLE_STABLE = 0.2
@@ -113,7 +116,6 @@ class _Track:
     confirmed: bool = False
     merged: bool = False
     merged_frames: int = 0  # consecutive frames inside another object's detection
-    sampled_at: int = -_SAMPLE_EVERY
     gone: bool = False  # joined into another track this frame (dropped by _forget)
 
 
@@ -235,12 +237,22 @@ def _group_medians(
     return out
 
 
+def _moved_together(
+    ma: tuple[float, float] | None, mb: tuple[float, float] | None, alpha_px: float
+) -> bool:
+    """Whether two window displacements (pixels) agree: within ``_DUPLICATE_MOTION`` of
+    the larger one, or within alpha (two still objects agree)."""
+    if ma is None or mb is None:
+        return False
+    diff = math.hypot(ma[0] - mb[0], ma[1] - mb[1])
+    return diff <= max(_DUPLICATE_MOTION * max(math.hypot(*ma), math.hypot(*mb)), alpha_px)
+
+
 def _point_detections(
-    point_blob: npt.NDArray[np.int32], xy_inside: npt.NDArray[np.bool_], dets: list[Detection]
+    point_blob: npt.NDArray[np.int32], xy: npt.NDArray[np.float32], dets: list[Detection]
 ) -> npt.NDArray[np.int32]:
     """(N,) the detection each point belongs to (-1 none): the one made of its blob; where
-    a blob was split into several, the first whose box holds the point (``xy_inside``:
-    (len(dets), N) points inside the detection boxes)."""
+    a blob was split into several, the first whose box holds the point (``xy``: (N, 2))."""
     n_blobs = max((max(d.blobs) for d in dets), default=-1) + 1
     owner = np.full(n_blobs + 1, -1, np.int32)  # blob + 1 -> detection, -2 shared
     for k, d in enumerate(dets):
@@ -250,12 +262,13 @@ def _point_detections(
     out[point_blob < 0] = -1
     shared = np.flatnonzero(out == -2)
     if shared.size:
-        sub = xy_inside[:, shared]
-        for k, d in enumerate(dets):
-            member = np.isin(point_blob[shared], d.blobs)
-            sub[k] &= member
-        first = np.where(sub.any(axis=0), np.argmax(sub, axis=0), -1)
-        out[shared] = first
+        split = [k for k, d in enumerate(dets) if d.split]
+        inside = boxes.centres_inside(
+            np.asarray([dets[k].box for k in split], np.float64), xy[shared]
+        )
+        for row, k in enumerate(split):
+            inside[row] &= np.isin(point_blob[shared], dets[k].blobs)
+        out[shared] = np.where(inside.any(axis=0), np.asarray(split)[np.argmax(inside, axis=0)], -1)
     return out
 
 
@@ -326,17 +339,12 @@ class ObjectTracker:
     def _prepare(self, obs: Observations, xy: npt.NDArray[np.float32]) -> _Frame:
         dets = detect(obs.blobs, self.scale, obs.mask_of, obs.frame_wh)
         min_area = self.min_area_fraction * obs.frame_wh[0] * obs.frame_wh[1]
-        inside = (
-            boxes.centres_inside(np.asarray([d.box for d in dets], np.float64), xy)
-            if dets
-            else np.zeros((0, len(xy)), bool)
-        )
         n = len(obs.point_track)
         return _Frame(
             obs=obs,
             dets=dets,
             big=[d.area >= min_area for d in dets],
-            point_det=_point_detections(obs.point_blob, inside, dets),
+            point_det=_point_detections(obs.point_blob, xy, dets),
             index=_track_index(obs.point_track, [t.id for t in self.tracks]),
             pred=[],
             flows=[],
@@ -370,15 +378,14 @@ class ObjectTracker:
         votes = np.bincount(index[sel] * nd + pdet[sel], minlength=nt * nd)
         rows = np.flatnonzero(voting)
         score[rows] += _VOTE_WEIGHT * votes.reshape(nt, nd)[rows] / n_own[rows, None]
+        # A lost track's weak claim on a detection near its prediction.
+        centres = np.array([boxes.centre(d.box) for d in dets])
         for ti, t in enumerate(tracks):
             if t.lost and t.confirmed:
-                cx, cy = boxes.centre(fr.pred[ti])
-                reach = _NEAR_FRACTION * max(t.size)
-                for di, d in enumerate(dets):
-                    if score[ti, di] < _NEAR_SCORE and fr.big[di]:
-                        dx, dy = boxes.centre(d.box)
-                        if np.hypot(dx - cx, dy - cy) <= reach:
-                            score[ti, di] = _NEAR_SCORE
+                c = boxes.centre(fr.pred[ti])
+                near = np.hypot(centres[:, 0] - c[0], centres[:, 1] - c[1])
+                near = near <= _NEAR_FRACTION * max(t.size)
+                score[ti] = np.where(near & (score[ti] < _NEAR_SCORE), _NEAR_SCORE, score[ti])
         score[:, ~np.array(fr.big, bool)] = 0.0
         fr.assigned = greedy_assignment(score, _MATCH_MIN_SCORE)
 
@@ -419,7 +426,13 @@ class ObjectTracker:
     def _observe_all(self, fr: _Frame) -> None:
         """Stages 5-6: every track moved to what was seen of it, its estimator stepped."""
         merged_dets = set(fr.merged_into.values())
-        moving, pdet = fr.obs.moving, fr.point_det
+        nd = len(fr.dets)
+        # Which points count for each track: a seen track's are those in its detection
+        # (and fragments), a merged or lost one's its own points still in some detection /
+        # still reported. by_det[d]: the track owning detection d (-1: none; slot nd: -1
+        # for points in no detection); by_own[k]: whether track k counts its own points.
+        by_det = np.full(nd + 1, -1, np.intp)
+        by_own = np.zeros(len(self.tracks) + 1, np.int8)  # 0 no, 1 if in a det, 2 if reported
         for ti, t in enumerate(self.tracks):
             t.age += 1
             di = fr.assigned.get(ti, -1)
@@ -429,32 +442,56 @@ class ObjectTracker:
             t.merged_frames = t.merged_frames + 1 if ti in fr.merged_into else 0
             if di >= 0 and not t.merged:
                 box = fr.dets[di].box
-                members = pdet == di
+                by_det[di] = ti
                 for dj in fr.extra.get(ti, []):
                     box = boxes.union(box, fr.dets[dj].box)
-                    members |= pdet == dj
+                    by_det[dj] = ti
                 self._observe(t, box, fr.pred[ti], fr.flows[ti], self._alone(ti, box, fr))
                 t.lost = 0
             elif t.merged:
                 region = fr.dets[di if di >= 0 else fr.merged_into[ti]].box
                 inside = boxes.clamp_centre_into(fr.pred[ti], t.size, region)
                 self._follow(t, inside, fr.flows[ti])
-                members = (fr.index == ti) & (pdet >= 0)
+                by_own[ti] = 1
                 t.lost = 0
             else:
                 self._follow(t, fr.pred[ti], fr.flows[ti])
-                members = (fr.index == ti) & fr.obs.reported
+                by_own[ti] = 2
                 t.lost += 1
             t.box = boxes.clip(t.box, fr.obs.frame_wh)
-            n_moving = int(np.count_nonzero(members & moving))
-            t.moving = n_moving >= (1 if t.lost == 0 else _LOST_MIN_POINTS)
-            t.n_points = int(np.count_nonzero(members))
-            fr.out_track[members & (fr.out_track < 0)] = t.id
+        n_points, n_moving = self._count_members(fr, by_det, by_own)
+        for ti, t in enumerate(self.tracks):
+            t.n_points = n_points[ti]
+            t.moving = n_moving[ti] >= (1 if t.lost == 0 else _LOST_MIN_POINTS)
             t.moving_frames += int(t.moving and t.lost == 0)
             t.frames_left = self.tau if t.moving else max(t.frames_left - 1, 0)
             if not t.confirmed and t.moving_frames >= self.min_moving_frames:
                 t.confirmed = True
                 t.frames_left = self.tau
+
+    def _count_members(
+        self, fr: _Frame, by_det: npt.NDArray[np.intp], by_own: npt.NDArray[np.int8]
+    ) -> tuple[list[int], list[int]]:
+        """Points and moving points of each track (a point may count for two: the track
+        whose detection it is in, and its own merged or lost track); each point's track
+        id this frame is the first of the two in track order."""
+        nt = len(self.tracks)
+        pdet, index = fr.point_det, fr.index
+        via_det = by_det[pdet]  # pdet == -1 picks slot nd: -1
+        own = by_own[index]  # index == -1 picks the last slot: 0
+        counts_own = ((own == 1) & (pdet >= 0)) | ((own == 2) & fr.obs.reported)
+        via_own = np.where(counts_own, index, -1)
+        moving = fr.obs.moving
+        n_points = np.zeros(nt, np.intp)
+        n_moving = np.zeros(nt, np.intp)
+        for claim in (via_det, via_own):
+            ok = claim >= 0
+            n_points += np.bincount(claim[ok], minlength=nt)
+            n_moving += np.bincount(claim[ok & moving], minlength=nt)
+        first = np.minimum(np.where(via_det >= 0, via_det, nt), np.where(via_own >= 0, via_own, nt))
+        ids = np.array([t.id for t in self.tracks] + [-1], np.int32)
+        fr.out_track[:] = ids[first]
+        return n_points.tolist(), n_moving.tolist()
 
     def _alone(self, ti: int, box: Box, fr: _Frame) -> bool:
         """Whether ``box`` is one object: it fits the person scale, or no other track's
@@ -470,46 +507,39 @@ class ObjectTracker:
         seen = [
             ti for ti, t in enumerate(self.tracks) if t.confirmed and t.lost == 0 and not t.merged
         ]
-        if len(seen) < 2:
+        pairs = [
+            (a, b)
+            for i, a in enumerate(seen)
+            for b in seen[i + 1 :]
+            if self._stacked_as_one(self.tracks[a].box, self.tracks[b].box)
+        ]
+        if not pairs:
             return
         motion = _group_medians(fr.index, fr.obs.reported, fr.obs.window_motion, len(self.tracks))
-        for a in seen:
-            for b in seen:
-                ta, tb = self.tracks[a], self.tracks[b]
-                if b <= a or ta.gone or tb.gone:
-                    continue
-                if not self._one_object(ta.box, tb.box, motion[a], motion[b], fr.obs.alpha_px):
-                    continue
-                keep, drop = (ta, tb) if ta.id < tb.id else (tb, ta)
-                keep.box = boxes.union(keep.box, drop.box)
-                keep.size = (boxes.width(keep.box), boxes.height(keep.box))
-                keep.n_points += drop.n_points
-                fr.out_track[fr.out_track == drop.id] = keep.id
-                drop.gone = True
+        for a, b in pairs:
+            ta, tb = self.tracks[a], self.tracks[b]
+            if ta.gone or tb.gone or not _moved_together(motion[a], motion[b], fr.obs.alpha_px):
+                continue
+            keep, drop = (ta, tb) if ta.id < tb.id else (tb, ta)
+            keep.box = boxes.union(keep.box, drop.box)
+            keep.size = (boxes.width(keep.box), boxes.height(keep.box))
+            keep.n_points += drop.n_points
+            fr.out_track[fr.out_track == drop.id] = keep.id
+            drop.gone = True
 
-    def _one_object(
-        self,
-        a: Box,
-        b: Box,
-        ma: tuple[float, float] | None,
-        mb: tuple[float, float] | None,
-        alpha_px: float,
-    ) -> bool:
-        if ma is None or mb is None or boxes.x_overlap(a, b) < _DUPLICATE_X_OVERLAP:
+    def _stacked_as_one(self, a: Box, b: Box) -> bool:
+        """Whether boxes ``a`` and ``b`` are stacked into one upright object: sharing
+        columns, the union taller than wide and, where the person scale knows the row, no
+        larger than one person (without it: overlapping or nearly touching)."""
+        if boxes.x_overlap(a, b) < _DUPLICATE_X_OVERLAP:
             return False
         u = boxes.union(a, b)
         if boxes.height(u) < _DUPLICATE_ASPECT * boxes.width(u):
             return False
         if self.scale.knows(u[3]):
-            if not self.scale.holds_one(u):
-                return False
-        elif boxes.intersection_area(a, b) == 0 and (
-            max(a[1], b[1]) - min(a[3], b[3]) > 0.25 * min(boxes.height(a), boxes.height(b))
-        ):
-            return False  # apart, with no scale to say they are one object
-        diff = float(np.hypot(ma[0] - mb[0], ma[1] - mb[1]))
-        larger = max(float(np.hypot(*ma)), float(np.hypot(*mb)))
-        return diff <= max(_DUPLICATE_MOTION * larger, alpha_px)
+            return self.scale.holds_one(u)
+        gap = max(a[1], b[1]) - min(a[3], b[3])
+        return gap <= _DUPLICATE_GAP * min(boxes.height(a), boxes.height(b))
 
     def _births(self, fr: _Frame) -> None:
         taken = set(fr.assigned.values()) | {d for v in fr.extra.values() for d in v}
@@ -531,10 +561,12 @@ class ObjectTracker:
 
     def _learn_scale(self, fr: _Frame) -> None:
         """Stage 9: samples of the person scale from confident, isolated tracks."""
+        if self.frame % _SAMPLE_EVERY:
+            return
         for ti, t in enumerate(self.tracks[: len(fr.pred)]):
             if t.gone or not (t.confirmed and t.moving and t.lost == 0 and not t.merged):
                 continue
-            if self.frame - t.sampled_at < _SAMPLE_EVERY or ti not in fr.assigned:
+            if ti not in fr.assigned:
                 continue
             b = t.box
             w, h = boxes.width(b), boxes.height(b)
@@ -548,7 +580,6 @@ class ObjectTracker:
                 continue
             if self._stacked(ti, b, fr):
                 continue
-            t.sampled_at = self.frame
             self.scale.add(t.id, b[3], h, w)
 
     def _reportable(self, t: _Track, wh: tuple[int, int]) -> bool:
@@ -584,10 +615,9 @@ class ObjectTracker:
         piece = _STACKED_PIECE * sum(fr.obs.blobs[k].area for k in own)
         reach = _STACKED_REACH * boxes.height(b)
         for k, o in enumerate(fr.obs.blobs):
-            if k in own or o.area < piece or boxes.x_overlap(o.box, b) < _STACKED_X_OVERLAP:
+            if max(o.box[1] - b[3], b[1] - o.box[3]) > reach or o.area < piece or k in own:
                 continue
-            gap = max(o.box[1] - b[3], b[1] - o.box[3])
-            if gap <= reach:
+            if boxes.x_overlap(o.box, b) >= _STACKED_X_OVERLAP:
                 return True
         return False
 

@@ -19,13 +19,16 @@ from __future__ import annotations
 from collections import deque
 
 import numpy as np
+import numpy.typing as npt
 
 from .types import Box
 
-# Samples kept (the newest), and what the model needs before it is used.
-_MAX_SAMPLES = 400
+# Samples kept: the newest of each track, of the newest tracks (so that a few long-lived
+# tracks do not decide the line alone), and what the model needs before it is used.
+_PER_TRACK = 8
+_MAX_TRACKS = 50
 _MIN_SAMPLES = 30
-_MIN_TRACKS = 3
+_MIN_TRACKS = 5
 # The model is used once its samples lie this close to the line (median relative residual
 # of the kept samples), and until they spread beyond the second value.
 _MAX_SPREAD = (0.2, 0.3)
@@ -37,7 +40,8 @@ _UPPER = 0.8
 # Rows spanned by the samples below which the slope is not trusted: the height is then
 # the median one, whatever the row (fraction of the frame height).
 _MIN_ROW_SPAN = 0.1
-_REFIT_EVERY = 10
+# Refit after this many new samples (before the model is ready, and once it is).
+_REFIT_EVERY = (10, 40)
 # The rows the model speaks for: those of its samples (from the 5th to the 95th percentile)
 # and this fraction of the frame height beyond them; it does not extrapolate further.
 _ROW_MARGIN = 0.1
@@ -56,7 +60,8 @@ class PersonScale:
 
     def __init__(self, frame_height: int) -> None:
         self.frame_height = frame_height
-        self._samples: deque[tuple[int, float, float, float]] = deque(maxlen=_MAX_SAMPLES)
+        # track id -> its newest (bottom, height, width) samples; insertion order = age.
+        self._samples: dict[int, deque[tuple[float, float, float]]] = {}
         self._since_fit = 0
         self.slope = 0.0
         self.intercept = 0.0
@@ -67,43 +72,34 @@ class PersonScale:
         self.ready = False
 
     def __len__(self) -> int:
-        return len(self._samples)
+        return sum(len(v) for v in self._samples.values())
 
     def add(self, track_id: int, bottom: float, height: float, width: float) -> None:
         """One observation of a whole, upright object: its box's bottom row, height and
         width, pixels."""
         if height <= 0 or width <= 0:
             return
-        self._samples.append((track_id, bottom, height, width))
+        if track_id not in self._samples:
+            if len(self._samples) >= _MAX_TRACKS:
+                del self._samples[next(iter(self._samples))]
+            self._samples[track_id] = deque(maxlen=_PER_TRACK)
+        self._samples[track_id].append((bottom, height, width))
         self._since_fit += 1
-        if self._since_fit >= _REFIT_EVERY:
+        if self._since_fit >= _REFIT_EVERY[int(self.ready)]:
             self.fit()
 
     def fit(self) -> None:
         """Refit the line to the samples (trimmed least squares)."""
         self._since_fit = 0
-        s = np.array(self._samples, np.float64).reshape(-1, 4)
-        tracks = len(set(s[:, 0].tolist()))
-        if len(s) < _MIN_SAMPLES or tracks < _MIN_TRACKS:
+        s = np.array([v for d in self._samples.values() for v in d], np.float64).reshape(-1, 3)
+        if len(s) < _MIN_SAMPLES or len(self._samples) < _MIN_TRACKS:
             self.ready = False
             return
-        y, h, w = s[:, 1], s[:, 2], s[:, 3]
-        keep = np.ones(len(s), bool)
-        slope, intercept = 0.0, float(np.median(h))
-        for _ in range(3):
-            yk, hk = y[keep], h[keep]
-            if yk.max() - yk.min() >= _MIN_ROW_SPAN * self.frame_height:
-                slope, intercept = (float(v) for v in np.polyfit(yk, hk, 1))
-            else:
-                slope, intercept = 0.0, float(np.median(hk))
-            pred = np.maximum(slope * y + intercept, 1e-6)
-            resid = np.abs(h / pred - 1.0)
-            keep = resid <= np.quantile(resid, 1.0 - _TRIM)
-        # Pieces of people pass the object layer's checks more often than merged pairs do
-        # (legs under a torso, a person half hidden), so the line is raised to the upper
-        # part of the samples: most whole people lie at or below it.
-        c = float(np.quantile(h / np.maximum(slope * y + intercept, 1e-6), _UPPER))
-        self.slope, self.intercept = slope * c, intercept * c
+        y, h, w = s[:, 0], s[:, 1], s[:, 2]
+        slope, intercept = _upper_line(y, h, _MIN_ROW_SPAN * self.frame_height)
+        resid = np.abs(h / np.maximum(slope * y + intercept, 1e-6) - 1.0)
+        keep = resid <= np.quantile(resid, 1.0 - _TRIM)
+        self.slope, self.intercept = slope, intercept
         self.spread = float(np.median(resid[keep]))
         self.aspect = float(np.median(w[keep] / h[keep]))
         self.min_height = float(h[keep].min())
@@ -116,10 +112,22 @@ class PersonScale:
         """Whether the model is ready and speaks for the row ``bottom``."""
         return self.ready and self.rows[0] <= bottom <= self.rows[1]
 
+    def knows_all(self, bottoms: npt.NDArray[np.float64]) -> npt.NDArray[np.bool_]:
+        """:meth:`knows` of every row in ``bottoms``."""
+        out: npt.NDArray[np.bool_] = (bottoms >= self.rows[0]) & (bottoms <= self.rows[1])
+        return out & self.ready
+
     def height_at(self, bottom: float) -> float:
         """Expected height, pixels, of a person whose box ends at row ``bottom``; never
         less than half the smallest height seen (above the horizon the line reaches 0)."""
         return max(self.slope * bottom + self.intercept, 0.5 * self.min_height)
+
+    def heights_at(self, bottoms: npt.NDArray[np.float64]) -> npt.NDArray[np.float64]:
+        """:meth:`height_at` of every row in ``bottoms``."""
+        out: npt.NDArray[np.float64] = np.maximum(
+            self.slope * bottoms + self.intercept, 0.5 * self.min_height
+        )
+        return out
 
     def size_at(self, bottom: float) -> tuple[float, float]:
         """Expected ``(width, height)``, pixels, of a person whose box ends at ``bottom``."""
@@ -133,3 +141,36 @@ class PersonScale:
             return False
         pw, ph = self.size_at(box[3])
         return box[2] - box[0] <= _ONE_WIDTH * pw and box[3] - box[1] <= _ONE_HEIGHT * ph
+
+
+def _line(
+    y: npt.NDArray[np.float64], h: npt.NDArray[np.float64], min_span: float
+) -> tuple[float, float]:
+    """Least-squares ``h = slope * y + intercept``; slope 0 and the median height when the
+    rows span less than ``min_span``."""
+    if y.max() - y.min() < min_span:
+        return 0.0, float(np.median(h))
+    ym, hm = y.mean(), h.mean()
+    dy = y - ym
+    slope = float(dy @ (h - hm) / (dy @ dy))
+    return slope, float(hm - slope * ym)
+
+
+def _upper_line(
+    y: npt.NDArray[np.float64], h: npt.NDArray[np.float64], min_span: float
+) -> tuple[float, float]:
+    """The line below which ``_UPPER`` of the samples lie (quantile regression, the pinball
+    loss minimised over a grid of slopes, the intercept exact for each): pieces of people
+    lie below the line of whole ones and do not pull it down."""
+    if y.max() - y.min() < min_span:
+        return 0.0, float(np.quantile(h, _UPPER))
+    top = float(np.quantile(h, 0.95)) / max(float(y.max() - y.min()), 1e-6)
+    best = (np.inf, 0.0, 0.0)
+    for slope in np.linspace(0.0, 2.0 * top, 81):
+        r = h - slope * y
+        intercept = float(np.quantile(r, _UPPER))
+        e = r - intercept
+        loss = float(np.sum(np.where(e > 0, _UPPER * e, (_UPPER - 1.0) * e)))
+        if loss < best[0]:
+            best = (loss, float(slope), intercept)
+    return best[1], best[2]
