@@ -642,11 +642,14 @@ class ObjectTracker:
     ) -> None:
         """A measured box: the position from it, the size smoothed, unless it is much smaller
         than the remembered size (partly hidden: the box keeps its size, placed at the
-        prediction and moved to contain what is seen) or much larger while not alone (the
-        box keeps its size inside it)."""
+        prediction and moved to contain what is seen; but not when the box is one person
+        and the remembered size is more than one: the track held a group) or much larger
+        while not alone (the box keeps its size inside it)."""
         remembered = t.size[0] * t.size[1]
-        if t.confirmed and boxes.area(box) < _OCCLUDED_AREA * remembered:
-            box = boxes.contain(boxes.sized(boxes.centre(pred), t.size), box)
+        kept = boxes.sized(boxes.centre(pred), t.size)
+        held_more = self.scale.holds_one(box) and not self.scale.holds_one(kept)
+        if t.confirmed and boxes.area(box) < _OCCLUDED_AREA * remembered and not held_more:
+            box = boxes.contain(kept, box)
         elif t.confirmed and boxes.area(box) > _GROWN_AREA * remembered and not alone:
             # Suddenly much larger: another object joined the detection (or its shadow did).
             box = boxes.clamp_centre_into(pred, t.size, box)
