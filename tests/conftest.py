@@ -1,7 +1,8 @@
 """Shared fixtures: the dataset folder (real footage) and its policy.
 
-Tests that need real footage use ``pets`` / ``data_dir``. They skip, with the reason, only
-where the folder is absent; with ``FLOWSENTRY_REQUIRE_DATA=1`` (set by CI) they fail instead.
+Tests that need real footage use ``pets``, ``mot17_09`` or ``data_root``. They skip, with the
+reason, only where the folder is absent; with ``FLOWSENTRY_REQUIRE_DATA=1`` (set by CI) they
+fail instead.
 """
 
 from __future__ import annotations
@@ -11,7 +12,7 @@ from pathlib import Path
 
 import pytest
 
-from tracker.eval.paths import ENV_VAR, data_dir, pets_paths
+from tracker.eval.paths import ENV_VAR, MOT17_09_DIR, data_dir, pets_paths
 
 
 def _need(path: Path, what: str) -> Path:
@@ -34,3 +35,11 @@ def pets(data_root: Path) -> tuple[Path, Path]:
     _need(video, "PETS09 video")
     _need(gt, "PETS09 ground truth")
     return video, gt
+
+
+@pytest.fixture(scope="session")
+def mot17_09(data_root: Path) -> tuple[Path, Path, Path]:
+    """``(video, gt.txt, gt_vis025.txt)`` of MOT17-09."""
+    base = data_root / MOT17_09_DIR
+    video = _need(base / "MOT17-09.mp4", "MOT17-09 video")
+    return video, _need(base / "gt.txt", "MOT17-09 gt"), _need(base / "gt_vis025.txt", "gt")

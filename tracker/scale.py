@@ -31,7 +31,7 @@ _MIN_SAMPLES = 30
 _MIN_TRACKS = 5
 # The model is used once its samples lie this close to the line (median relative residual
 # of the kept samples), and until they spread beyond the second value.
-_MAX_SPREAD = (0.2, 0.3)
+_MAX_SPREAD = (0.15, 0.2)
 # The part of the samples, the furthest from the line, ignored by the fit (fragments and
 # merged pairs that passed the object layer's checks).
 _TRIM = 0.25

@@ -1,4 +1,5 @@
-"""Accuracy regression: stored figures, with a tolerance, on a synthetic scene and on PETS09.
+"""Accuracy regression: stored figures, with a tolerance, on the synthetic scenes, on PETS09
+and on MOT17-09.
 
 The stored values are what the current defaults score (see docs/results.md); a change that
 moves them by more than the tolerance must update them here, on purpose.
@@ -13,15 +14,20 @@ import pytest
 from tracker import Tracker
 from tracker.eval.clip import prepare, scene_clip
 from tracker.eval.runner import run
-from tracker.synth import demo_scene
+from tracker.synth import demo_scene, street_scene
 
 TOL = 0.03
+# MOT17-09 moves by up to +-0.04 when the run starts a frame later (docs/tracker.md): a wider
+# tolerance there, still far below what a real regression costs.
+TOL_MOT = 0.045
+HIT_STREET, IOU_STREET = 0.821, 0.744
+HIT_MOT, IOU_MOT = 0.718, 0.580
 
 
 def test_demo_scene_accuracy() -> None:
     ev = run(Tracker(), scene_clip(demo_scene()), "proposed", with_ids=True).evaluation
     assert ev.hit.f1 == pytest.approx(0.940, abs=TOL)
-    assert ev.iou50.f1 == pytest.approx(0.908, abs=TOL)
+    assert ev.iou50.f1 == pytest.approx(0.917, abs=TOL)
 
 
 def test_pets09_small_accuracy(pets: tuple[Path, Path]) -> None:
@@ -29,5 +35,22 @@ def test_pets09_small_accuracy(pets: tuple[Path, Path]) -> None:
     clip = prepare(video, gt, size=(384, 288))
     assert sum(len(v) for v in clip.gt.values()) == 4650
     ev = run(Tracker(), clip, "proposed", with_ids=False).evaluation
-    assert ev.hit.f1 == pytest.approx(0.918, abs=TOL)
-    assert ev.iou50.f1 == pytest.approx(0.830, abs=TOL)
+    assert ev.hit.f1 == pytest.approx(0.935, abs=TOL)
+    assert ev.iou50.f1 == pytest.approx(0.851, abs=TOL)
+
+
+def test_street_scene_accuracy() -> None:
+    ev = run(Tracker(), scene_clip(street_scene()), "proposed", with_ids=True).evaluation
+    assert ev.hit.f1 == pytest.approx(HIT_STREET, abs=TOL)
+    assert ev.iou50.f1 == pytest.approx(IOU_STREET, abs=TOL)
+
+
+def test_mot17_09_accuracy(mot17_09: tuple[Path, Path, Path]) -> None:
+    # Large, close people in groups at 30 fps; scored on the people at least a quarter
+    # visible (gt_vis025.txt) and on all of them (gt.txt).
+    video, gt_all, gt_vis = mot17_09
+    clip = prepare(video, gt_vis)
+    assert sum(len(v) for v in clip.gt.values()) == 3745
+    ev = run(Tracker(), clip, "proposed", with_ids=False).evaluation
+    assert ev.hit.f1 == pytest.approx(HIT_MOT, abs=TOL_MOT)
+    assert ev.iou50.f1 == pytest.approx(IOU_MOT, abs=TOL_MOT)

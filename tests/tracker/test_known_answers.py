@@ -44,6 +44,8 @@ def test_window_uses_net_displacement_not_path_length() -> None:
     assert w.detect(4.0).tolist() == [False, True]
     w.push(np.array([[3.0, 0.0], [5.0, 0.0]], np.float32))  # FIFO: oldest is now frame 1
     np.testing.assert_allclose(w.displacement(), [0.0, 4.0])
+    # the vector whose length eq. (2) takes: newest minus oldest position
+    np.testing.assert_allclose(w.motion(), [[0.0, 0.0], [4.0, 0.0]])
 
 
 def test_estimator_counts_down_exactly_tau() -> None:

@@ -1,5 +1,7 @@
 """``python -m tracker.eval clip ...`` (one result), ``python -m tracker.eval paper`` (the
-paper's tables and studies) and ``python -m tracker.eval speed`` (the cost table alone)."""
+paper's tables and studies), ``python -m tracker.eval suite`` (every clip, beside the MOG2
+baseline), ``python -m tracker.eval loco`` (the leave-one-clip-out check of the defaults)
+and ``python -m tracker.eval speed`` (the cost table alone)."""
 
 from __future__ import annotations
 
@@ -60,6 +62,12 @@ def main(argv: list[str] | None = None) -> int:
     u.add_argument("--data", type=Path, default=None, help="as for paper")
     u.add_argument("--out", type=Path, default=None, help="also write suite.md and suite.json")
     u.add_argument("--workers", type=int, default=os.cpu_count() or 1)
+    o = sub.add_parser(
+        "loco",
+        help="leave-one-clip-out check of the defaults (sweep, selection on the other clips)",
+    )
+    o.add_argument("--data", type=Path, default=None, help="as for paper")
+    o.add_argument("--workers", type=int, default=os.cpu_count() or 1)
     s = sub.add_parser(
         "speed", help="the speed table of `paper` alone: ms/frame and ratios to bare LK"
     )
@@ -78,6 +86,10 @@ def main(argv: list[str] | None = None) -> int:
         from .suite import main as suite_main
 
         return suite_main(args.data or data_dir(), args.out, max(1, args.workers))
+    if args.cmd == "loco":
+        from .loco import main as loco_main
+
+        return loco_main(args.data or data_dir(), max(1, args.workers))
     if args.cmd == "speed":
         from .paper import speed_main
 

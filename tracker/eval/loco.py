@@ -8,6 +8,11 @@ values are selected on the *other* clips (per parameter, the value with the best
 IoU-0.5 F there, the others at their defaults) and that configuration is scored on the clip
 left out, beside the defaults. The selection on all clips together is reported too: where
 it differs from a default, the default was not chosen across clips.
+
+A clip's score is the mean over runs started cold at :data:`STARTS` (fractions of the
+clip): a run of this tracker on a crowded clip moves by a few hundredths when it starts a
+frame later (MOT17-09: IoU-0.5 F 0.41-0.55 over its first 8 start frames), more than most
+parameter changes do, and one run per clip would select on that noise.
 """
 
 from __future__ import annotations
@@ -21,8 +26,12 @@ import cv2
 import numpy as np
 
 from ..config import TrackerConfig
-from .suite import Job, discover, load, run_jobs
+from .suite import _LOADED, Job, discover, load, run_jobs
 
+STARTS = (0.0, 0.2, 0.4)
+# A value replaces a default only when its mean IoU-0.5 F is higher by more than this: the
+# spread that remains between start frames after averaging three of them.
+MARGIN = 0.005
 GRID: dict[str, tuple[Any, ...]] = {
     "distance_threshold_px": (2.0, 3.0, 4.0, 6.0),
     "window_frames": (5, 10, 20),
@@ -33,13 +42,25 @@ GRID: dict[str, tuple[Any, ...]] = {
 }
 
 
+Params = tuple[tuple[str, Any], ...]
+
+
 def _f(run: dict[str, Any]) -> float:
     return float(run["scores"][0]["iou50"]["f1"])
 
 
+def _scored(runs: list[dict[str, Any]]) -> dict[tuple[str, Params], float]:
+    """``{(clip, params): mean IoU-0.5 F over its starts}``."""
+    acc: dict[tuple[str, Params], list[float]] = {}
+    for r in runs:
+        acc.setdefault((r["clip"], tuple(sorted(r["params"].items()))), []).append(_f(r))
+    return {k: float(np.mean(v)) for k, v in acc.items()}
+
+
 def select(scores: dict[tuple[str, Any], dict[str, float]], clips: list[str]) -> dict[str, Any]:
     """Per parameter, the value with the best mean IoU-0.5 F over ``clips`` (``scores``:
-    ``{(parameter, value): {clip: F}}``); the default wins ties."""
+    ``{(parameter, value): {clip: F}}``); the default stays unless another value beats it
+    by more than :data:`MARGIN`."""
     defaults = TrackerConfig().to_dict()
     chosen: dict[str, Any] = {}
     for param, values in GRID.items():
@@ -47,41 +68,66 @@ def select(scores: dict[tuple[str, Any], dict[str, float]], clips: list[str]) ->
         def mean(v: Any, param: str = param) -> float:
             return float(np.mean([scores[(param, v)][c] for c in clips]))
 
-        best = max(values, key=lambda v: (round(mean(v), 4), v == defaults[param]))
-        chosen[param] = best
+        best = max(values, key=mean)
+        keep = mean(best) - mean(defaults[param]) <= MARGIN
+        chosen[param] = defaults[param] if keep else best
     return chosen
+
+
+def _held_out(
+    scores: dict[tuple[str, Any], dict[str, float]],
+    clips: list[str],
+    by_job: dict[tuple[str, Params], float],
+    length: dict[str, int],
+    workers: int,
+) -> list[dict[str, Any]]:
+    """For each clip, the values selected on the others, and their score on it (run only
+    where the selection is not the defaults)."""
+    defaults = TrackerConfig().to_dict()
+    changed: dict[str, Params] = {}
+    for c in clips:
+        chosen = select(scores, [o for o in clips if o != c])
+        changed[c] = tuple(sorted((p, v) for p, v in chosen.items() if v != defaults[p]))
+    jobs: list[Job] = [
+        (c, "proposed", ch, int(s * length[c])) for c, ch in changed.items() if ch for s in STARTS
+    ]
+    held = _scored(run_jobs(jobs, workers, "loco held-out")) if jobs else {}
+    rows = [
+        {
+            "clip": c,
+            "chosen": dict(ch),
+            "default_f": by_job[(c, ())],
+            "selected_f": held.get((c, ch), by_job[(c, ())]),
+        }
+        for c, ch in changed.items()
+    ]
+    return rows
 
 
 def run_loco(data: Path, workers: int) -> dict[str, Any]:
     cv2.setNumThreads(1)
-    clips = [c.name for c in discover(data)]
-    load(discover(data), variants=())
+    found = discover(data)
+    clips = load(found, variants=())
+    length = {c: len(_LOADED.clips[c][0].frames) for c in clips}
     defaults = TrackerConfig().to_dict()
+    configs = list(
+        dict.fromkeys(  # the defaults once
+            ((p, v),) if v != defaults[p] else () for p, values in GRID.items() for v in values
+        )
+    )
     jobs: list[Job] = [
-        (c, "proposed", ((p, v),) if v != defaults[p] else ())
+        (c, "proposed", params, int(s * length[c]))
         for c in clips
-        for p, values in GRID.items()
-        for v in values
+        for params in configs
+        for s in STARTS
     ]
-    jobs = list(dict.fromkeys(jobs))  # the defaults once per clip
-    runs = run_jobs(jobs, workers, "loco sweep")
-    by_job = {(r["clip"], tuple(sorted(r["params"].items()))): _f(r) for r in runs}
+    by_job = _scored(run_jobs(jobs, workers, "loco sweep"))
     scores: dict[tuple[str, Any], dict[str, float]] = {}
     for p, values in GRID.items():
         for v in values:
             key = ((p, v),) if v != defaults[p] else ()
             scores[(p, v)] = {c: by_job[(c, key)] for c in clips}
-    rows = []
-    held_jobs: list[Job] = []
-    for c in clips:
-        chosen = select(scores, [o for o in clips if o != c])
-        changed = tuple(sorted((p, v) for p, v in chosen.items() if v != defaults[p]))
-        rows.append({"clip": c, "chosen": dict(changed), "default_f": by_job[(c, ())]})
-        if changed:
-            held_jobs.append((c, "proposed", changed))
-    held = {r["clip"]: _f(r) for r in run_jobs(held_jobs, workers, "loco held-out")}
-    for r in rows:
-        r["selected_f"] = held.get(r["clip"], r["default_f"])
+    rows = _held_out(scores, clips, by_job, length, workers)
     everywhere = select(scores, clips)
     return {
         "grid": {p: list(v) for p, v in GRID.items()},
@@ -90,6 +136,7 @@ def run_loco(data: Path, workers: int) -> dict[str, Any]:
             for p, values in GRID.items()
             for v in values
         ],
+        "starts": list(STARTS),
         "rows": rows,
         "selected_on_all": everywhere,
         "defaults": {p: defaults[p] for p in GRID},

@@ -13,6 +13,7 @@ from pathlib import Path
 ENV_VAR = "FLOWSENTRY_DATA"
 REPO_ROOT = Path(__file__).resolve().parents[2]
 PETS_DIR = Path("PETS2009") / "S2L1_View001"
+MOT17_09_DIR = Path("MOT17") / "MOT17-09"
 
 
 def data_dir() -> Path:

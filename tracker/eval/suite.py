@@ -156,23 +156,24 @@ def _variant(clip: Clip, v: Variant) -> Clip:
     return Clip(v.label, list(frames), gt, raw)
 
 
-Job = tuple[str, str, tuple[tuple[str, Any], ...]]
-"""``(clip or variant name, method, parameters)``."""
+Job = tuple[str, str, tuple[tuple[str, Any], ...], int]
+"""``(clip or variant name, method, parameters, first frame)``: the method starts cold at
+that frame and runs to the end of the clip."""
 
 
 def _run(job: Job) -> dict[str, Any]:
     """Run one method on one clip; score it against each of the clip's ground truths."""
     cv2.setNumThreads(1)
-    name, method, params = job
+    name, method, params, start = job
     clips = _LOADED.clips[name]
     m = METHODS[method](dict(params))
     m.reset()
     pred: dict[int, list[TrackedBox]] = {}
+    frames = list(range(start, len(clips[0].frames)))
     t0 = time.perf_counter()
-    for i, frame in enumerate(clips[0].frames):
-        pred[i] = [TrackedBox(t.box, t.id) for t in m.step(frame).tracks]
-    ms = (time.perf_counter() - t0) * 1000.0 / len(clips[0].frames)
-    frames = list(range(len(clips[0].frames)))
+    for i in frames:
+        pred[i] = [TrackedBox(t.box, t.id) for t in m.step(clips[0].frames[i]).tracks]
+    ms = (time.perf_counter() - t0) * 1000.0 / len(frames)
     boxes: dict[int, list[Box]] = {f: [p.box for p in v] for f, v in pred.items()}
     scores = []
     for clip in clips:
@@ -191,11 +192,18 @@ def _run(job: Job) -> dict[str, Any]:
                 },
             }
         )
-    return {"clip": name, "method": method, "params": dict(params), "ms": ms, "scores": scores}
+    return {
+        "clip": name,
+        "method": method,
+        "params": dict(params),
+        "start": start,
+        "ms": ms,
+        "scores": scores,
+    }
 
 
 def run_jobs(jobs: list[Job], workers: int, label: str) -> list[dict[str, Any]]:
-    """Run ``(clip, method, params)`` jobs in a pool of forked workers (clips loaded)."""
+    """Run jobs in a pool of forked workers (the clips loaded before)."""
     out: list[dict[str, Any]] = []
     t0 = time.perf_counter()
     with mp.get_context("fork").Pool(workers) as pool:
@@ -218,7 +226,7 @@ def run_suite(data: Path, workers: int) -> dict[str, Any]:
     cv2.setNumThreads(1)
     clips = discover(data)
     names = load(clips)
-    jobs: list[Job] = [(n, m, ()) for n in names for m in METHODS]
+    jobs: list[Job] = [(n, m, (), 0) for n in names for m in METHODS]
     runs = run_jobs(jobs, workers, "suite")
     info = {c.name: c for c in clips}
     rows = []

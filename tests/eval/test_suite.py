@@ -1,0 +1,125 @@
+"""The suite (every clip beside MOG2), its first-report measure and the leave-one-clip-out
+selection."""
+
+from __future__ import annotations
+
+import json
+import subprocess
+import sys
+from pathlib import Path
+
+import cv2
+import pytest
+
+from tracker.eval.loco import GRID, select
+from tracker.eval.metrics import first_reports
+from tracker.eval.suite import SCENES, discover
+from tracker.synth import demo_scene
+
+
+def test_first_reports_count_frames_to_the_first_correct_box() -> None:
+    a, b = (0.0, 0.0, 10.0, 20.0), (50.0, 0.0, 60.0, 20.0)
+    gt = {0: [(1, a)], 1: [(1, a)], 2: [(1, a), (2, b)], 3: [(1, a), (2, b)], 4: [(2, b)]}
+    pred = {0: [], 1: [(1.0, 1.0, 11.0, 21.0)], 2: [], 3: [b], 4: []}
+    fr = first_reports(gt, pred, [0, 1, 2, 3, 4])
+    assert fr.delays == (1, 1)  # id 1: seen at 0, found at 1; id 2: seen at 2, found at 3
+    assert fr.missed == 0
+    assert fr.delays_at_start == (1,) and fr.missed_at_start == 0
+    assert fr.median_s(10.0) == pytest.approx(0.1)
+    never = first_reports(gt, {f: [] for f in gt}, [0, 1, 2, 3, 4])
+    assert never.delays == () and never.missed == 2 and never.median_s(10.0) is None
+    # a box that is not a match (IoU < 0.5) does not count
+    off = first_reports({0: [(1, a)]}, {0: [(5.0, 10.0, 15.0, 30.0)]}, [0])
+    assert off.missed == 1
+
+
+def _mot_folder(root: Path, name: str, frames: int = 40) -> Path:
+    """A MOTChallenge-style clip folder: a video, gt.txt and seqinfo.ini."""
+    folder = root / name
+    folder.mkdir(parents=True)
+    scene = demo_scene(frames=frames)
+    w = cv2.VideoWriter(str(folder / "clip.avi"), cv2.VideoWriter.fourcc(*"MJPG"), 25, (320, 240))
+    lines = []
+    for i in range(len(scene)):
+        w.write(cv2.cvtColor(scene.frame(i), cv2.COLOR_GRAY2BGR))
+        for g in scene.ground_truth(i):
+            x1, y1, x2, y2 = g.box
+            lines.append(f"{i + 1},{g.id},{x1},{y1},{x2 - x1},{y2 - y1},1,1,1")
+    w.release()
+    (folder / "gt.txt").write_text("\n".join(lines) + "\n")
+    (folder / "seqinfo.ini").write_text(f"[Sequence]\nname={name}\nframeRate=12\n")
+    return folder
+
+
+def test_discover_finds_clips_with_seqinfo_video_and_gt(tmp_path: Path) -> None:
+    _mot_folder(tmp_path, "CAM-A")
+    b = _mot_folder(tmp_path / "more", "CAM-B")
+    (b / "gt_vis025.txt").write_text((b / "gt.txt").read_text())
+    (tmp_path / "no-video").mkdir()
+    (tmp_path / "no-video" / "seqinfo.ini").write_text("[Sequence]\nframeRate=30\n")
+    (tmp_path / "no-video" / "gt.txt").write_text("")
+    clips = discover(tmp_path)
+    real = {c.name: c for c in clips if c.scene is None}
+    assert set(real) == {"CAM-A", "CAM-B"}
+    assert real["CAM-A"].fps == 12.0 and [g for g, _ in real["CAM-A"].gts] == ["all"]
+    assert [g for g, _ in real["CAM-B"].gts] == ["vis>=0.25", "all"]  # headline first
+    assert [c.name for c in clips if c.scene] == list(SCENES)
+
+
+def test_suite_command_scores_every_clip_beside_mog2(tmp_path: Path) -> None:
+    _mot_folder(tmp_path / "data", "CAM-A")
+    r = subprocess.run(
+        [
+            sys.executable,
+            "-m",
+            "tracker.eval",
+            "suite",
+            "--data",
+            str(tmp_path / "data"),
+            "--out",
+            str(tmp_path / "out"),
+        ],
+        capture_output=True,
+        text=True,
+        timeout=600,
+    )
+    assert r.returncode == 0, r.stderr
+    doc = json.loads((tmp_path / "out" / "suite.json").read_text())
+    rows = {(row["clip"], row["gt"]): row for row in doc["rows"]}
+    assert set(rows) == {("CAM-A", "all"), *((s, "exact") for s in SCENES)}
+    for row in rows.values():
+        for method in ("proposed", "mog2"):
+            assert 0.0 <= row[method]["iou50"]["f1"] <= 1.0
+            assert row[method]["ms"] > 0
+        assert {"mota", "idf1", "hota"} <= set(row["proposed"])
+    assert rows[("CAM-A", "all")]["fps"] == 12.0
+    text = (tmp_path / "out" / "suite.md").read_text()
+    assert "CAM-A" in text and "macro IoU-0.5 F" in text and "worst clip" in text
+    assert text.strip() in r.stdout
+
+
+def test_suite_command_errors_on_a_missing_folder(tmp_path: Path) -> None:
+    r = subprocess.run(
+        [sys.executable, "-m", "tracker.eval", "suite", "--data", str(tmp_path / "none")],
+        capture_output=True,
+        text=True,
+        timeout=60,
+    )
+    assert r.returncode == 2 and "not found" in r.stderr
+
+
+def test_loco_selection_keeps_a_default_unless_another_value_is_clearly_better() -> None:
+    from tracker import TrackerConfig
+
+    defaults = TrackerConfig().to_dict()
+    clips = ["a", "b", "c"]
+    scores = {(p, v): {c: 0.5 for c in clips} for p, values in GRID.items() for v in values}
+    alpha = "distance_threshold_px"
+    other = next(v for v in GRID[alpha] if v != defaults[alpha])
+    scores[(alpha, other)] = {"a": 0.9, "b": 0.9, "c": 0.1}  # better on a and b only
+    assert select(scores, clips)[alpha] == other  # mean 0.633 > 0.5
+    assert select(scores, ["c"])[alpha] == defaults[alpha]
+    assert select(scores, ["a", "b"])[alpha] == other
+    scores[(alpha, other)] = {c: 0.503 for c in clips}  # within the margin: the default stays
+    assert select(scores, clips)[alpha] == defaults[alpha]
+    assert all(select(scores, clips)[p] == defaults[p] for p in GRID)
