@@ -48,7 +48,7 @@ class TrackerConfig:
     # inside blobs with fewer than ``points_per_blob`` points every ``motion_seed_frames``
     # frames (0 = never), so that moving objects get points of their own.
     foreground_width_px: int = 384
-    min_object_area_fraction: float = 8e-4
+    min_object_area_fraction: float = 6e-4
     motion_seed_frames: int = 3
     points_per_blob: int = 10
 

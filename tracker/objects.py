@@ -30,9 +30,12 @@ Per frame, :meth:`ObjectTracker.update` runs these stages in order:
    object (it fits the learned person scale, or no other track is near it), otherwise the
    box keeps its size inside it.
 6. **Estimator.** A track's ``frames_left`` is eq. (4) at track level: tau while one of its
-   points is moving, counted down otherwise. A track is reported while it moves or
-   ``frames_left > 0``, and only once it has been seen moving in ``min_moving_frames``
-   frames (a detection whose points never move, such as a ghost, is not an object).
+   points is moving, counted down otherwise, but not while a track that has moved for tau
+   frames is still seen standing in its own detection (a person who stopped stays reported
+   until the background model absorbs them, then for tau frames). A track is reported while
+   it moves or ``frames_left > 0``, and only once it has been seen moving in
+   ``min_moving_frames`` frames (a detection whose points never move, such as a ghost, is
+   not an object).
 7. **Duplicates.** Two tracks stacked into one upright object whose points moved together
    over the window (legs and torso of one walker differ in instantaneous flow, not in
    displacement over the window) become one: the older id keeps the union.
@@ -68,6 +71,9 @@ _OCCLUDED_AREA = 0.4
 _GROWN_AREA = 1.8
 _GROWTH_STEP = 1.02  # a growth inside a shared detection is followed, slowly
 _BIRTH_COVER = 0.5
+# Where the person scale knows the row, a detection is an object on its own only with at
+# least this fraction of a person's area there (smaller ones can only join one).
+_PERSON_AREA = 0.15
 _VELOCITY_SMOOTHING = 0.7
 _SIZE_SMOOTHING = 0.5
 _TENTATIVE_MAX_LOST = 2
@@ -77,6 +83,7 @@ _LOST_MIN_POINTS = 2
 # A box is plausible for a person while its height is within these multiples of a
 # person's at its bottom row (where the person scale knows that row).
 _PLAUSIBLE = (0.4, 1.6)
+_PLAUSIBLE_WIDTH = 4.0  # people side by side
 _MAX_MERGED_FRAMES = 20
 _VISIBLE_FRACTION = 0.3
 # Duplicates: stacked (sharing this much of the narrower one's columns), one upright object
@@ -343,7 +350,7 @@ class ObjectTracker:
         return _Frame(
             obs=obs,
             dets=dets,
-            big=[d.area >= min_area for d in dets],
+            big=[d.area >= min_area and self._person_sized(d) for d in dets],
             point_det=_point_detections(obs.point_blob, xy, dets),
             index=_track_index(obs.point_track, [t.id for t in self.tracks]),
             pred=[],
@@ -353,6 +360,14 @@ class ObjectTracker:
             extra={},
             out_track=np.full(n, -1, np.int32),
         )
+
+    def _person_sized(self, d: Detection) -> bool:
+        """Whether ``d`` is large enough to be a person where the scale knows its row (a
+        fraction of a person's area there); True where it does not."""
+        if not self.scale.knows(d.box[3]):
+            return True
+        w, h = self.scale.size_at(d.box[3])
+        return d.area >= _PERSON_AREA * w * h
 
     def _predict(self, fr: _Frame) -> None:
         cam = None if fr.obs.camera is None else fr.obs.camera.tolist()
@@ -464,7 +479,12 @@ class ObjectTracker:
             t.n_points = n_points[ti]
             t.moving = n_moving[ti] >= (1 if t.lost == 0 else _LOST_MIN_POINTS)
             t.moving_frames += int(t.moving and t.lost == 0)
-            t.frames_left = self.tau if t.moving else max(t.frames_left - 1, 0)
+            if t.moving:
+                t.frames_left = self.tau
+            elif not (t.lost == 0 and not t.merged and t.moving_frames >= self.tau and t.n_points):
+                # The countdown runs once the track is no longer seen standing: a person who
+                # stopped stays reported while the foreground still shows them.
+                t.frames_left = max(t.frames_left - 1, 0)
             if not t.confirmed and t.moving_frames >= self.min_moving_frames:
                 t.confirmed = True
                 t.frames_left = self.tau
@@ -494,19 +514,19 @@ class ObjectTracker:
         return n_points.tolist(), n_moving.tolist()
 
     def _alone(self, ti: int, box: Box, fr: _Frame) -> bool:
-        """Whether ``box`` is one object: it fits the person scale, or no other track's
-        prediction reaches into it."""
-        if self.scale.holds_one(box):
-            return True
+        """Whether ``box`` is one object: where the person scale knows its row, whether it
+        fits one person; elsewhere, whether no other track's prediction reaches into it."""
+        if self.scale.knows(box[3]):
+            return self.scale.holds_one(box)
         return not any(
             j != ti and boxes.intersection_area(p, box) > 0 for j, p in enumerate(fr.pred)
         )
 
     def _join_duplicates(self, fr: _Frame) -> None:
-        """Stage 7: stacked tracks whose points moved together over the window become one."""
-        seen = [
-            ti for ti, t in enumerate(self.tracks) if t.confirmed and t.lost == 0 and not t.merged
-        ]
+        """Stage 7: stacked tracks whose points moved together over the window become one
+        (merged ones too: pieces of one person in one detection look like two objects
+        sharing it)."""
+        seen = [ti for ti, t in enumerate(self.tracks) if t.confirmed and t.lost == 0]
         pairs = [
             (a, b)
             for i, a in enumerate(seen)
@@ -598,12 +618,16 @@ class ObjectTracker:
         return self._plausible(t.box, wh)
 
     def _plausible(self, b: Box, wh: tuple[int, int]) -> bool:
-        """Whether ``b`` can be a person: the scale does not know its row, or it is cut by
-        the frame's edge, or its height is within bounds of a person's at its row."""
-        if not self.scale.knows(b[3]) or boxes.touches_border(b, wh, 1.0):
+        """Whether ``b`` can be a person where the person scale knows its row: its height
+        within bounds of a person's there (unless the top or bottom edge of the frame cuts
+        it) and its width no more than a few people's (unless a side edge cuts it)."""
+        if not self.scale.knows(b[3]):
             return True
-        h = self.scale.height_at(b[3])
-        return _PLAUSIBLE[0] * h <= boxes.height(b) <= _PLAUSIBLE[1] * h
+        pw, ph = self.scale.size_at(b[3])
+        cut = b[1] <= 1.0 or b[3] >= wh[1] - 1.0
+        if not cut and not _PLAUSIBLE[0] * ph <= boxes.height(b) <= _PLAUSIBLE[1] * ph:
+            return False
+        return b[0] <= 1.0 or b[2] >= wh[0] - 1.0 or boxes.width(b) <= _PLAUSIBLE_WIDTH * pw
 
     def _stacked(self, ti: int, b: Box, fr: _Frame) -> bool:
         """Whether a sizeable blob not part of track ``ti`` lies just above or below its box

@@ -107,25 +107,28 @@ def test_static_jitter_without_compensation_does_light_up() -> None:
     assert sum(int(tracker.step(f).points.moving.sum()) for f in scene) > 0
 
 
-def test_stopped_object_keeps_its_box_for_exactly_tau_frames() -> None:
+def test_stopped_object_stays_reported_while_seen_then_goes() -> None:
+    # The estimator (eq. 4 at track level) holds a track that stopped, and its countdown
+    # does not run while the foreground still shows it standing; once the background model
+    # has absorbed it (its points, held tau frames by the point estimator, expired by then),
+    # the track goes.
     tau = 12
     obj = SceneObject(1, (16, 40), ((0, 20.0, 60.0), (40, 180.0, 60.0)))  # stops at frame 40
-    scene = Scene(width=320, height=200, frames=90, objects=(obj,))
+    scene = Scene(width=320, height=200, frames=200, objects=(obj,))
     cfg = TrackerConfig(estimation_frames=tau, window_frames=10)
     tracker = Tracker(cfg)
     states = []
     for frame in scene:
         r = tracker.step(frame)
-        states.append([(t.id, t.state, t.estimator_frames_left) for t in r.tracks])
-    last_moving = max(i for i, s in enumerate(states) if any(st == "moving" for _, st, _ in s))
-    # the window still sees displacement for a few frames after the stop, then the
-    # estimator holds the track for exactly tau frames, counting down
+        states.append([(t.state, t.estimator_frames_left) for t in r.tracks])
+    last_moving = max(i for i, s in enumerate(states) if any(st == "moving" for st, _ in s))
+    # the window still sees displacement for a few frames after the stop
     assert 40 <= last_moving <= 40 + cfg.window_frames
-    for k in range(1, tau):
-        s = states[last_moving + k]
-        assert [st for _, st, _ in s] == ["estimated"], (k, s)
-        assert s[0][2] == tau - k
-    assert states[last_moving + tau] == []
+    gone = next(i for i in range(last_moving, len(states)) if not states[i])
+    assert gone > last_moving + tau  # held at least as long as the paper's estimator holds
+    for k in range(last_moving + 1, gone):
+        assert states[k] == [("estimated", tau)], (k, states[k])
+    assert all(s == [] for s in states[gone:]), "reported again after it was let go"
 
 
 def test_occluded_object_keeps_its_id() -> None:

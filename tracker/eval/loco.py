@@ -37,7 +37,7 @@ GRID: dict[str, tuple[Any, ...]] = {
     "window_frames": (5, 10, 20),
     "estimation_frames": (5, 10, 20, 40),
     "track_min_moving_frames": (2, 3, 5),
-    "min_object_area_fraction": (2e-4, 4e-4, 8e-4),
+    "min_object_area_fraction": (2e-4, 4e-4, 6e-4, 8e-4),
     "processing_width_px": (320, 384, 480),
 }
 

@@ -1,9 +1,11 @@
-"""``python -m tracker.eval paper``: the paper's Tables 1-3 and parameter studies, regenerated.
+"""``python -m tracker.eval paper``: the paper's Tables 1-3 and parameter studies, regenerated,
+then every clip beside the MOG2 baseline (:mod:`tracker.eval.suite`) and the
+leave-one-clip-out check of the defaults (:mod:`tracker.eval.loco`).
 
-Every run is one (method, parameters, size, noise, jitter) job on PETS 2009 S2.L1 view 1
-(and on the CAVIAR clips when their videos are present). Jobs run in a process pool (one
-process per core, each single-threaded OpenCV). Outputs: ``results.json``, ``results.md``
-and the study plots as PNG, in ``--out``.
+Every run of the tables is one (method, parameters, size, noise, jitter) job on PETS 2009
+S2.L1 view 1 (and on the CAVIAR clips when their videos are present). Jobs run in a process
+pool (one process per core, each single-threaded OpenCV). Outputs: ``results.json``,
+``results.md`` and the study plots as PNG, in ``--out``.
 """
 
 from __future__ import annotations
@@ -27,8 +29,10 @@ from ..config import TrackerConfig
 from ..pipeline import Tracker
 from .clip import Clip, prepare
 from .datasets import load_video, read_ground_truth
+from .loco import run_loco
 from .paths import caviar_clips, pets_paths
 from .runner import SPEED_FRAMES, SPEED_REPEATS, Method, bare_lk_ms, run, summary, time_method
+from .suite import run_suite
 
 SMALL = (384, 288)
 LARGE = (768, 576)
@@ -268,6 +272,10 @@ def main(data: Path, out: Path, workers: int) -> int:
     # 3. Speed, in this process, single-threaded.
     print("speed ...", file=sys.stderr)
     speed = speed_table()
+
+    # 4. Every clip beside MOG2, and the leave-one-clip-out check of the defaults.
+    suite = run_suite(data, workers)
+    loco = run_loco(data, workers)
     elapsed = time.perf_counter() - t_start
 
     doc = {
@@ -279,6 +287,8 @@ def main(data: Path, out: Path, workers: int) -> int:
         "tuning": [{"job": _job_dict(j), **r} for j, r in tuning],
         "runs": [{"job": _job_dict(j), **r} for j, r in results],
         "speed": speed,
+        "suite": suite,
+        "loco": loco,
         "elapsed_s": round(elapsed, 1),
         "cpu_count": os.cpu_count(),
         "opencv": cv2.__version__,

@@ -5,6 +5,7 @@ from __future__ import annotations
 from pathlib import Path
 from typing import Any
 
+from . import loco, suite
 from .runner import SPEED_FRAMES, SPEED_REPEATS
 
 NAMES = {
@@ -78,6 +79,35 @@ def _caviar_section(doc: dict[str, Any]) -> list[str]:
     return lines
 
 
+def _suite_section(doc: dict[str, Any]) -> list[str]:
+    """Every clip beside MOG2, and the leave-one-clip-out check (when the doc has them)."""
+    if "suite" not in doc:
+        return []
+    lines = [
+        "## Every clip (`python -m tracker.eval suite`)",
+        "",
+        "The tracker's defaults and the plain MOG2 baseline (`MOG2Baseline()`, one setting "
+        "for every camera) on every clip with ground truth in the data folder and on the "
+        "synthetic scenes; variants (another frame rate, size, a swaying camera) below "
+        "them, outside the averages. First report: frames from a person's first "
+        "ground-truth box to their first box at IoU >= 0.5, the median over people, in "
+        "seconds at the clip's rate.",
+        "",
+        *suite.markdown(doc["suite"]),
+    ]
+    if "loco" in doc:
+        lines += [
+            "",
+            "## Leave-one-clip-out check of the defaults (`python -m tracker.eval loco`)",
+            "",
+            "Each clip's IoU-0.5 F is the mean of runs started cold at "
+            f"{', '.join(f'{s:.0%}' for s in doc['loco']['starts'])} of the clip.",
+            "",
+            *loco.markdown(doc["loco"]),
+        ]
+    return lines
+
+
 def speed_lines(doc: dict[str, Any], repeats: int, frames: int) -> list[str]:
     """The speed table of ``doc["speed"]`` (see :func:`tracker.eval.paper.speed_table`)."""
     lines = [
@@ -107,12 +137,14 @@ def render_markdown(doc: dict[str, Any]) -> str:
     from .paper import PAPER, PAPER_NOISE
 
     lines = [
-        "# Results: the paper's tables on PETS09-S2L1, regenerated",
+        "# Results: every clip, and the paper's tables on PETS09-S2L1, regenerated",
         "",
         "Produced by `python -m tracker.eval paper --out docs` "
         f"(OpenCV {doc['opencv']}, {doc['cpu_count']} cores, {doc['elapsed_s']} s in all).",
         'Protocol: PAPER.md "How we measure" — Hungarian one-to-one matching per frame; '
-        "hit rule = prediction centre inside the gt box; all 4,650 gt boxes counted.",
+        "hit rule = prediction centre inside the gt box; every gt box counted.",
+        "",
+        *_suite_section(doc),
         "",
         "## Table 1 — optical-flow methods, 384x288 (4_S)",
         "",
@@ -225,12 +257,12 @@ DISCUSSION = """## Why our figures and the paper's differ
   the hit rule here is our lenient stand-in, so the "F paper" column is a reference, not a
   like-for-like comparison. The strict IoU >= 0.5 rule is the one to judge box quality by.
 * **Ours against the paper and against MOG2.** Hit-rule F minus the paper's F: {ours_gaps}.
-  The tracker's boxes come from a background model (the same MOG2 as the baseline, at ~384
-  px wide, with a vertical closing) and the points decide which blobs are objects and carry
-  them through merges, occlusions and stops; our F minus the MOG2 baseline's (hit / IoU
-  0.5): {mog2_gaps}. What is still missed: people who walk together for long stay one blob
-  (one of them is dropped after a while), far and faint people near the top of the frame
-  (including the 174 boxes the MOT15 file flags 0), and people standing still longer than
+  The tracker's boxes come from its own background model (a sigma-delta estimator at ~384
+  px wide, with a vertical closing), regrouped into people by the person scale it learns
+  from the scene, and the points decide which blobs are objects and carry them through
+  merges, occlusions and stops; our F minus the MOG2 baseline's (hit / IoU 0.5):
+  {mog2_gaps}. What is still missed: far and faint people near the top of the frame
+  (including the 174 boxes the MOT15 file flags 0) and people standing still longer than
   tau (the estimator lets them go, as the paper's does).
 * **Baselines.** Hit-rule F minus the paper's F:
   {baseline_gaps}.
