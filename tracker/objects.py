@@ -527,11 +527,14 @@ class ObjectTracker:
         (merged ones too: pieces of one person in one detection look like two objects
         sharing it)."""
         seen = [ti for ti, t in enumerate(self.tracks) if t.confirmed and t.lost == 0]
+        box = [self.tracks[k].box for k in seen]
         pairs = [
-            (a, b)
+            (a, seen[j])
             for i, a in enumerate(seen)
-            for b in seen[i + 1 :]
-            if self._stacked_as_one(self.tracks[a].box, self.tracks[b].box)
+            for j in range(i + 1, len(seen))
+            if box[i][0] < box[j][2]
+            and box[j][0] < box[i][2]  # sharing columns at all
+            and self._stacked_as_one(box[i], box[j])
         ]
         if not pairs:
             return

@@ -165,12 +165,10 @@ def _upper_line(
     if y.max() - y.min() < min_span:
         return 0.0, float(np.quantile(h, _UPPER))
     top = float(np.quantile(h, 0.95)) / max(float(y.max() - y.min()), 1e-6)
-    best = (np.inf, 0.0, 0.0)
-    for slope in np.linspace(0.0, 2.0 * top, 81):
-        r = h - slope * y
-        intercept = float(np.quantile(r, _UPPER))
-        e = r - intercept
-        loss = float(np.sum(np.where(e > 0, _UPPER * e, (_UPPER - 1.0) * e)))
-        if loss < best[0]:
-            best = (loss, float(slope), intercept)
-    return best[1], best[2]
+    slopes = np.linspace(0.0, 2.0 * top, 81)
+    r = h[None, :] - slopes[:, None] * y[None, :]  # (slopes, samples)
+    intercepts = np.quantile(r, _UPPER, axis=1)
+    e = r - intercepts[:, None]
+    loss = np.where(e > 0, _UPPER * e, (_UPPER - 1.0) * e).sum(axis=1)
+    k = int(np.argmin(loss))
+    return float(slopes[k]), float(intercepts[k])
