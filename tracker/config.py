@@ -3,7 +3,8 @@
 Defaults are the values the paper reports where it gives them (Choi et al. 2022, section 4:
 max corners 150-200, minimum corner distance 10 px, reset interval >= 60 frames, window of
 10 frames). The distance threshold ``alpha`` and the estimation time ``tau`` are not printed
-in the paper; ours were chosen from the parameter studies in ``docs/results.md``.
+in the paper; ours, like the other main parameters, are the values the leave-one-clip-out
+sweep selects on every clip (``python -m tracker.eval loco``, ``docs/results.md``).
 """
 
 from __future__ import annotations
@@ -27,10 +28,10 @@ class TrackerConfig:
     reduced as ``processing_width_px`` says); durations in frames.
     """
 
-    # A frame at least twice this wide is reduced (INTER_AREA) by the largest integer
-    # factor that keeps it at least this wide, and processed at that size; results are
-    # given in the frame's own pixels. So the pixel parameters below mean the same on a
-    # 768x576 or a 1920x1080 camera, and the cost stays that of a ~384 px frame.
+    # A frame is reduced (INTER_AREA) by the integer factor that brings its width closest
+    # to this (768 -> 384, 1920 -> 384, 640 -> 320, 1280 -> 427) and processed at that size;
+    # results are given in the frame's own pixels. So the pixel parameters below mean about
+    # the same on any camera, and the cost stays that of a ~384 px frame.
     processing_width_px: int = 384
 
     # Shi-Tomasi corners (Shi & Tomasi 1994), regenerated every ``corner_reset_frames``.
@@ -44,7 +45,9 @@ class TrackerConfig:
 
     # Foreground (tracker/foreground.py): background subtraction on the frame reduced to
     # about ``foreground_width_px`` wide; a blob of at least ``min_object_area_fraction`` of
-    # the frame can be an object on its own (smaller ones only join one). Corners are seeded
+    # the frame can be an object on its own (smaller ones only join one; where the learned
+    # person scale knows the row, it must also be a sizeable part of a person there:
+    # tracker/objects.py). Corners are seeded
     # inside blobs with fewer than ``points_per_blob`` points every ``motion_seed_frames``
     # frames (0 = never), so that moving objects get points of their own.
     foreground_width_px: int = 384

@@ -9,13 +9,14 @@ The model (:class:`SigmaDelta`) is the sigma-delta background estimator of Manza
 Richefeu ("A new motion detection algorithm based on Sigma-Delta background estimation",
 Pattern Recognition Letters 28, 2007): per pixel, a background value and a spread that move
 by one gray level per frame towards the image (the spread towards N times the absolute
-difference), all in 8-bit integers, so it costs about a sixth of OpenCV's MOG2 at 384x288
-(see ``docs/tracker.md``). On top of it, the behaviour a Gaussian mixture gives for free:
-the background follows only pixels that match it (a passing person leaves no trail), a
-pixel that stays foreground and still long enough joins the background (a parked object, a
-lighting drift), and the background it covered is remembered so that it comes back at once
-when the object leaves. Pixels darker than the background but not below half of it are
-dropped (MOG2's shadow rule for one channel), and so are isolated pixels (impulse noise).
+difference), all in 8-bit integers, so it costs about a seventh of OpenCV's MOG2 at
+384x288 (0.20 vs 1.46 ms, ``docs/tracker.md``). On top of it, the behaviour a Gaussian
+mixture gives for free: the background follows only pixels that match it (a passing person
+leaves no trail), a pixel that stays foreground and still, without a break, long enough
+joins the background (a parked object, a lighting drift), and the background it covered is
+remembered so that it comes back at once when the object leaves. Pixels darker than the
+background but not below half of it are dropped (MOG2's shadow rule for one channel), and
+so are isolated pixels (impulse noise).
 
 A vertical closing then joins the pieces an upright person often falls into (head, torso
 and legs contrast differently with the background); measured on PETS09 with MOG2's masks
@@ -58,17 +59,13 @@ _HISTORY = 500
 _SPREAD_N = 4
 _SPREAD_MIN = 8
 _SPREAD_MAX = 200
-# A pixel foreground and still for this fraction of min(2 x frames seen, history) frames
-# joins the background (MOG2 with its defaults takes a tenth to a fifth of its history).
+# A pixel foreground and still for this fraction of min(2 x frames seen, history)
+# consecutive frames joins the background (MOG2 with its defaults takes a tenth to a fifth
+# of its history).
 _ABSORB_FRACTION = 0.2
 # How long the background an absorbed object covered is remembered, frames (the 8-bit
 # countdown starts at 255).
 _COVERED_FRAMES = 255
-# Bootstrap: every so many frames of the start are kept, and the median of those kept so
-# far becomes the background at these counts (the last one ends the bootstrap).
-_BOOT_EVERY = 3
-_BOOT_AT = (5, 9, 16)
-_BOOTSTRAP = False  # measured, not adopted (docs/tracker.md)
 _ISOLATED = np.array([[1], [0], [1]], np.uint8)  # a pixel's vertical neighbours
 
 
@@ -122,31 +119,11 @@ class SigmaDelta:
         self._hi = np.full(first.shape, _SPREAD_MAX, np.uint8)
         self._up = np.empty(first.shape, np.uint8)
         self._t = tuple(np.empty(first.shape, np.uint8) for _ in range(4))
-        # Bootstrap: the first frames, kept to replace the first frame as the background
-        # by their median (people in view at the start are then not part of it).
-        self._boot: list[npt.NDArray[np.uint8]] = [] if mature else [first.copy()]
-
-    def _bootstrap(self, img: npt.NDArray[np.uint8]) -> None:
-        """Keep every ``_BOOT_EVERY``-th frame of the start; at a few counts, the median of
-        the kept frames becomes the background where it differs from it (a person who was
-        there at the start and has moved on for most of the time since)."""
-        if self.frames % _BOOT_EVERY:
-            return
-        self._boot.append(img.copy())
-        if len(self._boot) in _BOOT_AT:
-            median = np.median(np.stack(self._boot), axis=0).astype(np.uint8)
-            changed = cv2.compare(cv2.absdiff(median, self.mean), self.spread, cv2.CMP_GT)
-            cv2.copyTo(median, changed, self.mean)
-            self._count[changed > 0] = 0
-        if len(self._boot) >= _BOOT_AT[-1]:
-            self._boot = []
 
     def apply(self, img: npt.NDArray[np.uint8]) -> npt.NDArray[np.uint8]:
         """Add a frame of the model's size; returns its foreground mask (0 / 255, a new
         array)."""
         self.frames += 1
-        if self._boot and _BOOTSTRAP:
-            self._bootstrap(img)
         m, v, one, up = self.mean, self.spread, self._one, self._up
         a, b, c, d = self._t
         fg: npt.NDArray[np.uint8] = np.empty(img.shape, np.uint8)

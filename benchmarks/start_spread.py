@@ -1,0 +1,89 @@
+"""How much one run's score depends on the frame it starts at, and an A/B test that is not
+fooled by it.
+
+    .venv/bin/python benchmarks/start_spread.py [--starts 8] [--set name=value ...]
+
+On a crowded clip a run of the tracker is a chain of discrete decisions (which blob a track
+takes, when a track is born, merged or let go), and starting it one frame later changes
+enough of them to move its IoU-0.5 F by a few hundredths. A single run per clip therefore
+cannot tell two settings apart when they differ by less. This runs the suite's real clips,
+the MOT17-09 variants (10 fps, 640x360) and the synthetic street scene from each of the
+first ``--starts`` frames, cold, and prints per clip the mean, spread and range of IoU-0.5 F
+and the mean hit F, for the defaults and, with ``--set``, for a changed configuration (the
+same start frames: a paired comparison). Clips are read from $FLOWSENTRY_DATA.
+"""
+
+from __future__ import annotations
+
+import argparse
+import ast
+import sys
+import time
+from typing import Any
+
+import cv2
+import numpy as np
+
+from tracker import TrackerConfig
+from tracker.eval.paths import data_dir
+from tracker.eval.suite import VARIANTS, Job, discover, load, run_jobs
+
+CLIPS = ("PETS09-S2L1", "MOT17-09", "synthetic street")
+CHOSEN_VARIANTS = tuple(v for v in VARIANTS if v.clip == "MOT17-09")
+
+
+def _setting(text: str) -> tuple[str, Any]:
+    name, _, value = text.partition("=")
+    if name not in TrackerConfig().to_dict() or not value:
+        raise argparse.ArgumentTypeError(
+            f"expected name=value with a TrackerConfig field, got {text!r}"
+        )
+    return name, ast.literal_eval(value)
+
+
+def main() -> int:
+    ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    ap.add_argument("--starts", type=int, default=8, help="start frames 0 .. N-1 (>= 1)")
+    ap.add_argument("--set", type=_setting, action="append", default=[], dest="changes")
+    args = ap.parse_args()
+    if args.starts < 1:
+        ap.error("--starts must be >= 1")
+    TrackerConfig().replace(**dict(args.changes))  # validated before anything runs
+    cv2.setNumThreads(1)
+    t0 = time.perf_counter()
+    clips = [c for c in discover(data_dir()) if c.name in CLIPS]
+    names = load(clips, CHOSEN_VARIANTS)
+    configs = [()] + ([tuple(args.changes)] if args.changes else [])
+    jobs: list[Job] = [
+        (n, "proposed", params, s) for n in names for params in configs for s in range(args.starts)
+    ]
+    runs = run_jobs(jobs, 2, "start frames")
+    print(f"IoU-0.5 F over start frames 0-{args.starts - 1} (mean ± sd, min-max), hit F mean\n")
+    header = "| clip | defaults |" + (
+        f" {dict(args.changes)} | difference |" if args.changes else ""
+    )
+    print(header)
+    print("|---|---|" + ("---|---|" if args.changes else ""))
+    for n in names:
+        cells, means = [], []
+        for params in configs:
+            sel = sorted(
+                (r["start"], r["scores"][0])
+                for r in runs
+                if r["clip"] == n and tuple(r["params"].items()) == params
+            )
+            iou = np.array([s["iou50"]["f1"] for _, s in sel])
+            hit = np.mean([s["hit"]["f1"] for _, s in sel])
+            means.append(iou)
+            spread = f"{iou.mean():.3f} ± {iou.std():.3f} ({iou.min():.3f}-{iou.max():.3f})"
+            cells.append(f"{spread}, hit {hit:.3f}")
+        if args.changes:
+            d = means[1] - means[0]
+            cells.append(f"{d.mean():+.3f} (better at {int((d > 0).sum())} of {len(d)} starts)")
+        print(f"| {n} | " + " | ".join(cells) + " |")
+    print(f"\n({time.perf_counter() - t0:.0f} s)", file=sys.stderr)
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
