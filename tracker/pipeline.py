@@ -24,6 +24,7 @@ import cv2
 import numpy as np
 import numpy.typing as npt
 
+from . import boxes
 from .camera import estimate_camera_motion
 from .config import TrackerConfig
 from .corners import seed_corners
@@ -355,10 +356,7 @@ class Tracker:
             # Processed pixel centres to input pixel centres (an INTER_AREA reduction by f
             # puts processed pixel i at input pixels f*i .. f*i + f - 1); box edges scale.
             xy = xy * f + (f - 1) / 2.0
-            tracks = tuple(
-                dataclasses.replace(t, box=(t.box[0] * f, t.box[1] * f, t.box[2] * f, t.box[3] * f))
-                for t in tracks
-            )
+            tracks = tuple(dataclasses.replace(t, box=boxes.scaled(t.box, f)) for t in tracks)
             motion = _scale_motion(motion, f)
         points = PointSet(
             xy=frozen_array(xy, np.float32),  # type: ignore[arg-type]

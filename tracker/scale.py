@@ -21,6 +21,7 @@ from collections import deque
 import numpy as np
 import numpy.typing as npt
 
+from . import boxes
 from .types import Box
 
 # Samples kept: the newest of each track, of the newest tracks (so that a few long-lived
@@ -140,7 +141,7 @@ class PersonScale:
         if not self.knows(box[3]):
             return False
         pw, ph = self.size_at(box[3])
-        return box[2] - box[0] <= _ONE_WIDTH * pw and box[3] - box[1] <= _ONE_HEIGHT * ph
+        return boxes.width(box) <= _ONE_WIDTH * pw and boxes.height(box) <= _ONE_HEIGHT * ph
 
 
 def _line(

@@ -23,6 +23,7 @@ import numpy as np
 import numpy.typing as npt
 from scipy.optimize import linear_sum_assignment
 
+from ..boxes import centres_inside
 from ..boxes import iou_matrix as boxes_iou
 from ..types import Box
 
@@ -39,11 +40,9 @@ def hit_matrix(gt: Sequence[Box], pred: Sequence[Box]) -> npt.NDArray[np.float64
     """(len(gt), len(pred)) 1.0 where the prediction's centre lies inside the gt box."""
     if not gt or not pred:
         return np.zeros((len(gt), len(pred)))
-    g = np.asarray(gt, np.float64)[:, None, :]
     p = np.asarray(pred, np.float64)
-    cx = ((p[:, 0] + p[:, 2]) / 2)[None, :]
-    cy = ((p[:, 1] + p[:, 3]) / 2)[None, :]
-    inside = (cx >= g[..., 0]) & (cx <= g[..., 2]) & (cy >= g[..., 1]) & (cy <= g[..., 3])
+    centres = np.stack([(p[:, 0] + p[:, 2]) / 2, (p[:, 1] + p[:, 3]) / 2], axis=1)
+    inside = centres_inside(np.asarray(gt, np.float64), centres)
     return inside.astype(np.float64)
 
 

@@ -11,7 +11,6 @@ pool (one process per core, each single-threaded OpenCV). Outputs: ``results.jso
 from __future__ import annotations
 
 import json
-import multiprocessing as mp
 import os
 import statistics
 import sys
@@ -31,7 +30,16 @@ from .clip import Clip, prepare
 from .datasets import load_video, read_ground_truth
 from .loco import run_loco
 from .paths import caviar_clips, pets_paths
-from .runner import SPEED_FRAMES, SPEED_REPEATS, Method, bare_lk_ms, run, summary, time_method
+from .runner import (
+    SPEED_FRAMES,
+    SPEED_REPEATS,
+    Method,
+    bare_lk_ms,
+    pool_map,
+    run,
+    summary,
+    time_method,
+)
 from .suite import run_suite
 
 SMALL = (384, 288)
@@ -134,22 +142,9 @@ def _run_job(job: Job) -> tuple[Job, dict[str, object]]:
 
 
 def _pool_map(jobs: list[Job], workers: int, label: str) -> list[tuple[Job, dict[str, object]]]:
-    out: list[tuple[Job, dict[str, object]]] = []
-    t0 = time.perf_counter()
     # Jobs sharing a clip variant go to the same worker often enough to reuse its cache.
     jobs = sorted(jobs, key=lambda j: (j.size, j.noise or "", j.jitter))
-    ctx = mp.get_context("fork")
-    with ctx.Pool(workers) as pool:
-        for k, item in enumerate(pool.imap_unordered(_run_job, jobs), 1):
-            out.append(item)
-            print(
-                f"\r{label}: {k}/{len(jobs)} runs, {time.perf_counter() - t0:.0f} s",
-                end="",
-                file=sys.stderr,
-                flush=True,
-            )
-    print(file=sys.stderr)
-    return out
+    return pool_map(_run_job, jobs, workers, label)
 
 
 def speed_table(

@@ -2,11 +2,13 @@
 
 from __future__ import annotations
 
+import multiprocessing as mp
 import statistics
+import sys
 import time
-from collections.abc import Callable
+from collections.abc import Callable, Iterable
 from dataclasses import dataclass
-from typing import Any, Protocol
+from typing import Any, Protocol, TypeVar
 
 import cv2
 import numpy as np
@@ -107,3 +109,28 @@ def bare_lk_ms(frames: list[npt.NDArray[np.uint8]]) -> float:
 
 def summary(values: list[float]) -> tuple[float, float]:
     return statistics.fmean(values), (statistics.stdev(values) if len(values) > 1 else 0.0)
+
+
+T = TypeVar("T")
+R = TypeVar("R")
+
+
+def pool_map(fn: Callable[[T], R], items: Iterable[T], workers: int, label: str) -> list[R]:
+    """``fn`` over ``items`` in a pool of ``workers`` forked processes (whatever the parent
+    loaded before is shared with them), results in completion order, progress on stderr.
+    The parent must not have used OpenCV's thread pool (``cv2.setNumThreads(1)`` first): a
+    forked child inherits its state without its threads and would wait on it forever."""
+    items = list(items)
+    out: list[R] = []
+    t0 = time.perf_counter()
+    with mp.get_context("fork").Pool(workers) as pool:
+        for k, r in enumerate(pool.imap_unordered(fn, items), 1):
+            out.append(r)
+            print(
+                f"\r{label}: {k}/{len(items)} runs, {time.perf_counter() - t0:.0f} s",
+                end="",
+                file=sys.stderr,
+                flush=True,
+            )
+    print(file=sys.stderr)
+    return out

@@ -17,7 +17,6 @@ beside them but kept out of the averages: they are the same people again.
 from __future__ import annotations
 
 import configparser
-import multiprocessing as mp
 import sys
 import time
 from collections.abc import Callable
@@ -37,7 +36,7 @@ from .clip import Clip, prepare, scene_clip
 from .datasets import GtBox, load_video
 from .metrics import TrackedBox, evaluate, first_reports
 from .paths import VIDEO_SUFFIXES, caviar_clips
-from .runner import Method
+from .runner import Method, pool_map
 from .variants import resize, sway
 
 SYNTHETIC_FPS = 25.0
@@ -204,19 +203,7 @@ def _run(job: Job) -> dict[str, Any]:
 
 def run_jobs(jobs: list[Job], workers: int, label: str) -> list[dict[str, Any]]:
     """Run jobs in a pool of forked workers (the clips loaded before)."""
-    out: list[dict[str, Any]] = []
-    t0 = time.perf_counter()
-    with mp.get_context("fork").Pool(workers) as pool:
-        for k, r in enumerate(pool.imap_unordered(_run, jobs), 1):
-            out.append(r)
-            print(
-                f"\r{label}: {k}/{len(jobs)} runs, {time.perf_counter() - t0:.0f} s",
-                end="",
-                file=sys.stderr,
-                flush=True,
-            )
-    print(file=sys.stderr)
-    return out
+    return pool_map(_run, jobs, workers, label)
 
 
 def run_suite(data: Path, workers: int) -> dict[str, Any]:
