@@ -126,6 +126,16 @@ def iou_matrix(a: npt.NDArray[np.float64], b: npt.NDArray[np.float64]) -> npt.ND
     return out
 
 
+def cover_matrix(a: npt.NDArray[np.float64], b: npt.NDArray[np.float64]) -> npt.NDArray[np.float64]:
+    """(len(a), len(b)) :func:`cover` of every pair: the fraction of each box of ``a``
+    inside each box of ``b``."""
+    iw = np.minimum(a[:, None, 2], b[None, :, 2]) - np.maximum(a[:, None, 0], b[None, :, 0])
+    ih = np.minimum(a[:, None, 3], b[None, :, 3]) - np.maximum(a[:, None, 1], b[None, :, 1])
+    area_a = np.maximum((a[:, 2] - a[:, 0]) * (a[:, 3] - a[:, 1]), 1e-12)
+    out: npt.NDArray[np.float64] = np.maximum(iw, 0.0) * np.maximum(ih, 0.0) / area_a[:, None]
+    return out
+
+
 def centres_inside(
     boxes: npt.NDArray[np.float64], points: npt.NDArray[np.floating[Any]]
 ) -> npt.NDArray[np.bool_]:

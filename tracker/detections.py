@@ -115,11 +115,8 @@ def _join(blobs: list[Blob], scale: PersonScale) -> list[list[int]]:
         ],
         axis=1,
     )
-    # inside[j, k]: the share of blob j inside blob k's reach.
-    iw = np.minimum(b[:, None, 2], reach[None, :, 2]) - np.maximum(b[:, None, 0], reach[None, :, 0])
-    ih = np.minimum(b[:, None, 3], reach[None, :, 3]) - np.maximum(b[:, None, 1], reach[None, :, 1])
-    area = np.maximum((b[:, 2] - b[:, 0]) * (b[:, 3] - b[:, 1]), 1e-9)
-    inside = (np.maximum(iw, 0) * np.maximum(ih, 0) / area[:, None] >= _JOIN_COVER).tolist()
+    # inside[j][k]: whether blob j lies within blob k's reach.
+    inside = (boxes.cover_matrix(b, reach) >= _JOIN_COVER).tolist()
     free = [True] * n
     known_k = known.tolist()
     groups: list[list[int]] = []

@@ -26,14 +26,14 @@ Per frame, :meth:`ObjectTracker.update` runs these stages in order:
    predicted box is part of that object (a person cut in two by a lamp post) and joins it.
 5. **Observe.** A matched track takes its detection's box, its size smoothed; a detection
    much smaller than the remembered size is the part still in view (the box keeps its size,
-   moved as little as needed to contain it); one much larger is followed when it is one
-   object (it fits the learned person scale, or no other track is near it), otherwise the
-   box keeps its size inside it.
+   moved as little as needed to contain it; not when the detection is one person and the
+   remembered size more than one: the track held a group); one much larger is followed
+   when it is one object (where the person scale knows the row, it fits one person;
+   elsewhere no other track is near it), otherwise the box keeps its size inside it.
 6. **Estimator.** A track's ``frames_left`` is eq. (4) at track level: tau while one of its
    points is moving, counted down otherwise, but not while a track that has moved for tau
    frames is still seen standing in its own detection (a person who stopped stays reported
-   until the background model absorbs them, then for tau frames). A track is reported while
-   it moves or ``frames_left > 0``, and only once it has been seen moving in
+   while the foreground shows them). A track is confirmed once it has been seen moving in
    ``min_moving_frames`` frames (a detection whose points never move, such as a ghost, is
    not an object).
 7. **Duplicates.** Two tracks stacked into one upright object whose points moved together
@@ -43,6 +43,9 @@ Per frame, :meth:`ObjectTracker.update` runs these stages in order:
    tentative track.
 9. **Scale.** Confirmed, moving, isolated tracks inside the frame teach the person scale
    (:class:`tracker.scale.PersonScale`) what an upright object looks like at their row.
+10. **Report.** A confirmed track is reported while it moves or ``frames_left > 0`` (held
+    only once it has moved for tau frames); without a detection, only while the estimator
+    holds at least two of its points; and only with a box plausible for a person at its row.
 """
 
 from __future__ import annotations

@@ -34,6 +34,9 @@ def test_overlaps() -> None:
     assert boxes.intersection_area(a, (20.0, 20.0, 30.0, 30.0)) == 0.0
     iou = boxes.iou_matrix(np.array([a, a]), np.array([b, a, (50.0, 50.0, 60.0, 60.0)]))
     np.testing.assert_allclose(iou, [[50 / 250, 1.0, 0.0]] * 2)
+    np.testing.assert_allclose(
+        boxes.cover_matrix(np.array([a, b]), np.array([b, a])), [[0.5, 1.0], [1.0, 0.25]]
+    )
     inside = boxes.centres_inside(np.array([a]), np.array([[5.0, 5.0], [10.0, 10.0], [11.0, 5.0]]))
     assert inside.tolist() == [[True, True, False]]
 
