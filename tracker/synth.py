@@ -163,7 +163,7 @@ class Scene:
         swing = 0.2 * w * float(np.sin(2 * np.pi * o.walked(index) / h))
         sprite = np.zeros((h, w), np.uint8)
         mask = np.zeros((h, w), np.uint8)
-        # (x1, y1, x2, y2) as fractions of the size, and a brightness offset per part.
+        # Each part: its (x1, y1, x2, y2) in sprite pixels, and its brightness offset.
         leg = 0.11 * w
         parts = (
             ((0.5 * w - 0.17 * w, 0.0, 0.5 * w + 0.17 * w, 0.15 * h), -55.0),
