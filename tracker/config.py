@@ -51,6 +51,10 @@ class TrackerConfig:
     # inside blobs with fewer than ``points_per_blob`` points every ``motion_seed_frames``
     # frames (0 = never), so that moving objects get points of their own.
     foreground_width_px: int = 384
+    # The vertical closing that joins an upright person's pieces (head, torso, legs), its
+    # height as a fraction of the working height (a 1-px-wide kernel: people side by side
+    # stay apart).
+    foreground_close_fraction: float = 0.035
     min_object_area_fraction: float = 6e-4
     motion_seed_frames: int = 3
     points_per_blob: int = 10
@@ -127,6 +131,7 @@ class TrackerConfig:
             "camera_ransac_threshold_px": (1e-6, 10_000.0, False),
             "guard_lost_fraction": (0.0, 1.0, False),
             "min_object_area_fraction": (0.0, 1.0, True),
+            "foreground_close_fraction": (0.0, 1.0, True),
             "guard_brightness_step": (0.0, 255.0, False),
         }
         for name, (lo, hi, lo_incl) in floats.items():

@@ -42,8 +42,6 @@ import numpy.typing as npt
 
 from .types import Box
 
-# Height of the vertical closing, as a fraction of the working height (10 px at 288).
-_CLOSE_HEIGHT_FRACTION = 0.035
 _STILL_PX = 0.3
 _FLOOD_FRACTION = 0.4
 # The background image is the alignment reference once the model has seen this many
@@ -195,6 +193,7 @@ class Foreground:
     Parameters
     ----------
     work_width : width the frame is reduced to (an integer factor >= 1 of the frame), pixels.
+    close_fraction : height of the vertical closing, as a fraction of the working height.
     min_area_fraction : smallest blob kept, as a fraction of the frame area.
     max_drift_fraction : offset between the frame and the background model, as a fraction of
         the width, above which the model restarts.
@@ -203,10 +202,12 @@ class Foreground:
     def __init__(
         self,
         work_width: int = 384,
+        close_fraction: float = 0.035,
         min_area_fraction: float = 1e-4,
         max_drift_fraction: float = 0.05,
     ) -> None:
         self.work_width = work_width
+        self.close_fraction = close_fraction
         self.min_area_fraction = min_area_fraction
         self.max_drift_fraction = max_drift_fraction
         self.reset()
@@ -302,7 +303,7 @@ class Foreground:
         # An upright person's head, torso and legs contrast differently with the background
         # and often come out as separate pieces one above the other: a vertical closing
         # joins them (1 px wide, so people side by side stay apart).
-        k = max(3, int(round(small.shape[0] * _CLOSE_HEIGHT_FRACTION)) | 1)
+        k = max(3, int(round(small.shape[0] * self.close_fraction)) | 1)
         self.blobs = []
         x0, y0, cw, ch = cv2.boundingRect(mask)
         if self._frames <= 1 or cw == 0 or ch == 0:

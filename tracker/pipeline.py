@@ -112,7 +112,7 @@ class Tracker:
         self._track_of = np.zeros(0, np.int32)
         self._window = MovingWindow(cfg.window_frames)
         self._objects: ObjectTracker | None = None  # made for the first frame's size
-        self._fg = Foreground(cfg.foreground_width_px)
+        self._fg = Foreground(cfg.foreground_width_px, cfg.foreground_close_fraction)
         self._next_point_id = 0
         self._since_reset = 0
         self._frame_index = -1
