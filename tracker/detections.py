@@ -145,8 +145,8 @@ def _split(
         return []
     # Candidate rectangles (mask pixels): bottoms on every few rows, centres on every few
     # columns, each of the person size at its bottom.
-    pw_min, _ = scale.size_at(oy + h * f)
-    step = max(1, int(round(pw_min / f / _SPLIT_STEPS_PER_WIDTH)))
+    pw_bottom, _ = scale.size_at(oy + h * f)
+    step = max(1, int(round(pw_bottom / f / _SPLIT_STEPS_PER_WIDTH)))
     bottoms = np.arange(h, 0, -step, dtype=np.float64)
     sizes = np.array([scale.size_at(oy + b * f) for b in bottoms]) / f  # (K, 2) w, h
     xs = np.arange(0, w + 1, step, dtype=np.float64)
@@ -159,7 +159,7 @@ def _split(
     person_area = np.broadcast_to((sizes[:, 0] * sizes[:, 1])[:, None], x1.shape)
     left = mask.copy()
     parts: list[tuple[Box, float]] = []
-    for _ in range(int(np.ceil(w * f / max(pw_min, 1e-6))) + 2):
+    for _ in range(int(np.ceil(w * f / max(pw_bottom, 1e-6))) + 2):
         ii = cv2.integral(left)
         count = ii[y2, x2] - ii[y1, x2] - ii[y2, x1] + ii[y1, x1]
         ok = (count >= _SPLIT_MIN_PERSON * person_area) & (count >= _SPLIT_MIN_DENSITY * rect_area)

@@ -9,9 +9,10 @@ them all (on PETS09's ground truth, 90 % of the boxes lie within 7 % of the fitt
 MOT17-09's within 19 %), and the width is a fraction of the height (``docs/tracker.md``).
 
 The object layer feeds the model with the boxes of confident, isolated tracks
-(:mod:`tracker.objects` decides which); the fit is robust (trimmed least squares) and is
-only used once enough samples from enough tracks agree, so that a scene without people,
-or one the line does not describe, keeps the model unused (:attr:`PersonScale.ready`).
+(:mod:`tracker.objects` decides which); the fit is robust (the line 80 % of the samples
+lie below, so pieces of people do not pull it down) and is only used once enough samples
+from enough tracks agree, so that a scene without people, or one the line does not
+describe, keeps the model unused (:attr:`PersonScale.ready`).
 """
 
 from __future__ import annotations
@@ -33,10 +34,10 @@ _MIN_TRACKS = 5
 # The model is used once its samples lie this close to the line (median relative residual
 # of the kept samples), and until they spread beyond the second value.
 _MAX_SPREAD = (0.15, 0.2)
-# The part of the samples, the furthest from the line, ignored by the fit (fragments and
-# merged pairs that passed the object layer's checks).
+# The part of the samples, the furthest from the line, left out of its spread, aspect and
+# rows (fragments and merged pairs that passed the object layer's checks).
 _TRIM = 0.25
-# The quantile of the samples' height over the fitted line that the line is raised to.
+# The share of the samples the line lies above (quantile regression).
 _UPPER = 0.8
 # Rows spanned by the samples below which the slope is not trusted: the height is then
 # the median one, whatever the row (fraction of the frame height).
@@ -90,7 +91,7 @@ class PersonScale:
             self.fit()
 
     def fit(self) -> None:
-        """Refit the line to the samples (trimmed least squares)."""
+        """Refit the line to the samples (quantile regression, :data:`_UPPER`)."""
         self._since_fit = 0
         s = np.array([v for d in self._samples.values() for v in d], np.float64).reshape(-1, 3)
         if len(s) < _MIN_SAMPLES or len(self._samples) < _MIN_TRACKS:
@@ -142,19 +143,6 @@ class PersonScale:
             return False
         pw, ph = self.size_at(box[3])
         return boxes.width(box) <= _ONE_WIDTH * pw and boxes.height(box) <= _ONE_HEIGHT * ph
-
-
-def _line(
-    y: npt.NDArray[np.float64], h: npt.NDArray[np.float64], min_span: float
-) -> tuple[float, float]:
-    """Least-squares ``h = slope * y + intercept``; slope 0 and the median height when the
-    rows span less than ``min_span``."""
-    if y.max() - y.min() < min_span:
-        return 0.0, float(np.median(h))
-    ym, hm = y.mean(), h.mean()
-    dy = y - ym
-    slope = float(dy @ (h - hm) / (dy @ dy))
-    return slope, float(hm - slope * ym)
 
 
 def _upper_line(
