@@ -7,8 +7,9 @@ import subprocess
 import sys
 from pathlib import Path
 
-import cv2
 import numpy as np
+
+from tests.eval.written import write_mot_clip
 
 
 def _cli(*args: str) -> subprocess.CompletedProcess[str]:
@@ -20,18 +21,8 @@ def _cli(*args: str) -> subprocess.CompletedProcess[str]:
 def test_clip_json_on_a_written_video(tmp_path: Path) -> None:
     from tracker.synth import demo_scene
 
-    scene = demo_scene(frames=60)
-    video = tmp_path / "demo.avi"
-    w = cv2.VideoWriter(str(video), cv2.VideoWriter.fourcc(*"MJPG"), 25, (320, 240))
-    gt_lines = []
-    for i in range(len(scene)):
-        w.write(cv2.cvtColor(scene.frame(i), cv2.COLOR_GRAY2BGR))
-        for g in scene.ground_truth(i):
-            x1, y1, x2, y2 = g.box
-            gt_lines.append(f"{i + 1},{g.id},{x1},{y1},{x2 - x1},{y2 - y1},1,-1,-1,-1")
-    w.release()
-    gt = tmp_path / "gt.txt"
-    gt.write_text("\n".join(gt_lines) + "\n")
+    video, gt = tmp_path / "demo.avi", tmp_path / "gt.txt"
+    write_mot_clip(demo_scene(frames=60), video, gt)
     for method in ("proposed", "mog2"):
         r = _cli("clip", "--video", str(video), "--gt", str(gt), "--method", method, "--json")
         assert r.returncode == 0, r.stderr

@@ -8,9 +8,9 @@ import subprocess
 import sys
 from pathlib import Path
 
-import cv2
 import pytest
 
+from tests.eval.written import write_mot_clip
 from tracker.eval.loco import GRID, select
 from tracker.eval.metrics import first_reports
 from tracker.eval.suite import SCENES, discover
@@ -37,16 +37,7 @@ def _mot_folder(root: Path, name: str, frames: int = 40) -> Path:
     """A MOTChallenge-style clip folder: a video, gt.txt and seqinfo.ini."""
     folder = root / name
     folder.mkdir(parents=True)
-    scene = demo_scene(frames=frames)
-    w = cv2.VideoWriter(str(folder / "clip.avi"), cv2.VideoWriter.fourcc(*"MJPG"), 25, (320, 240))
-    lines = []
-    for i in range(len(scene)):
-        w.write(cv2.cvtColor(scene.frame(i), cv2.COLOR_GRAY2BGR))
-        for g in scene.ground_truth(i):
-            x1, y1, x2, y2 = g.box
-            lines.append(f"{i + 1},{g.id},{x1},{y1},{x2 - x1},{y2 - y1},1,1,1")
-    w.release()
-    (folder / "gt.txt").write_text("\n".join(lines) + "\n")
+    write_mot_clip(demo_scene(frames=frames), folder / "clip.avi", folder / "gt.txt")
     (folder / "seqinfo.ini").write_text(f"[Sequence]\nname={name}\nframeRate=12\n")
     return folder
 

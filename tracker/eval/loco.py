@@ -18,7 +18,6 @@ parameter changes do, and one run per clip would select on that noise.
 from __future__ import annotations
 
 import sys
-import time
 from pathlib import Path
 from typing import Any
 
@@ -26,7 +25,7 @@ import cv2
 import numpy as np
 
 from ..config import TrackerConfig
-from .suite import _LOADED, Job, discover, load, run_jobs
+from .suite import _LOADED, Job, discover, load, run_command, run_jobs
 
 STARTS = (0.0, 0.2, 0.4)
 # A value replaces a default only when its mean IoU-0.5 F is higher by more than this: the
@@ -184,15 +183,9 @@ def markdown(doc: dict[str, Any]) -> list[str]:
 
 
 def main(data: Path, workers: int) -> int:
-    if not data.is_dir():
-        print(f"error: data folder {data} not found", file=sys.stderr)
-        return 2
-    t0 = time.perf_counter()
-    try:
-        doc = run_loco(data, workers)
-    except (ValueError, OSError) as exc:
-        print(f"error: {exc}", file=sys.stderr)
+    doc = run_command(data, run_loco, workers)
+    if doc is None:
         return 2
     print("\n".join(markdown(doc)))
-    print(f"({time.perf_counter() - t0:.0f} s)", file=sys.stderr)
+    print(f"({doc['elapsed_s']:.0f} s)", file=sys.stderr)
     return 0

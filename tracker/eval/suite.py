@@ -17,6 +17,7 @@ beside them but kept out of the averages: they are the same people again.
 from __future__ import annotations
 
 import configparser
+import json
 import sys
 import time
 from collections.abc import Callable
@@ -308,22 +309,31 @@ def summary_lines(rows: list[dict[str, Any]]) -> list[str]:
     return out
 
 
-def main(data: Path, out: Path | None, workers: int) -> int:
+def run_command(
+    data: Path, build: Callable[[Path, int], dict[str, Any]], workers: int
+) -> dict[str, Any] | None:
+    """``build(data, workers)`` for a command line, with its time in ``elapsed_s``; None,
+    the reason printed, when the data folder is missing or a clip cannot be read."""
     if not data.is_dir():
         print(f"error: data folder {data} not found", file=sys.stderr)
-        return 2
+        return None
     t0 = time.perf_counter()
     try:
-        doc = run_suite(data, workers)
+        doc = build(data, workers)
     except (ValueError, OSError) as exc:
         print(f"error: {exc}", file=sys.stderr)
-        return 2
+        return None
     doc["elapsed_s"] = round(time.perf_counter() - t0, 1)
+    return doc
+
+
+def main(data: Path, out: Path | None, workers: int) -> int:
+    doc = run_command(data, run_suite, workers)
+    if doc is None:
+        return 2
     text = "\n".join(markdown(doc)) + "\n"
     print(text)
     if out is not None:
-        import json
-
         out.mkdir(parents=True, exist_ok=True)
         (out / "suite.json").write_text(json.dumps(doc, indent=1))
         (out / "suite.md").write_text(text)
