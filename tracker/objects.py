@@ -247,6 +247,11 @@ def _group_medians(
     return out
 
 
+def _others_reach(ti: int, box: Box, pred: list[Box]) -> bool:
+    """Whether the prediction of a track other than ``ti`` overlaps ``box``."""
+    return any(j != ti and boxes.intersection_area(p, box) > 0 for j, p in enumerate(pred))
+
+
 def _moved_together(
     ma: tuple[float, float] | None, mb: tuple[float, float] | None, alpha_px: float
 ) -> bool:
@@ -464,7 +469,7 @@ class ObjectTracker:
                 for dj in fr.extra.get(ti, []):
                     box = boxes.union(box, fr.dets[dj].box)
                     by_det[dj] = ti
-                self._observe(t, box, fr.pred[ti], fr.flows[ti], self._alone(ti, box, fr))
+                self._observe(ti, box, fr)
                 t.lost = 0
             elif t.merged:
                 region = fr.dets[di if di >= 0 else fr.merged_into[ti]].box
@@ -521,9 +526,7 @@ class ObjectTracker:
         fits one person; elsewhere, whether no other track's prediction reaches into it."""
         if self.scale.knows(box[3]):
             return self.scale.holds_one(box)
-        return not any(
-            j != ti and boxes.intersection_area(p, box) > 0 for j, p in enumerate(fr.pred)
-        )
+        return not _others_reach(ti, box, fr.pred)
 
     def _join_duplicates(self, fr: _Frame) -> None:
         """Stage 7: stacked tracks whose points moved together over the window become one
@@ -602,7 +605,7 @@ class ObjectTracker:
                 continue
             if fr.dets[fr.assigned[ti]].split:
                 continue  # its size came from the scale: learning it back would feed a bias
-            if any(j != ti and boxes.intersection_area(p, b) > 0 for j, p in enumerate(fr.pred)):
+            if _others_reach(ti, b, fr.pred):
                 continue
             if self._stacked(ti, b, fr):
                 continue
@@ -667,20 +670,23 @@ class ObjectTracker:
 
     # -- one track -----------------------------------------------------------------------
 
-    def _observe(
-        self, t: _Track, box: Box, pred: Box, flow: tuple[float, float] | None, alone: bool
-    ) -> None:
+    def _observe(self, ti: int, box: Box, fr: _Frame) -> None:
         """A measured box: the position from it, the size smoothed, unless it is much smaller
         than the remembered size (partly hidden: the box keeps its size, placed at the
         prediction and moved to contain what is seen; but not when the box is one person
         and the remembered size is more than one: the track held a group) or much larger
         while not alone (the box keeps its size inside it)."""
+        t, pred = self.tracks[ti], fr.pred[ti]
         remembered = t.size[0] * t.size[1]
         kept = boxes.sized(boxes.centre(pred), t.size)
-        held_more = self.scale.holds_one(box) and not self.scale.holds_one(kept)
-        if t.confirmed and boxes.area(box) < _OCCLUDED_AREA * remembered and not held_more:
+        held_group = self.scale.holds_one(box) and not self.scale.holds_one(kept)
+        if t.confirmed and boxes.area(box) < _OCCLUDED_AREA * remembered and not held_group:
             box = boxes.contain(kept, box)
-        elif t.confirmed and boxes.area(box) > _GROWN_AREA * remembered and not alone:
+        elif (
+            t.confirmed
+            and boxes.area(box) > _GROWN_AREA * remembered
+            and not self._alone(ti, box, fr)
+        ):
             # Suddenly much larger: another object joined the detection (or its shadow did).
             box = boxes.clamp_centre_into(pred, t.size, box)
             t.size = (t.size[0] * _GROWTH_STEP, t.size[1] * _GROWTH_STEP)
@@ -688,7 +694,7 @@ class ObjectTracker:
             w, h = boxes.width(box), boxes.height(box)
             a = _SIZE_SMOOTHING
             t.size = (a * t.size[0] + (1 - a) * w, a * t.size[1] + (1 - a) * h)
-        self._follow(t, box, flow)
+        self._follow(t, box, fr.flows[ti])
 
     def _follow(self, t: _Track, box: Box, flow: tuple[float, float] | None) -> None:
         """Move the track to ``box``; its velocity from its points' flow when it has one,

@@ -28,6 +28,7 @@ from typing import Any
 import cv2
 import numpy as np
 
+from .. import boxes
 from ..baselines import MOG2Baseline
 from ..config import TrackerConfig
 from ..pipeline import Tracker
@@ -149,7 +150,7 @@ def _variant(clip: Clip, v: Variant) -> Clip:
         moved = [sway(f, i, v.sway_px) for i, f in enumerate(frames)]
         frames = [f for f, _ in moved]
         gt = {
-            f: [(i, (b[0] + d[0], b[1] + d[1], b[2] + d[0], b[3] + d[1])) for i, b in g]
+            f: [(i, boxes.shifted(b, *d)) for i, b in g]
             for (f, g), (_, d) in zip(sorted(gt.items()), moved, strict=False)
         }
     raw = {f: [GtBox(i, b) for i, b in g] for f, g in gt.items()}
@@ -174,11 +175,11 @@ def _run(job: Job) -> dict[str, Any]:
     for i in frames:
         pred[i] = [TrackedBox(t.box, t.id) for t in m.step(clips[0].frames[i]).tracks]
     ms = (time.perf_counter() - t0) * 1000.0 / len(frames)
-    boxes: dict[int, list[Box]] = {f: [p.box for p in v] for f, v in pred.items()}
+    pred_boxes: dict[int, list[Box]] = {f: [p.box for p in v] for f, v in pred.items()}
     scores = []
     for clip in clips:
         ev = evaluate(clip.gt, pred, frames, with_ids=method == "proposed")
-        fr = first_reports(clip.gt, boxes, frames)
+        fr = first_reports(clip.gt, pred_boxes, frames)
         scores.append(
             {
                 "hit": ev.hit.as_dict(),
