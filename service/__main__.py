@@ -11,7 +11,6 @@ from __future__ import annotations
 
 import argparse
 import json
-import logging
 import sys
 import urllib.request
 from pathlib import Path
@@ -21,6 +20,7 @@ import uvicorn
 from pydantic import ValidationError
 from pydantic_settings import SettingsError
 
+from . import logs
 from .settings import Settings
 
 
@@ -91,14 +91,11 @@ def main(argv: list[str] | None = None) -> int:
         return 2
     if args.healthcheck:
         return healthcheck(settings)
-    logging.basicConfig(
-        level=settings.log_level.upper(),
-        format="%(asctime)s %(levelname)s %(name)s: %(message)s",
-    )
     config = uvicorn.Config(
         create_app(settings),
         host=settings.host,
         port=settings.port,
+        log_config=logs.uvicorn_config(settings.log_level),
         log_level=settings.log_level,
         timeout_graceful_shutdown=3,
         # Compressing every frame message for every client costs CPU a Pi needs for tracking.

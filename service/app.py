@@ -8,18 +8,23 @@ from contextlib import asynccontextmanager
 from pathlib import Path
 from typing import Any
 
-from fastapi import Depends, FastAPI
+from fastapi import Depends, FastAPI, Request
+from fastapi.exception_handlers import http_exception_handler
+from fastapi.responses import FileResponse, JSONResponse, Response
 from fastapi.staticfiles import StaticFiles
+from starlette.exceptions import HTTPException
+from starlette.routing import compile_path
 
 import tracker
 
-from .api import health, streams, ws
+from .api import health, streams, tickets, ws
 from .api.deps import require_key
 from .hub import Hub
 from .manager import Manager
 from .metrics import Metrics
 from .settings import Settings
 from .store import Store
+from .tickets import Tickets
 
 log = logging.getLogger("flowsentry.app")
 
@@ -29,7 +34,8 @@ DESCRIPTION = """Moving-object tracking on camera streams (sparse optical flow w
 window and a memorized estimator). POST a stream URL, then read its tracks from the
 WebSocket `/v1/streams/{id}/ws` (message types `frame`, `status`, `event`, `lag`; see
 docs/service.md). When `FLOWSENTRY_API_KEY` is set, every `/v1` endpoint needs
-`Authorization: Bearer <key>` (or `?token=<key>`)."""
+`Authorization: Bearer <key>`; where a browser cannot set a header (the WebSocket, the
+preview), a single-use `?ticket=` from `POST /v1/ws-ticket` (or the key as `?token=`)."""
 
 
 def create_app(settings: Settings | None = None) -> FastAPI:
@@ -52,7 +58,7 @@ def create_app(settings: Settings | None = None) -> FastAPI:
         settings.media_dir.mkdir(parents=True, exist_ok=True)
         await manager.start()
         try:
-            yield {"manager": manager, "settings": settings}
+            yield {"manager": manager, "settings": settings, "tickets": Tickets()}
         finally:
             await manager.shutdown()
             store.close()
@@ -65,7 +71,40 @@ def create_app(settings: Settings | None = None) -> FastAPI:
     )
     app.include_router(health.router)
     app.include_router(streams.router, dependencies=[Depends(require_key)])
+    app.include_router(tickets.router, dependencies=[Depends(require_key)])
     app.include_router(ws.router)
-    # The dashboard: static files, no build step. Mounted last so the API routes win.
-    app.mount("/", StaticFiles(directory=STATIC_DIR, html=True), name="dashboard")
+    app.add_exception_handler(HTTPException, _http_error)
+    # The dashboard: static files, no build step. Under /static rather than mounted at /,
+    # where the mount would answer every method the API routes do not (405 with a wrong
+    # Allow header, found by Schemathesis).
+    app.mount("/static", StaticFiles(directory=STATIC_DIR), name="dashboard")
+
+    @app.get("/", include_in_schema=False)
+    async def dashboard() -> FileResponse:
+        return FileResponse(STATIC_DIR / "index.html")
+
     return app
+
+
+async def _http_error(request: Request, exc: Exception) -> Response:
+    """Two corrections to the framework's answers, both found by Schemathesis:
+
+    - FastAPI answers 400 when a body cannot be parsed at all (bytes that are not UTF-8)
+      but 422 when it is not JSON or not valid: one documented status, 422, for both;
+    - Starlette's 405 lists in ``Allow`` the methods of the first route with that path
+      only (``GET /v1/streams`` and ``POST /v1/streams`` are two routes): list every
+      method the OpenAPI document gives that path."""
+    assert isinstance(exc, HTTPException)
+    if exc.status_code == 400 and exc.__cause__ is not None:
+        err = {"type": "json_invalid", "loc": ["body"], "msg": "the body is not JSON (UTF-8)"}
+        return JSONResponse({"detail": [err]}, status_code=422)
+    if exc.status_code == 405:
+        allowed = {
+            method.upper()
+            for template, ops in request.app.openapi()["paths"].items()
+            if compile_path(template)[0].match(request.url.path)
+            for method in ops
+        }
+        if allowed:
+            exc.headers = {**(exc.headers or {}), "Allow": ", ".join(sorted(allowed))}
+    return await http_exception_handler(request, exc)

@@ -326,7 +326,10 @@ def host_main(conn: Connection) -> None:
 
     from tracker import draw_result
 
+    from .logs import configure_worker_process
     from .worker import Worker
+
+    configure_worker_process()
 
     cv2.setNumThreads(1)  # parallelism comes from the streams, not from OpenCV's pool
     send_lock = threading.Lock()

@@ -16,7 +16,8 @@ StateName = Literal["starting", "running", "reconnecting", "stopped", "failed"]
 
 
 class _OverridesBase(BaseModel):
-    model_config = ConfigDict(extra="forbid")
+    # Strict: JSON false is not the integer 0, nor "5" the number 5 (an int is still a float).
+    model_config = ConfigDict(extra="forbid", strict=True)
 
     @model_validator(mode="after")
     def _valid_config(self) -> _OverridesBase:
@@ -50,7 +51,7 @@ else:
 
 
 class StreamCreate(BaseModel):
-    model_config = ConfigDict(extra="forbid")
+    model_config = ConfigDict(extra="forbid", strict=True)
 
     url: str = Field(
         ...,
@@ -75,7 +76,7 @@ class StreamCreate(BaseModel):
 
 
 class StreamUpdate(BaseModel):
-    model_config = ConfigDict(extra="forbid")
+    model_config = ConfigDict(extra="forbid", strict=True)
 
     name: str | None = Field(default=None, min_length=1, max_length=100)
     tracker: TrackerOverrides | None = Field(
@@ -132,3 +133,24 @@ class Readiness(BaseModel):
 
 class ErrorBody(BaseModel):
     detail: str
+
+
+class ValidationErrorBody(BaseModel):
+    """422: a field, the URL policy or a tracker parameter (``detail`` a sentence), or the
+    body itself (``detail`` FastAPI's list of errors: not JSON, a wrong type, a missing
+    field)."""
+
+    detail: str | list[dict[str, Any]]
+
+
+class NoFrame(BaseModel):
+    """409 from the snapshot while the stream has no frame yet (it is starting, or its
+    source is down); ``Retry-After`` says when to ask again."""
+
+    detail: str
+    state: StateName
+
+
+class Ticket(BaseModel):
+    ticket: str = Field(description="Pass as ?ticket=... to one WebSocket or preview request")
+    expires_in_s: float

@@ -26,6 +26,7 @@ import numpy as np
 
 from tracker import FrameResult, Track, Tracker, TrackerConfig
 
+from .logs import redact_text
 from .sources import Frame, Pacer, Source, SourceError, make_source
 from .urls import ParsedUrl, redact
 
@@ -62,6 +63,31 @@ class WorkerTiming:
     read_timeout_s: float = 5.0
     reconnect_initial_s: float = 0.5
     reconnect_max_s: float = 30.0
+
+
+class Backoff:
+    """Reconnect delays: ``initial_s``, doubling after each failure up to ``max_s``, each
+    drawn within +-``jitter`` of that (so that cameras that fail together do not retry
+    together) and never above ``max_s``; :meth:`reset` after a success."""
+
+    def __init__(
+        self,
+        initial_s: float,
+        max_s: float,
+        jitter: float = 0.2,
+        uniform: Callable[[float, float], float] = random.uniform,
+    ) -> None:
+        self.initial_s, self.max_s, self.jitter = initial_s, max_s, jitter
+        self._uniform = uniform
+        self.base_s = initial_s
+
+    def next_delay(self) -> float:
+        delay = min(self.base_s * self._uniform(1.0 - self.jitter, 1.0 + self.jitter), self.max_s)
+        self.base_s = min(self.base_s * 2.0, self.max_s)
+        return delay
+
+    def reset(self) -> None:
+        self.base_s = self.initial_s
 
 
 class Rate:
@@ -210,6 +236,7 @@ class Worker:
 
     def _set_state(self, state: State, detail: str = "") -> None:
         with self._lock:
+            detail = redact_text(detail)  # a source's error text may quote its URL
             if self.state is state and self.detail == detail:
                 return
             self.state, self.detail = state, detail
@@ -234,7 +261,7 @@ class Worker:
                 self._cond.notify_all()
 
     def _read_until_done(self) -> None:
-        backoff = self.timing.reconnect_initial_s
+        backoff = Backoff(self.timing.reconnect_initial_s, self.timing.reconnect_max_s)
         source = self._source()
         while not self._stop.is_set():
             reason = ""
@@ -258,7 +285,7 @@ class Worker:
                     elif source.pace_fps is not None:
                         self._wait_slot_free()  # not real time: lose nothing
                     self._deliver(frame, decode_ms)
-                    backoff = self.timing.reconnect_initial_s
+                    backoff.reset()
             except SourceError as e:
                 if e.fatal:
                     self._set_state(State.FAILED, str(e))
@@ -272,10 +299,9 @@ class Worker:
             if self._stop.is_set():
                 break
             self.reconnects += 1
-            delay = backoff * random.uniform(0.8, 1.2)
+            delay = backoff.next_delay()
             self._set_state(State.RECONNECTING, f"{reason}; retrying in {delay:.1f} s")
             self._stop.wait(delay)
-            backoff = min(backoff * 2.0, self.timing.reconnect_max_s)
 
     def _wait_slot_free(self) -> None:
         with self._cond:

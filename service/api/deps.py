@@ -15,6 +15,7 @@ from starlette.requests import HTTPConnection
 from ..manager import Manager
 from ..pool import StreamHandle
 from ..settings import Settings
+from ..tickets import Tickets
 
 
 def get_manager(conn: HTTPConnection) -> Manager:
@@ -25,19 +26,33 @@ def get_settings(conn: HTTPConnection) -> Settings:
     return cast(Settings, conn.state.settings)
 
 
+def get_tickets(conn: HTTPConnection) -> Tickets:
+    return cast(Tickets, conn.state.tickets)
+
+
 ManagerDep = Annotated[Manager, Depends(get_manager)]
 SettingsDep = Annotated[Settings, Depends(get_settings)]
+TicketsDep = Annotated[Tickets, Depends(get_tickets)]
+
+UNAUTHORIZED = (
+    "missing or wrong API key: send 'Authorization: Bearer <FLOWSENTRY_API_KEY>', "
+    "or ?ticket=<a ticket from POST /v1/ws-ticket> (or ?token=<key>) where headers cannot be set"
+)
 
 
 def key_ok(conn: HTTPConnection, settings: Settings) -> bool:
-    """True if no key is configured or the connection presents it (``Authorization:
-    Bearer KEY``, or ``?token=KEY`` for browsers, which cannot set headers on WebSockets)."""
+    """True if no key is configured or the connection presents it: ``Authorization: Bearer
+    KEY``; for browsers, which cannot set headers on a WebSocket or an ``<img>``, a
+    single-use ``?ticket=`` (:mod:`service.tickets`) or the key itself as ``?token=``."""
     if settings.api_key is None:
         return True
     expected = settings.api_key.get_secret_value().encode()
     auth = conn.headers.get("authorization", "")
     scheme, _, given = auth.partition(" ")
     if scheme.lower() == "bearer" and hmac.compare_digest(given.strip().encode(), expected):
+        return True
+    ticket = conn.query_params.get("ticket")
+    if ticket is not None and get_tickets(conn).redeem(ticket):
         return True
     token = conn.query_params.get("token")
     return token is not None and hmac.compare_digest(token.encode(), expected)
@@ -46,10 +61,7 @@ def key_ok(conn: HTTPConnection, settings: Settings) -> bool:
 def require_key(conn: HTTPConnection, settings: SettingsDep) -> None:
     if not key_ok(conn, settings):
         raise HTTPException(
-            status.HTTP_401_UNAUTHORIZED,
-            "missing or wrong API key: send 'Authorization: Bearer <FLOWSENTRY_API_KEY>' "
-            "or ?token=<key>",
-            headers={"WWW-Authenticate": "Bearer"},
+            status.HTTP_401_UNAUTHORIZED, UNAUTHORIZED, headers={"WWW-Authenticate": "Bearer"}
         )
 
 

@@ -8,12 +8,22 @@ from datetime import UTC, datetime
 from typing import Any
 
 from fastapi import APIRouter, HTTPException, Query, Request, Response, status
-from fastapi.responses import StreamingResponse
+from fastapi.responses import JSONResponse, StreamingResponse
 
 from ..manager import LimitError, Manager
 from ..pool import StreamHandle
-from ..schemas import Counters, ErrorBody, StreamCreate, StreamList, StreamOut, StreamUpdate
+from ..schemas import (
+    Counters,
+    ErrorBody,
+    NoFrame,
+    StreamCreate,
+    StreamList,
+    StreamOut,
+    StreamUpdate,
+    ValidationErrorBody,
+)
 from ..urls import UrlError, redact
+from ..worker import State
 from .deps import ManagerDep, SettingsDep, StreamDep
 
 router = APIRouter(prefix="/v1/streams", tags=["streams"])
@@ -22,6 +32,9 @@ _ERRORS: dict[int | str, dict[str, Any]] = {
     401: {"model": ErrorBody, "description": "Missing or wrong API key"},
     404: {"model": ErrorBody, "description": "No such stream"},
 }
+
+
+_SNAPSHOT_RETRY_S = 1  # a frame can come at any moment once the source answers
 
 
 def stream_out(w: StreamHandle, manager: Manager) -> StreamOut:
@@ -49,7 +62,11 @@ def stream_out(w: StreamHandle, manager: Manager) -> StreamOut:
     status_code=status.HTTP_201_CREATED,
     responses={
         409: {"model": ErrorBody, "description": "Too many streams"},
-        422: {"description": "Bad URL, scheme, field or tracker parameter"},
+        422: {
+            "model": ValidationErrorBody,
+            "description": "Bad URL, scheme, field or tracker parameter, or a body that is "
+            "not JSON",
+        },
         **_ERRORS,
     },
 )
@@ -78,7 +95,16 @@ async def get_stream(w: StreamDep, manager: ManagerDep) -> StreamOut:
     return stream_out(w, manager)
 
 
-@router.patch("/{stream_id}", responses={422: {"description": "Bad field"}, **_ERRORS})
+@router.patch(
+    "/{stream_id}",
+    responses={
+        422: {
+            "model": ValidationErrorBody,
+            "description": "Bad field or tracker parameter, or a body that is not JSON",
+        },
+        **_ERRORS,
+    },
+)
 async def update_stream(body: StreamUpdate, w: StreamDep, manager: ManagerDep) -> StreamOut:
     """Rename, or change tracker parameters live (the stream's tracker restarts)."""
     tracker = body.tracker.overrides() if body.tracker is not None else None
@@ -102,7 +128,12 @@ async def delete_stream(w: StreamDep, manager: ManagerDep) -> Response:
     response_class=Response,
     responses={
         200: {"content": {"image/jpeg": {}}, "description": "The latest frame"},
-        503: {"model": ErrorBody, "description": "No frame received yet"},
+        409: {
+            "model": NoFrame,
+            "description": "No frame yet (the stream is starting or its source is down); "
+            "Retry-After is set while one can still come",
+            "headers": {"Retry-After": {"schema": {"type": "integer"}}},
+        },
         **_ERRORS,
     },
 )
@@ -114,10 +145,15 @@ async def snapshot(
 ) -> Response:
     jpeg, info = await manager.pool.snapshot(w, overlay, settings.jpeg_quality)
     if jpeg is None:
-        raise HTTPException(
-            status.HTTP_503_SERVICE_UNAVAILABLE,
-            f"no snapshot: {info} (stream is {w.state.value}"
-            + (f": {w.detail})" if w.detail else ")"),
+        body = NoFrame(
+            detail=f"no snapshot: {info}" + (f" ({w.detail})" if w.detail else ""),
+            state=w.state.value,
+        )
+        ended = w.state in (State.STOPPED, State.FAILED)
+        return JSONResponse(
+            body.model_dump(),
+            status_code=status.HTTP_409_CONFLICT,
+            headers={} if ended else {"Retry-After": str(_SNAPSHOT_RETRY_S)},
         )
     return Response(
         jpeg,

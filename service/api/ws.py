@@ -29,7 +29,9 @@ async def stream_ws(
 ) -> None:
     await websocket.accept()
     if not key_ok(websocket, settings):
-        await websocket.close(4401, "missing or wrong API key (?token=...)")
+        await websocket.close(
+            4401, "missing or wrong API key (?ticket=... from POST /v1/ws-ticket)"
+        )
         return
     w = manager.streams.get(stream_id)
     if w is None:

@@ -28,9 +28,13 @@ function notice(text) {
   n.textContent = text || "";
 }
 
-function withToken(path) {
+// A WebSocket or an <img> cannot send the Authorization header: they get a single-use
+// ticket (POST /v1/ws-ticket) in their URL, so that the key itself never appears in one.
+async function withTicket(path) {
   if (!state.key) return path;
-  return path + (path.includes("?") ? "&" : "?") + "token=" + encodeURIComponent(state.key);
+  const r = await api("/v1/ws-ticket", { method: "POST" });
+  const t = (await r.json()).ticket;
+  return path + (path.includes("?") ? "&" : "?") + "ticket=" + encodeURIComponent(t);
 }
 
 async function api(path, options = {}) {
@@ -181,7 +185,7 @@ $("key-form").addEventListener("submit", (ev) => {
 
 // --- live view ----------------------------------------------------------------------
 
-function select(id, force = false) {
+async function select(id, force = false) {
   if (id === state.selected && !force) return;
   state.selected = id;
   state.lastFrame = null;
@@ -191,16 +195,24 @@ function select(id, force = false) {
   if (state.ws) { state.ws.onclose = null; state.ws.close(); state.ws = null; }
   const s = state.streams.find((x) => x.id === id);
   $("live-title").textContent = s ? s.name : "No stream selected";
-  $("video").src = id ? withToken(`/v1/streams/${id}/preview.mjpg`) : "";
   setStreamState(s ? s.state : "", s ? s.detail : "");
   renderRows();
-  if (id) connect(id);
+  if (!id) { $("video").src = ""; return; }
+  try {
+    const src = await withTicket(`/v1/streams/${id}/preview.mjpg`);
+    if (state.selected === id) $("video").src = src;
+  } catch (e) { return; }  // refused: api() has said why
+  connect(id);
 }
 
-function connect(id) {
+async function connect(id) {
   const proto = location.protocol === "https:" ? "wss" : "ws";
   const points = $("show-points").checked ? "true" : "false";
-  const url = withToken(`${proto}://${location.host}/v1/streams/${id}/ws?points=${points}`);
+  let url;
+  try {
+    url = await withTicket(`${proto}://${location.host}/v1/streams/${id}/ws?points=${points}`);
+  } catch (e) { return; }
+  if (state.selected !== id || state.ws) return;  // another stream was chosen meanwhile
   const ws = new WebSocket(url);
   state.ws = ws;
   state.wsFor = id;

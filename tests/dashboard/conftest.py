@@ -10,6 +10,7 @@ import pytest
 from playwright.sync_api import Browser, Page, sync_playwright
 
 from tests.service.conftest import (  # noqa: F401  (fixtures shared with the service tests)
+    closed_port,
     demo_video,
     demo_video_master,
     make_server,

@@ -75,12 +75,11 @@ def test_add_a_stream_through_the_form(
 
 
 def test_reconnecting_stream_is_shown_as_such(
-    make_server: Callable[..., Server], page: Page
+    make_server: Callable[..., Server], page: Page, closed_port: int
 ) -> None:
     server = make_server()
-    sid = server.http.post(
-        "/v1/streams", json={"url": "rtsp://127.0.0.1:9/offline", "name": "dead cam"}
-    ).json()["id"]
+    url = f"rtsp://127.0.0.1:{closed_port}/offline"
+    sid = server.http.post("/v1/streams", json={"url": url, "name": "dead cam"}).json()["id"]
     page.goto(server.base + f"/#{sid}")
     expect(page.locator(f'tr[data-id="{sid}"] .badge')).to_have_text("reconnecting", timeout=20000)
     expect(page.locator(f'tr[data-detail-for="{sid}"]')).to_contain_text("could not connect")
@@ -105,6 +104,9 @@ def test_api_key(make_server: Callable[..., Server], page: Page) -> None:
     sid = server.http.post("/v1/streams", json={"url": "synthetic://demo", "loop": True}).json()[
         "id"
     ]
+    urls: list[str] = []
+    page.on("request", lambda r: urls.append(r.url))
+    page.on("websocket", lambda ws: urls.append(ws.url))
     page.goto(server.base + "/")
     expect(page.locator("#notice")).to_contain_text("requires an API key")
     page.fill("#api-key", "wrong")
@@ -118,6 +120,12 @@ def test_api_key(make_server: Callable[..., Server], page: Page) -> None:
     # The key is kept in the browser for the next visit.
     page.reload()
     expect(page.locator(f'tr[data-id="{sid}"]')).to_be_visible()
+    page.wait_for_function("window.flowsentry.overlay.drawn > 0", timeout=20000)
+    # The key never travels in a URL: the WebSocket and the preview carry a ticket.
+    assert not [u for u in urls if "s3cret" in u], urls
+    live = [u for u in urls if f"/v1/streams/{sid}/" in u]
+    assert any(u.startswith("ws://") and "ticket=" in u for u in live), live
+    assert any("preview.mjpg?ticket=" in u for u in live), live
 
 
 def test_phone_screen(

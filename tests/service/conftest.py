@@ -5,10 +5,12 @@ from __future__ import annotations
 
 import json
 import os
+import re
 import shutil
 import signal
 import socket
 import subprocess
+import sys
 import threading
 import time
 from collections.abc import Callable, Iterator
@@ -29,10 +31,22 @@ HERE = Path(__file__).parent
 SYSTEM_PYTHON = "/usr/bin/python3"
 
 
-def free_port() -> int:
+def bound_socket() -> socket.socket:
+    """A listening-ready TCP socket on a free local port, kept bound: a server given the
+    socket itself (not its number) cannot lose the port to another process meanwhile."""
+    s = socket.socket()
+    s.setsockopt(socket.SOL_SOCKET, socket.SO_REUSEADDR, 1)
+    s.bind(("127.0.0.1", 0))
+    return s
+
+
+@pytest.fixture
+def closed_port() -> Iterator[int]:
+    """A local port that refuses connections for the whole test: bound and never listening,
+    so that nothing else can start listening on it (unlike a fixed port such as 9)."""
     with socket.socket() as s:
         s.bind(("127.0.0.1", 0))
-        return int(s.getsockname()[1])
+        yield int(s.getsockname()[1])
 
 
 def wait_until(cond: Callable[[], Any], timeout_s: float = 20.0, what: str = "condition") -> Any:
@@ -54,6 +68,7 @@ class Server:
     http: httpx.Client
     _server: uvicorn.Server
     _thread: threading.Thread
+    socket: socket.socket
     ws_base: str = field(init=False)
 
     def __post_init__(self) -> None:
@@ -108,31 +123,28 @@ def make_server(tmp_path: Path, media_dir: Path) -> Iterator[Callable[..., Serve
         }
         opts.update(overrides)
         settings = Settings(**opts)
-        port = free_port()
+        sock = bound_socket()
+        port = int(sock.getsockname()[1])
         config = uvicorn.Config(
-            create_app(settings),
-            host="127.0.0.1",
-            port=port,
-            log_level="warning",
-            ws_per_message_deflate=False,
+            create_app(settings), log_level="warning", ws_per_message_deflate=False
         )
         server = uvicorn.Server(config)
-        th = threading.Thread(target=server.run, daemon=True)
+        th = threading.Thread(target=server.run, kwargs={"sockets": [sock]}, daemon=True)
         th.start()
         wait_until(lambda: server.started, 20, "uvicorn start-up")
         base = f"http://127.0.0.1:{port}"
         headers = {}
         if settings.api_key is not None:
             headers["Authorization"] = f"Bearer {settings.api_key.get_secret_value()}"
-        s = Server(
-            settings, base, httpx.Client(base_url=base, timeout=10, headers=headers), server, th
-        )
+        client = httpx.Client(base_url=base, timeout=10, headers=headers)
+        s = Server(settings, base, client, server, th, sock)
         servers.append(s)
         return s
 
     yield make
     for s in servers:
         s.stop()
+        s.socket.close()
 
 
 @pytest.fixture
@@ -177,6 +189,69 @@ def collect(
         out.append(msg)
         if until(msg):
             return out
+
+
+# --- the service as a user runs it ------------------------------------------------
+
+
+class Proc:
+    """``python -m service`` in its own process group. With ``FLOWSENTRY_PORT=0`` it binds a
+    free port itself, read from its start-up line: no port is picked, released and raced
+    for."""
+
+    def __init__(self, env: dict[str, str]) -> None:
+        self.proc = subprocess.Popen(
+            [sys.executable, "-m", "service"],
+            env=env,
+            stdout=subprocess.PIPE,
+            stderr=subprocess.STDOUT,
+            text=True,
+            start_new_session=True,
+        )
+        self.lines: list[str] = []
+        self._reader = threading.Thread(target=self._read, daemon=True)
+        self._reader.start()
+
+        def started() -> int:
+            if self.proc.poll() is not None:
+                self._reader.join(5)
+                raise AssertionError(f"service exited: {self.output}")
+            found = [m for ln in list(self.lines) if (m := _LISTENING.search(ln))]
+            return int(found[0].group(1)) if found else 0
+
+        self.port = int(wait_until(started, 30, "python -m service to listen"))
+        self.base = f"http://127.0.0.1:{self.port}"
+        assert httpx.get(self.base + "/healthz", timeout=5).status_code == 200
+
+    def _read(self) -> None:
+        assert self.proc.stdout is not None
+        for line in self.proc.stdout:
+            self.lines.append(line)
+
+    @property
+    def output(self) -> str:
+        return "".join(self.lines)
+
+    def stop(self) -> str:
+        """SIGTERM to the whole process group, as systemd or `timeout` do; the output."""
+        os.killpg(self.proc.pid, signal.SIGTERM)
+        self.proc.wait(timeout=20)
+        self._reader.join(10)
+        return self.output
+
+
+_LISTENING = re.compile(r"Uvicorn running on http://[^:]+:(\d+)")
+
+
+@pytest.fixture
+def env(tmp_path: Path) -> Iterator[dict[str, str]]:
+    e = {k: v for k, v in os.environ.items() if not k.startswith("FLOWSENTRY_")}
+    e.update(
+        FLOWSENTRY_DB=str(tmp_path / "state" / "streams.db"),
+        FLOWSENTRY_MEDIA_DIR=str(tmp_path / "media"),
+        FLOWSENTRY_PORT="0",
+    )
+    yield e
 
 
 # --- a real RTSP server -------------------------------------------------------------
@@ -240,47 +315,85 @@ def rtsp() -> Iterator[Callable[..., RtspServer]]:
 # --- a real HTTP MJPEG server -------------------------------------------------------
 
 
-@pytest.fixture
-def mjpeg(demo_video_master: Path) -> Iterator[str]:
-    """``ffmpeg -f mpjpeg -listen 1``: serves the demo clip, looped, to one client."""
+@dataclass
+class MjpegServer:
+    """``ffmpeg -f mpjpeg -listen 1`` serving the demo clip, looped, to one client."""
+
+    port: int
+    proc: subprocess.Popen[bytes]
+
+    @property
+    def url(self) -> str:
+        return f"http://127.0.0.1:{self.port}/cam.mjpg"
+
+    def kill(self) -> None:
+        self.proc.kill()
+        self.proc.wait(10)
+
+
+def start_mjpeg(clip: Path, port: int = 0, tries: int = 5) -> MjpegServer:
+    """ffmpeg needs a port number, not a socket: a free one is picked, and picked again if
+    ffmpeg could not listen on it (taken meanwhile). ``port`` restarts on that port."""
     if shutil.which("ffmpeg") is None:
         pytest.fail("ffmpeg is missing (scripts/test installs it)")
-    port = free_port()
-    url = f"http://127.0.0.1:{port}/cam.mjpg"
-    proc = subprocess.Popen(
-        [
-            "ffmpeg",
-            "-loglevel",
-            "error",
-            "-re",
-            "-stream_loop",
-            "-1",
-            "-i",
-            str(demo_video_master),
-            "-f",
-            "mpjpeg",
-            "-q:v",
-            "4",
-            "-listen",
-            "1",
-            url,
-        ],
-        stdout=subprocess.DEVNULL,
-        stderr=subprocess.DEVNULL,
+    for _ in range(tries):
+        p = port or _free_port_number()
+        url = f"http://127.0.0.1:{p}/cam.mjpg"
+        cmd = ["ffmpeg", "-loglevel", "error", "-re", "-stream_loop", "-1", "-i", str(clip)]
+        cmd += ["-f", "mpjpeg", "-q:v", "4", "-listen", "1", url]
+        proc = subprocess.Popen(cmd, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+
+        # Probing the port would take ffmpeg's single connection: look for ffmpeg's own
+        # listening socket in /proc instead.
+        def up(proc: subprocess.Popen[bytes] = proc, p: int = p) -> bool:
+            return proc.poll() is not None or _listens(proc.pid, p)
+
+        wait_until(up, 10, "ffmpeg to listen or exit")
+        if proc.poll() is None:
+            return MjpegServer(p, proc)
+        proc.wait(10)
+    pytest.fail(f"ffmpeg could not listen after {tries} tries")
+
+
+def _free_port_number() -> int:
+    with socket.socket() as s:
+        s.bind(("127.0.0.1", 0))
+        return int(s.getsockname()[1])
+
+
+def _listens(pid: int, port: int) -> bool:
+    """Whether process ``pid`` holds a socket listening on local TCP ``port``."""
+    try:
+        inodes = {
+            os.readlink(f"/proc/{pid}/fd/{fd}")[8:-1]
+            for fd in os.listdir(f"/proc/{pid}/fd")
+            if os.readlink(f"/proc/{pid}/fd/{fd}").startswith("socket:[")
+        }
+        lines = Path("/proc/net/tcp").read_text().splitlines()[1:]
+    except OSError:
+        return False  # the process is gone (or going): the caller sees it exit
+    hexport = f":{port:04X}"
+    return any(
+        f[1].endswith(hexport) and f[3] == "0A" and f[9] in inodes
+        for f in (ln.split() for ln in lines)
     )
 
-    # Probing the port would take ffmpeg's single connection: look for the bound socket in
-    # /proc/net/tcp instead.
-    wait_until(lambda: _port_bound(port), 10, "ffmpeg MJPEG server")
-    yield url
-    proc.kill()
-    proc.wait(10)
+
+@pytest.fixture
+def mjpeg_server(demo_video_master: Path) -> Iterator[Callable[..., MjpegServer]]:
+    """Factory: ``mjpeg_server()`` starts one, ``mjpeg_server(port)`` restarts one there."""
+    started: list[MjpegServer] = []
+
+    def make(port: int = 0) -> MjpegServer:
+        m = start_mjpeg(demo_video_master, port)
+        started.append(m)
+        return m
+
+    yield make
+    for m in started:
+        m.kill()
 
 
-def _port_bound(port: int) -> bool:
-    hexport = f":{port:04X} "
-    try:
-        lines = Path("/proc/net/tcp").read_text().splitlines()
-    except OSError:
-        pytest.fail("/proc/net/tcp is unreadable")
-    return any(hexport in ln and ln.split()[3] == "0A" for ln in lines[1:])
+@pytest.fixture
+def mjpeg(mjpeg_server: Callable[..., MjpegServer]) -> str:
+    return mjpeg_server().url

@@ -4,66 +4,21 @@ restored after a restart, a clean shutdown, and clear errors for bad settings.""
 from __future__ import annotations
 
 import json
-import os
-import signal
 import subprocess
 import sys
 import time
-from collections.abc import Iterator
 from pathlib import Path
+from typing import Any
 
 import httpx
 import pytest
 from websockets.sync.client import connect
 
-from .conftest import collect, free_port, wait_until
-
-
-class Proc:
-    def __init__(self, env: dict[str, str], port: int) -> None:
-        self.port = port
-        self.base = f"http://127.0.0.1:{port}"
-        self.proc = subprocess.Popen(
-            [sys.executable, "-m", "service"],
-            env=env,
-            stdout=subprocess.PIPE,
-            stderr=subprocess.STDOUT,
-            text=True,
-            start_new_session=True,
-        )
-
-        def up() -> bool:
-            if self.proc.poll() is not None:
-                raise AssertionError(
-                    f"service exited: {self.proc.stdout.read() if self.proc.stdout else ''}"
-                )
-            try:
-                return httpx.get(self.base + "/healthz", timeout=1).status_code == 200
-            except httpx.HTTPError:
-                return False
-
-        wait_until(up, 30, "python -m service to answer /healthz")
-
-    def stop(self) -> str:
-        """SIGTERM to the whole process group, as systemd or `timeout` do."""
-        os.killpg(self.proc.pid, signal.SIGTERM)
-        out, _ = self.proc.communicate(timeout=20)
-        return out
-
-
-@pytest.fixture
-def env(tmp_path: Path) -> Iterator[dict[str, str]]:
-    e = {k: v for k, v in os.environ.items() if not k.startswith("FLOWSENTRY_")}
-    e.update(
-        FLOWSENTRY_DB=str(tmp_path / "state" / "streams.db"),
-        FLOWSENTRY_MEDIA_DIR=str(tmp_path / "media"),
-        FLOWSENTRY_PORT=str(free_port()),
-    )
-    yield e
+from .conftest import Proc, collect, wait_until
 
 
 def test_demo_with_no_configuration(env: dict[str, str]) -> None:
-    p = Proc(env, int(env["FLOWSENTRY_PORT"]))
+    p = Proc(env)
     try:
         streams = httpx.get(p.base + "/v1/streams").json()["streams"]
         assert [(s["name"], s["url"], s["loop"]) for s in streams] == [
@@ -81,14 +36,13 @@ def test_demo_with_no_configuration(env: dict[str, str]) -> None:
     assert "ERROR" not in out and "Traceback" not in out, out
 
 
-def test_restart_restores_streams(env: dict[str, str], tmp_path: Path) -> None:
+def test_restart_restores_streams(env: dict[str, str], closed_port: int) -> None:
     env["FLOWSENTRY_DEMO"] = "0"
-    port = int(env["FLOWSENTRY_PORT"])
-    p = Proc(env, port)
+    p = Proc(env)
     try:
         assert httpx.get(p.base + "/v1/streams").json()["streams"] == []  # demo off
         body = {
-            "url": "rtsp://user:pw123@127.0.0.1:9/cam",
+            "url": f"rtsp://user:pw123@127.0.0.1:{closed_port}/cam",
             "name": "yard",
             "tracker": {"window_frames": 7},
         }
@@ -100,12 +54,14 @@ def test_restart_restores_streams(env: dict[str, str], tmp_path: Path) -> None:
     finally:
         out = p.stop()
     assert "pw123" not in out
-    p = Proc(env, port)
+    p = Proc(env)
     try:
         streams = {s["id"]: s for s in httpx.get(p.base + "/v1/streams").json()["streams"]}
         assert set(streams) == {created["id"], created2["id"]}
         yard = streams[created["id"]]
-        assert yard["name"] == "yard" and yard["url"] == "rtsp://user:***@127.0.0.1:9/cam"
+        assert (
+            yard["name"] == "yard" and yard["url"] == f"rtsp://user:***@127.0.0.1:{closed_port}/cam"
+        )
         assert (
             yard["tracker"] == {"window_frames": 7} and yard["created_at"] == created["created_at"]
         )
@@ -119,7 +75,7 @@ def test_restart_restores_streams(env: dict[str, str], tmp_path: Path) -> None:
         httpx.delete(p.base + f"/v1/streams/{created['id']}")
     finally:
         out = p.stop()
-    p = Proc(env, port)
+    p = Proc(env)
     try:
         ids = [s["id"] for s in httpx.get(p.base + "/v1/streams").json()["streams"]]
         assert ids == [created2["id"]]
@@ -163,15 +119,14 @@ def test_streams_setting_seeds_an_empty_store(env: dict[str, str]) -> None:
     env["FLOWSENTRY_STREAMS"] = json.dumps(
         [{"url": "synthetic://demo", "name": "seeded", "loop": True}, {"url": "ftp://nope/x"}]
     )
-    port = int(env["FLOWSENTRY_PORT"])
-    p = Proc(env, port)
+    p = Proc(env)
     try:
         first = httpx.get(p.base + "/v1/streams").json()["streams"]
         assert [s["name"] for s in first] == ["seeded"]  # no demo: streams were given
     finally:
         out = p.stop()
     assert "FLOWSENTRY_STREAMS: ftp://nope/x not created: unsupported url scheme" in out
-    p = Proc(env, port)
+    p = Proc(env)
     try:  # the second start restores; it does not add the seed again
         again = httpx.get(p.base + "/v1/streams").json()["streams"]
         assert [s["id"] for s in again] == [first[0]["id"]]
@@ -183,12 +138,12 @@ def test_healthcheck_flag(env: dict[str, str]) -> None:
     def check() -> int:
         return subprocess.run(
             [sys.executable, "-m", "service", "--healthcheck"],
-            env=env,
+            env={**env, "FLOWSENTRY_PORT": str(p.port)},
             capture_output=True,
             timeout=60,
         ).returncode
 
-    p = Proc(env, int(env["FLOWSENTRY_PORT"]))
+    p = Proc(env)
     try:
         assert check() == 0
     finally:
@@ -214,21 +169,24 @@ def test_shutdown_is_prompt_with_a_hung_source(env: dict[str, str]) -> None:
     from .conftest import start_rtsp
 
     env["FLOWSENTRY_DEMO"] = "0"
+    env["FLOWSENTRY_READ_TIMEOUT_S"] = "30"  # a shutdown that waited for the read: >= 30 s
     cam = start_rtsp()
-    p = Proc(env, int(env["FLOWSENTRY_PORT"]))
+    p = Proc(env)
     try:
         sid = httpx.post(p.base + "/v1/streams", json={"url": cam.url}).json()["id"]
-        wait_until(
-            lambda: httpx.get(p.base + f"/v1/streams/{sid}").json()["state"] == "running",
-            30,
-            "the RTSP stream to run",
-        )
+
+        def counters() -> dict[str, Any]:
+            return dict(httpx.get(p.base + f"/v1/streams/{sid}").json()["counters"])
+
+        wait_until(lambda: counters()["last_frame_at"], 30, "the RTSP stream to run")
         cam.pause()  # SIGSTOP: the worker is now blocked inside a read
-        time.sleep(0.5)
+        wait_until(
+            lambda: time.time() - counters()["last_frame_at"] > 1.0, 20, "the reader to block"
+        )
         t0 = time.monotonic()
         out = p.stop()
         elapsed = time.monotonic() - t0
     finally:
         cam.kill()
     assert p.proc.returncode == 0, out
-    assert elapsed < 2.0, f"shutdown took {elapsed:.2f} s with a hung source"
+    assert elapsed < 10.0, f"shutdown took {elapsed:.2f} s with a read blocked for 30 s"

@@ -76,9 +76,9 @@ def test_not_a_video_fails_with_reason(server: Server, media_dir: Path) -> None:
     assert "file not found" in s["detail"]
 
 
-def test_unreachable_camera_reconnects_with_reason(server: Server) -> None:
+def test_unreachable_camera_reconnects_with_reason(server: Server, closed_port: int) -> None:
     t0 = time.monotonic()
-    r = server.http.post("/v1/streams", json={"url": "rtsp://127.0.0.1:9/none"})
+    r = server.http.post("/v1/streams", json={"url": f"rtsp://127.0.0.1:{closed_port}/none"})
     assert r.status_code == 201
     assert time.monotonic() - t0 < 5  # the request never waits for the source
     s = server.wait_state(r.json()["id"], "reconnecting")
@@ -165,12 +165,15 @@ def test_url_policy(make_server: Callable[..., Server], media_dir: Path, tmp_pat
         assert server.http.post("/v1/streams", json={"url": url}).status_code == 201, url
 
 
-def test_credentials_are_never_returned(server: Server, caplog: pytest.LogCaptureFixture) -> None:
+def test_credentials_are_never_returned(
+    server: Server, caplog: pytest.LogCaptureFixture, closed_port: int
+) -> None:
     caplog.set_level("DEBUG")
-    r = server.http.post("/v1/streams", json={"url": "rtsp://admin:s3cret@127.0.0.1:9/live"})
+    url = f"rtsp://admin:s3cret@127.0.0.1:{closed_port}/live"
+    r = server.http.post("/v1/streams", json={"url": url})
     assert r.status_code == 201
     sid = r.json()["id"]
-    assert r.json()["url"] == "rtsp://admin:***@127.0.0.1:9/live"
+    assert r.json()["url"] == url.replace("s3cret", "***")
     server.wait_state(sid, "reconnecting")
     texts = [server.http.get("/v1/streams").text, server.http.get(f"/v1/streams/{sid}").text]
     texts.append(server.http.get("/metrics").text)

@@ -1,0 +1,219 @@
+"""Secrets, authentication and the API's contract, tried from outside as a user and an
+attacker would: the key and URL passwords never reach the log, every route (found from the
+app, so a new one is covered without editing this file) refuses a missing or wrong key,
+browsers get single-use tickets, and Schemathesis finds nothing against the real server."""
+
+from __future__ import annotations
+
+import subprocess
+import sys
+from collections.abc import Callable, Iterable
+from pathlib import Path
+from typing import Any
+
+import httpx
+import pytest
+from fastapi import FastAPI
+from fastapi.routing import APIWebSocketRoute
+from starlette.routing import WebSocketRoute
+from websockets.exceptions import ConnectionClosed
+from websockets.sync.client import connect
+
+from service.logs import redact_text
+from service.tickets import Tickets
+
+from .conftest import Proc, Server, collect
+
+KEY = "k3y-Zq8w"
+OPEN_PATHS = {"/healthz", "/readyz", "/metrics"}  # probes and scrapers: no key, by design
+
+
+@pytest.mark.parametrize(
+    ("text", "expected"),
+    [
+        (
+            '"GET /v1/streams/a/ws?token=K HTTP/1.1" 200',
+            '"GET /v1/streams/a/ws?token=*** HTTP/1.1" 200',
+        ),
+        ("/x?points=true&token=K&max_fps=5", "/x?points=true&token=***&max_fps=5"),
+        ("/x?ticket=T", "/x?ticket=***"),
+        ("/x?TOKEN=K", "/x?TOKEN=***"),
+        ("rtsp://admin:pw@cam:554/s", "rtsp://admin:***@cam:554/s"),
+        ("could not open http://u:p@h/x: refused", "could not open http://u:***@h/x: refused"),
+        ("rtsp://cam/s?tokenize=1", "rtsp://cam/s?tokenize=1"),
+        ("rtsp://user@cam/s", "rtsp://user@cam/s"),
+    ],
+)
+def test_redact_text(text: str, expected: str) -> None:
+    assert redact_text(text) == expected
+
+
+def test_tickets_are_single_use_and_expire() -> None:
+    now = [0.0]
+    t = Tickets(ttl_s=30, max_open=2, clock=lambda: now[0])
+    a = t.issue()
+    assert t.redeem(a) and not t.redeem(a)
+    b = t.issue()
+    now[0] = 29.9
+    assert t.redeem(b)
+    c = t.issue()
+    now[0] = 29.9 + 30.0
+    assert not t.redeem(c) and not t.redeem("made-up")
+    x, y, z = t.issue(), t.issue(), t.issue()  # at most two open: the oldest goes
+    assert not t.redeem(x) and t.redeem(y) and t.redeem(z)
+
+
+def _spec_operations(spec: dict[str, Any]) -> Iterable[tuple[str, str]]:
+    for path, ops in spec["paths"].items():
+        for method in ops:
+            yield method.upper(), path
+
+
+def _websocket_paths(routes: Iterable[Any]) -> list[str]:
+    """Every WebSocket route of the app, through included routers and mounts."""
+    out: list[str] = []
+    for r in routes:
+        if isinstance(r, APIWebSocketRoute | WebSocketRoute):
+            out.append(r.path)
+        inner = getattr(getattr(r, "original_router", None), "routes", None)
+        out += _websocket_paths(inner or getattr(r, "routes", None) or [])
+    return out
+
+
+def _ws_close_code(url: str) -> int | None:
+    """The close code the server answers ``url`` with (``None``: it streams messages)."""
+    with connect(url, open_timeout=10) as ws:
+        try:
+            ws.recv(timeout=10)
+        except ConnectionClosed as e:
+            return e.rcvd.code if e.rcvd else None
+    return None
+
+
+def test_every_route_refuses_a_missing_or_wrong_key(make_server: Callable[..., Server]) -> None:
+    server = make_server(api_key=KEY)
+    sid = server.http.post("/v1/streams", json={"url": "synthetic://demo", "loop": True}).json()[
+        "id"
+    ]
+    anon = httpx.Client(base_url=server.base, timeout=10)
+    spent = server.http.post("/v1/ws-ticket").json()["ticket"]
+    assert anon.get("/v1/streams", params={"ticket": spent}).status_code == 200
+    wrong: list[dict[str, Any]] = [
+        {},
+        {"headers": {"Authorization": "Bearer wrong"}},
+        {"headers": {"Authorization": f"Basic {KEY}"}},
+        {"params": {"token": "wrong"}},
+        {"params": {"ticket": spent}},  # already used
+    ]
+    spec = server.http.get("/openapi.json").json()
+    unguarded = set()
+    for method, path in _spec_operations(spec):
+        url = path.replace("{stream_id}", sid)
+        for kw in wrong:
+            r = anon.request(method, url, **kw)
+            if r.status_code != 401:
+                unguarded.add(path)
+            else:
+                assert r.headers["www-authenticate"] == "Bearer"
+    assert unguarded == OPEN_PATHS
+    assert server.stream(sid)["name"]  # nothing above deleted or changed it
+
+    app = server._server.config.app
+    assert isinstance(app, FastAPI)
+    ws_paths = _websocket_paths(app.routes)
+    assert "/v1/streams/{stream_id}/ws" in ws_paths
+    for path in ws_paths:
+        url = server.ws_base + path.replace("{stream_id}", sid)
+        for query in ("", "?token=wrong", f"?ticket={spent}"):
+            assert _ws_close_code(url + query) == 4401, (path, query)
+        ticket = server.http.post("/v1/ws-ticket").json()["ticket"]
+        assert _ws_close_code(f"{url}?ticket={ticket}") is None  # accepted, streaming
+        assert _ws_close_code(f"{url}?ticket={ticket}") == 4401  # once only
+    anon.close()
+
+
+def test_no_secret_reaches_the_log(env: dict[str, str], closed_port: int) -> None:
+    """The real service, logging at debug level, driven through every operation of its
+    spec and its WebSocket with the key in the URL (as old clients do), then with tickets."""
+    password = "pw-Xy9Vq"
+    env.update(FLOWSENTRY_API_KEY=KEY, FLOWSENTRY_LOG_LEVEL="debug", FLOWSENTRY_DEMO="1")
+    p = Proc(env)
+    try:
+        http = httpx.Client(base_url=p.base, timeout=10, params={"token": KEY})
+        cam = http.post(
+            "/v1/streams", json={"url": f"rtsp://admin:{password}@127.0.0.1:{closed_port}/s"}
+        ).json()
+        demo = next(s for s in http.get("/v1/streams").json()["streams"] if s["name"] == "demo")
+        with connect(f"ws://127.0.0.1:{p.port}/v1/streams/{demo['id']}/ws?token={KEY}") as ws:
+            collect(ws, lambda m: m["type"] == "frame")
+        ticket = http.post("/v1/ws-ticket").json()["ticket"]
+        with connect(f"ws://127.0.0.1:{p.port}/v1/streams/{demo['id']}/ws?ticket={ticket}") as ws:
+            collect(ws, lambda m: m["type"] == "frame")
+        spec = http.get("/openapi.json").json()
+        for method, path in sorted(_spec_operations(spec), key=lambda o: o[0] == "DELETE"):
+            url = path.replace("{stream_id}", cam["id"] if method == "DELETE" else demo["id"])
+            if path.endswith("preview.mjpg"):
+                with http.stream("GET", url) as r:
+                    assert r.status_code == 200 and next(r.iter_bytes())
+                continue
+            body = (
+                {"url": "synthetic://demo"} if (method, path) == ("POST", "/v1/streams") else None
+            )
+            body = {"name": "renamed"} if method == "PATCH" else body
+            r = http.request(method, url, json=body)
+            assert r.status_code < 400, (method, url, r.text)
+        http.close()
+    finally:
+        out = p.stop()
+    assert "?token=***" in out and "ticket=***" in out  # the requests were logged, redacted
+    assert KEY not in out and password not in out and ticket not in out
+
+
+def test_snapshot_before_the_first_frame_is_409_with_retry_after(
+    server: Server, closed_port: int
+) -> None:
+    sid = server.http.post("/v1/streams", json={"url": f"rtsp://127.0.0.1:{closed_port}/s"}).json()[
+        "id"
+    ]
+    r = server.http.get(f"/v1/streams/{sid}/snapshot.jpg")
+    assert r.status_code == 409 and r.headers["retry-after"] == "1"
+    assert r.json()["state"] in ("starting", "reconnecting") and "no snapshot" in r.json()["detail"]
+    spec = server.http.get("/openapi.json").json()
+    assert "409" in spec["paths"]["/v1/streams/{stream_id}/snapshot.jpg"]["get"]["responses"]
+
+
+@pytest.mark.parametrize("body", [b"\xff\xfe\x00", b'{"url": ', b"not json"])
+def test_a_body_that_is_not_json_is_422(server: Server, body: bytes) -> None:
+    sid = server.http.post("/v1/streams", json={"url": "synthetic://demo"}).json()["id"]
+    headers = {"content-type": "application/json"}
+    for method, url in (("POST", "/v1/streams"), ("PATCH", f"/v1/streams/{sid}")):
+        r = server.http.request(method, url, content=body, headers=headers)
+        assert r.status_code == 422, (method, r.status_code, r.text)
+        assert r.json()["detail"][0]["type"] == "json_invalid"
+
+
+def test_405_lists_every_method_of_the_path(server: Server) -> None:
+    sid = server.http.post("/v1/streams", json={"url": "synthetic://demo"}).json()["id"]
+    r = server.http.request("PUT", "/v1/streams")
+    assert r.status_code == 405 and r.headers["allow"] == "GET, POST"
+    r = server.http.request("OPTIONS", f"/v1/streams/{sid}")
+    assert r.status_code == 405 and r.headers["allow"] == "DELETE, GET, PATCH"
+
+
+def test_schemathesis_finds_nothing(make_server: Callable[..., Server], tmp_path: Path) -> None:
+    """Schemathesis (the ``st`` command) against the real server with the key: examples,
+    coverage, fuzzing and stateful phases, every check except one, a fixed seed and number
+    of examples (about 1,000 requests, ~15 s). Left out: the MJPEG preview, an endless
+    response (its own tests are in test_rest.py), and the check that schema-valid bodies are
+    accepted: the URL policy (allowed hosts, the media folder) cannot be written as a schema,
+    so a valid-looking URL is rightly refused with 422."""
+    server = make_server(api_key=KEY, allowed_hosts=["127.0.0.1"], max_streams=8)
+    server.http.post("/v1/streams", json={"url": "synthetic://demo", "loop": True})
+    st = Path(sys.executable).parent / "st"
+    cmd = [str(st), "run", server.base + "/openapi.json", "-H", f"Authorization: Bearer {KEY}"]
+    cmd += ["--checks", "all", "--exclude-checks", "positive_data_acceptance"]
+    cmd += ["--exclude-path-regex", "preview", "--max-examples", "60", "--seed", "7"]
+    cmd += ["--request-timeout", "10", "--no-color", "--report-dir", str(tmp_path)]
+    r = subprocess.run(cmd, capture_output=True, text=True, timeout=240, cwd=tmp_path)
+    assert r.returncode == 0, r.stdout[-6000:] + r.stderr[-2000:]
+    assert "passed" in r.stdout and " 0 passed" not in r.stdout
