@@ -23,7 +23,7 @@ from .hub import Hub
 from .manager import Manager
 from .metrics import Metrics
 from .settings import Settings
-from .store import Store
+from .store import Store, StoreError
 from .tickets import Tickets
 
 log = logging.getLogger("flowsentry.app")
@@ -74,6 +74,7 @@ def create_app(settings: Settings | None = None) -> FastAPI:
     app.include_router(tickets.router, dependencies=[Depends(require_key)])
     app.include_router(ws.router)
     app.add_exception_handler(HTTPException, _http_error)
+    app.add_exception_handler(StoreError, _store_error)
     # The dashboard: static files, no build step. Under /static rather than mounted at /,
     # where the mount would answer every method the API routes do not (405 with a wrong
     # Allow header, found by Schemathesis).
@@ -84,6 +85,12 @@ def create_app(settings: Settings | None = None) -> FastAPI:
         return FileResponse(STATIC_DIR / "index.html")
 
     return app
+
+
+async def _store_error(request: Request, exc: Exception) -> Response:
+    """A write to the stream store failed: nothing was changed (see Manager), say why."""
+    log.error("%s %s: %s", request.method, request.url.path, exc)
+    return JSONResponse({"detail": str(exc)}, status_code=503)
 
 
 async def _http_error(request: Request, exc: Exception) -> Response:

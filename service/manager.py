@@ -81,7 +81,8 @@ class Manager:
     # --- operations ------------------------------------------------------------------
 
     async def create(self, req: StreamCreate) -> StreamHandle:
-        """Raises UrlError (bad URL), LimitError (too many streams), ValueError (config)."""
+        """Raises UrlError (bad URL), LimitError (too many streams), ValueError (config),
+        StoreError (not saved, not started)."""
         if len(self.streams) >= self.settings.max_streams:
             raise LimitError(
                 f"the limit of {self.settings.max_streams} streams is reached "
@@ -106,22 +107,28 @@ class Manager:
     async def update(
         self, stream_id: str, name: str | None, tracker: dict[str, Any] | None
     ) -> StreamHandle:
+        """Raises ValueError (config) or StoreError (not saved: nothing was changed)."""
         h = self.streams[stream_id]
+        spec = h.spec if name is None else replace(h.spec, name=name)
+        config = None
         if tracker is not None:
             merged = {**h.spec.tracker, **tracker}
             merged = {k: v for k, v in merged.items() if v is not None}
             config = self.settings.tracker_config(merged)  # raises ValueError if invalid
-            self.pool.set_tracker(h, merged, config)
-        if name is not None:
-            h.spec = replace(h.spec, name=name)
-        await asyncio.to_thread(self.store.put, h.spec)
+            spec = replace(spec, tracker=merged)
+        await asyncio.to_thread(self.store.put, spec)
+        if config is not None:
+            self.pool.set_tracker(h, spec.tracker, config)
+        h.spec = spec
         return h
 
     async def delete(self, stream_id: str) -> None:
-        """Returns at once: the worker stops in its process, even from a blocking read."""
+        """Returns at once: the worker stops in its process, even from a blocking read.
+        Raises StoreError (not deleted from the store: the stream keeps running, or it
+        would come back at the next start)."""
+        await asyncio.to_thread(self.store.delete, stream_id)
         h = self.streams.pop(stream_id)
         self.pool.stop(h)
-        await asyncio.to_thread(self.store.delete, stream_id)
         for sub in self.hub.close_stream(stream_id):
             sub.offer("close", "stream deleted")
         self.metrics.forget(stream_id)

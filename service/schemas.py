@@ -128,6 +128,10 @@ class Health(BaseModel):
 class Readiness(BaseModel):
     ready: bool
     store: bool
+    store_error: str = Field(
+        description="Why the last write to the store failed (empty once one succeeds); "
+        "streams keep running meanwhile"
+    )
     workers: dict[str, bool]
 
 

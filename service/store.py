@@ -12,6 +12,7 @@ import sqlite3
 import threading
 from dataclasses import asdict
 from pathlib import Path
+from urllib.parse import quote
 
 from .worker import StreamSpec
 
@@ -21,8 +22,14 @@ class StoreError(RuntimeError):
 
 
 class Store:
+    """The stream store. An existing store that cannot be opened for writing (a read-only
+    file system) is opened read-only: its streams are restored and run, and every write
+    raises :class:`StoreError` saying so (the API answers 503, ``/readyz`` shows it)."""
+
     def __init__(self, path: Path) -> None:
         self.path = path
+        self.write_error = ""  # why the last write failed; empty once one succeeds
+        self.read_only = False
         try:
             path.parent.mkdir(parents=True, exist_ok=True)
             self._db = sqlite3.connect(str(path), check_same_thread=False, timeout=5.0)
@@ -33,8 +40,28 @@ class Store:
             )
             self._db.commit()
         except (OSError, sqlite3.Error) as e:
-            raise StoreError(f"cannot open the stream store {path} (FLOWSENTRY_DB): {e}") from e
+            self._db = self._open_read_only(e)
+            self.read_only = True
+            self.write_error = (
+                f"the stream store {path} (FLOWSENTRY_DB) is read-only: it could not be "
+                f"opened for writing ({e})"
+            )
         self._lock = threading.Lock()
+
+    def _open_read_only(self, why: Exception) -> sqlite3.Connection:
+        # immutable: nothing can change a file on a read-only file system, and a WAL
+        # database cannot otherwise be read without creating its -shm file.
+        uri = f"file:{quote(str(self.path))}?immutable=1"
+        try:
+            if not self.path.is_file():
+                raise FileNotFoundError(self.path)
+            db = sqlite3.connect(uri, uri=True, check_same_thread=False)
+            db.execute("SELECT 1 FROM streams LIMIT 1").fetchall()
+        except (OSError, sqlite3.Error):
+            raise StoreError(
+                f"cannot open the stream store {self.path} (FLOWSENTRY_DB): {why}"
+            ) from why
+        return db
 
     def list(self) -> list[StreamSpec]:
         with self._lock:
@@ -47,15 +74,28 @@ class Store:
         return out
 
     def put(self, spec: StreamSpec) -> None:
-        with self._lock, self._db:
-            self._db.execute(
-                "INSERT OR REPLACE INTO streams (id, spec, created_at) VALUES (?, ?, ?)",
-                (spec.id, json.dumps(asdict(spec)), spec.created_at),
-            )
+        """Insert or replace; raises StoreError when it cannot be written (the transaction
+        is rolled back: what was stored stays as it was)."""
+        self._write(
+            "INSERT OR REPLACE INTO streams (id, spec, created_at) VALUES (?, ?, ?)",
+            (spec.id, json.dumps(asdict(spec)), spec.created_at),
+        )
 
     def delete(self, stream_id: str) -> None:
-        with self._lock, self._db:
-            self._db.execute("DELETE FROM streams WHERE id = ?", (stream_id,))
+        self._write("DELETE FROM streams WHERE id = ?", (stream_id,))
+
+    def _write(self, sql: str, args: tuple[object, ...]) -> None:
+        if self.read_only:
+            raise StoreError(self.write_error)
+        try:
+            with self._lock, self._db:
+                self._db.execute(sql, args)
+        except sqlite3.Error as e:
+            self.write_error = (
+                f"the stream store {self.path} (FLOWSENTRY_DB) cannot be written: {e}"
+            )
+            raise StoreError(self.write_error) from e
+        self.write_error = ""
 
     def ping(self) -> bool:
         try:

@@ -23,7 +23,12 @@ async def readyz(manager: ManagerDep, response: Response) -> Readiness:
     """The store answers and every stream that should run has a live worker process."""
     store_ok = await run_in_threadpool(manager.store.ping)
     workers = {sid: h.healthy() for sid, h in list(manager.streams.items())}
-    body = Readiness(ready=store_ok and all(workers.values()), store=store_ok, workers=workers)
+    body = Readiness(
+        ready=store_ok and all(workers.values()),
+        store=store_ok,
+        store_error=manager.store.write_error,
+        workers=workers,
+    )
     if not body.ready:
         response.status_code = status.HTTP_503_SERVICE_UNAVAILABLE
     return body

@@ -32,6 +32,14 @@ _ERRORS: dict[int | str, dict[str, Any]] = {
     401: {"model": ErrorBody, "description": "Missing or wrong API key"},
     404: {"model": ErrorBody, "description": "No such stream"},
 }
+# The operations that write the store (service/app.py turns StoreError into this answer).
+_STORE_ERROR: dict[int | str, dict[str, Any]] = {
+    503: {
+        "model": ErrorBody,
+        "description": "The stream store cannot be written (disk full, read-only): nothing "
+        "was changed; running streams go on",
+    }
+}
 
 
 _SNAPSHOT_RETRY_S = 1  # a frame can come at any moment once the source answers
@@ -62,6 +70,7 @@ def stream_out(w: StreamHandle, manager: Manager) -> StreamOut:
     status_code=status.HTTP_201_CREATED,
     responses={
         409: {"model": ErrorBody, "description": "Too many streams"},
+        **_STORE_ERROR,
         422: {
             "model": ValidationErrorBody,
             "description": "Bad URL, scheme, field or tracker parameter, or a body that is "
@@ -102,6 +111,7 @@ async def get_stream(w: StreamDep, manager: ManagerDep) -> StreamOut:
             "model": ValidationErrorBody,
             "description": "Bad field or tracker parameter, or a body that is not JSON",
         },
+        **_STORE_ERROR,
         **_ERRORS,
     },
 )
@@ -115,7 +125,11 @@ async def update_stream(body: StreamUpdate, w: StreamDep, manager: ManagerDep) -
     return stream_out(w, manager)
 
 
-@router.delete("/{stream_id}", status_code=status.HTTP_204_NO_CONTENT, responses=_ERRORS)
+@router.delete(
+    "/{stream_id}",
+    status_code=status.HTTP_204_NO_CONTENT,
+    responses={**_STORE_ERROR, **_ERRORS},
+)
 async def delete_stream(w: StreamDep, manager: ManagerDep) -> Response:
     """Stop the stream's worker and forget the stream. Returns promptly even while the
     source is connecting or hung."""

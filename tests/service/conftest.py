@@ -279,11 +279,11 @@ class RtspServer:
         os.kill(self.proc.pid, signal.SIGCONT)
 
 
-def start_rtsp(port: int = 0) -> RtspServer:
+def start_rtsp(port: int = 0, size: str = "320x240") -> RtspServer:
     if not Path(SYSTEM_PYTHON).exists():
         pytest.fail(f"{SYSTEM_PYTHON} is missing (scripts/test installs python3-gst-1.0)")
     proc = subprocess.Popen(
-        [SYSTEM_PYTHON, str(HERE / "rtsp_server.py"), "--port", str(port)],
+        [SYSTEM_PYTHON, str(HERE / "rtsp_server.py"), "--port", str(port), "--size", size],
         stdout=subprocess.PIPE,
         stderr=subprocess.PIPE,
         text=True,
@@ -299,11 +299,12 @@ def start_rtsp(port: int = 0) -> RtspServer:
 
 @pytest.fixture
 def rtsp() -> Iterator[Callable[..., RtspServer]]:
-    """Factory: ``rtsp()`` starts a server, ``rtsp(port)`` restarts one on that port."""
+    """Factory: ``rtsp()`` starts a server, ``rtsp(port)`` restarts one on that port
+    (``size="WxH"``: its picture size)."""
     started: list[RtspServer] = []
 
-    def make(port: int = 0) -> RtspServer:
-        s = start_rtsp(port)
+    def make(port: int = 0, size: str = "320x240") -> RtspServer:
+        s = start_rtsp(port, size)
         started.append(s)
         return s
 
