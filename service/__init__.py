@@ -1,5 +1,6 @@
-"""flowsentry's streaming service (FastAPI). Not written yet: see the service issue.
+"""flowsentry's streaming service (FastAPI): streams managed over REST, tracks streamed over
+a WebSocket, each stream run by a worker process (see docs/service.md).
 
-It will use the tracker only through its public API (``tracker.Tracker``,
-``tracker.TrackerConfig``).
+It uses the tracker only through its public API (``tracker.__all__``; checked by
+tests/test_boundary.py); its shared types live in :mod:`service.model`.
 """

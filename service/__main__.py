@@ -44,7 +44,7 @@ def healthcheck(settings: Settings) -> int:
 
 
 def write_demo_clip(path: Path, fps: float = 25.0) -> int:
-    from tracker.synth import demo_scene
+    from tracker import demo_scene
 
     scene = demo_scene()
     try:

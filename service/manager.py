@@ -18,12 +18,12 @@ from urllib.parse import urlsplit
 
 from .hub import Hub
 from .metrics import Metrics
+from .model import State, StreamSpec, WorkerTiming
 from .pool import StreamHandle, WorkerPool
 from .schemas import StreamCreate
 from .settings import Settings
 from .store import Store
 from .urls import ParsedUrl, UrlError, check_url, redact
-from .worker import State, StreamSpec, WorkerTiming
 
 log = logging.getLogger("flowsentry.manager")
 

@@ -14,10 +14,11 @@ from prometheus_client import CollectorRegistry, Histogram, generate_latest
 from prometheus_client.core import CounterMetricFamily, GaugeMetricFamily, Metric
 from prometheus_client.registry import Collector
 
+from .model import State
+
 if TYPE_CHECKING:
     from .pool import StreamHandle
 
-STATES = ("starting", "running", "reconnecting", "stopped", "failed")
 LATENCY_BUCKETS_MS = (1, 2, 5, 10, 20, 35, 50, 75, 100, 200, 500, 1000, 5000)
 
 
@@ -62,8 +63,8 @@ class _StreamCollector(Collector):
             c = {**h.counters(), "subscribers": self.subscribers(sid)}
             for family, key in families:
                 family.add_metric([sid], c[key])
-            for s in STATES:
-                state.add_metric([sid, s], 1.0 if h.state.value == s else 0.0)
+            for s in State:
+                state.add_metric([sid, s.value], 1.0 if h.state is s else 0.0)
         yield from (family for family, _ in families)
         yield state
 

@@ -34,33 +34,13 @@ from typing import Any
 
 from tracker import TrackerConfig
 
+from .model import CUMULATIVE, State, StreamSpec, WorkerTiming, running_mean, zero_counters
 from .urls import ParsedUrl
-from .worker import State, StreamSpec, WorkerTiming
 
 log = logging.getLogger("flowsentry.pool")
 
 STATS_PERIOD_S = 0.5
 _CTX = mp.get_context("spawn")  # fork is unsafe in a process that runs threads
-
-
-_CUMULATIVE = ("frames_in", "frames_processed", "frames_dropped", "errors", "reconnects")
-
-
-def _zero_counters() -> dict[str, Any]:
-    return {
-        "frames_in": 0,
-        "frames_processed": 0,
-        "frames_dropped": 0,
-        "errors": 0,
-        "reconnects": 0,
-        "fps_in": 0.0,
-        "fps_out": 0.0,
-        "decode_ms": 0.0,
-        "track_ms": 0.0,
-        "latency_ms": 0.0,
-        "tracks": 0,
-        "last_frame_at": None,
-    }
 
 
 @dataclass
@@ -72,7 +52,7 @@ class StreamHandle:
     config: TrackerConfig
     state: State = State.STARTING
     detail: str = ""
-    stats: dict[str, Any] = field(default_factory=_zero_counters)
+    stats: dict[str, Any] = field(default_factory=zero_counters)
     latency_ms: float = 0.0
     host: HostProcess | None = None
     # Counters carried over from earlier child processes (after a restart).
@@ -90,7 +70,7 @@ class StreamHandle:
         return c
 
     def record_latency(self, ms: float) -> None:
-        self.latency_ms = ms if self.latency_ms == 0.0 else 0.9 * self.latency_ms + 0.1 * ms
+        self.latency_ms = running_mean(self.latency_ms, ms, first=self.latency_ms == 0.0)
 
     def healthy(self) -> bool:
         if self.state in (State.STOPPED, State.FAILED):
@@ -285,8 +265,8 @@ class WorkerPool:
         orphans = [h for h in self.handles.values() if h.host is host]
         for h in orphans:
             h.host = None
-            h.base = {k: h.base.get(k, 0) + int(h.stats.get(k, 0)) for k in _CUMULATIVE}
-            h.stats = _zero_counters()
+            h.base = {k: h.base.get(k, 0) + int(h.stats.get(k, 0)) for k in CUMULATIVE}
+            h.stats = zero_counters()
             h.state, h.detail = (
                 State.RECONNECTING,
                 f"worker process exited (code {code}); restarting",

@@ -12,7 +12,7 @@ from pydantic import BaseModel, ConfigDict, Field, create_model, model_validator
 
 from tracker import TrackerConfig
 
-StateName = Literal["starting", "running", "reconnecting", "stopped", "failed"]
+from .model import State
 
 
 class _OverridesBase(BaseModel):
@@ -109,7 +109,7 @@ class StreamOut(BaseModel):
     loop: bool
     realtime: bool
     rtsp_transport: Literal["tcp", "udp"]
-    state: StateName
+    state: State
     detail: str = Field(description="Why the stream is in its state (empty when running)")
     created_at: datetime
     tracker: dict[str, Any] = Field(description="This stream's overrides")
@@ -152,7 +152,7 @@ class NoFrame(BaseModel):
     source is down); ``Retry-After`` says when to ask again."""
 
     detail: str
-    state: StateName
+    state: State
 
 
 class Ticket(BaseModel):

@@ -22,7 +22,7 @@ import cv2
 import numpy as np
 import numpy.typing as npt
 
-from tracker.synth import Scene, demo_scene
+from tracker import Scene, demo_scene
 
 from .urls import ParsedUrl
 
@@ -241,7 +241,7 @@ class FileSource(_OpenCvSource):
 
 
 class SyntheticSource:
-    """The project's synthetic scene (``tracker.synth``), rendered on the fly."""
+    """The project's synthetic scene (``tracker.demo_scene``), rendered on the fly."""
 
     def __init__(self, parsed: ParsedUrl, loop: bool) -> None:
         p = dict(parsed.params)

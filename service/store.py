@@ -1,6 +1,6 @@
 """Persistence of stream definitions in SQLite (stdlib ``sqlite3``, no server needed).
 
-One row per stream: its id and its :class:`~service.worker.StreamSpec` as JSON, so that a
+One row per stream: its id and its :class:`~service.model.StreamSpec` as JSON, so that a
 new field does not need a migration. Calls are short and serialised by a lock; the API
 calls them from a thread (``asyncio.to_thread``) because a commit waits for the disk.
 """
@@ -14,7 +14,7 @@ from dataclasses import asdict
 from pathlib import Path
 from urllib.parse import quote
 
-from .worker import StreamSpec
+from .model import StreamSpec
 
 
 class StoreError(RuntimeError):

@@ -18,8 +18,7 @@ import threading
 import time
 from collections import deque
 from collections.abc import Callable
-from dataclasses import dataclass, field, replace
-from enum import StrEnum
+from dataclasses import replace
 from typing import Any
 
 import numpy as np
@@ -27,42 +26,11 @@ import numpy as np
 from tracker import FrameResult, Track, Tracker, TrackerConfig
 
 from .logs import redact_text
+from .model import State, StreamSpec, WorkerTiming, running_mean
 from .sources import Frame, Pacer, Source, SourceError, make_source
 from .urls import ParsedUrl, redact
 
 log = logging.getLogger("flowsentry.worker")
-
-
-class State(StrEnum):
-    STARTING = "starting"
-    RUNNING = "running"
-    RECONNECTING = "reconnecting"
-    STOPPED = "stopped"
-    FAILED = "failed"
-
-
-@dataclass(frozen=True)
-class StreamSpec:
-    """A stream's persisted definition. ``url`` may hold credentials: show ``redact(url)``."""
-
-    id: str
-    name: str
-    url: str
-    loop: bool = False
-    realtime: bool = True
-    rtsp_transport: str = "tcp"
-    tracker: dict[str, Any] = field(default_factory=dict)
-    created_at: float = 0.0
-
-
-@dataclass(frozen=True)
-class WorkerTiming:
-    """Source timeouts and reconnect backoff, seconds."""
-
-    open_timeout_s: float = 10.0
-    read_timeout_s: float = 5.0
-    reconnect_initial_s: float = 0.5
-    reconnect_max_s: float = 30.0
 
 
 class Backoff:
@@ -108,17 +76,6 @@ class Rate:
         if len(self.times) < 2:
             return 0.0
         return (len(self.times) - 1) / max(now - self.times[0], 1e-6)
-
-
-def track_json(t: Track) -> dict[str, Any]:
-    return {
-        "id": t.id,
-        "box": [round(v, 1) for v in t.box],
-        "state": t.state,
-        "estimator_frames_left": t.estimator_frames_left,
-        "n_points": t.n_points,
-        "age": t.age,
-    }
 
 
 def _points_json(r: FrameResult) -> dict[str, Any]:
@@ -217,6 +174,7 @@ class Worker:
             return self._fps_in.value(now), self._fps_out.value(now)
 
     def counters(self) -> dict[str, Any]:
+        """The keys of :func:`service.model.zero_counters`."""
         fps_in, fps_out = self.fps()
         return {
             "frames_in": self.frames_in,
@@ -312,9 +270,7 @@ class Worker:
         now = time.monotonic()
         self._last_frame_mono = now
         self.frames_in += 1
-        self.decode_ms = (
-            decode_ms if self.frames_in == 1 else 0.9 * self.decode_ms + 0.1 * decode_ms
-        )
+        self.decode_ms = running_mean(self.decode_ms, decode_ms, first=self.frames_in == 1)
         with self._lock:
             self._fps_in.tick(now)
         if self.state is not State.RUNNING:
@@ -360,9 +316,7 @@ class Worker:
                 tracker = Tracker(self._config)
                 continue
             track_ms = (time.perf_counter() - t0) * 1000.0
-            self.track_ms = (
-                track_ms if self.frames_processed == 0 else 0.9 * self.track_ms + 0.1 * track_ms
-            )
+            self.track_ms = running_mean(self.track_ms, track_ms, first=self.frames_processed == 0)
             self.frames_processed += 1
             self.n_tracks = len(result.tracks)
             self.last_frame_t = frame.t
@@ -375,10 +329,10 @@ class Worker:
         current = {t.id: t for t in result.tracks}
         for tid, t in current.items():
             if tid not in self._prev_tracks:
-                self._publish({"type": "event", "kind": "new", "track": track_json(t)})
+                self._publish({"type": "event", "kind": "new", "track": t.as_dict()})
         for tid, t in self._prev_tracks.items():
             if tid not in current:
-                self._publish({"type": "event", "kind": "end", "track": track_json(t)})
+                self._publish({"type": "event", "kind": "end", "track": t.as_dict()})
         self._prev_tracks = current
         gm = result.global_motion
         msg: dict[str, Any] = {
@@ -389,7 +343,7 @@ class Worker:
             "ts": frame.t,
             "width": result.width,
             "height": result.height,
-            "tracks": [track_json(t) for t in result.tracks],
+            "tracks": [t.as_dict() for t in result.tracks],
             "global_motion": {
                 "dx": round(gm.dx, 3),
                 "dy": round(gm.dy, 3),

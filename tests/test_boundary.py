@@ -85,3 +85,29 @@ def test_a_tracker_step_imports_no_eval_dependency() -> None:
         check=True,
     )
     assert json.loads(out.stdout) == []
+
+
+def test_the_service_uses_only_the_trackers_public_api() -> None:
+    """``service`` imports names from ``tracker`` itself (its ``__all__``), never from its
+    modules: what the service relies on is what the library promises."""
+    import ast
+    from pathlib import Path
+
+    root = Path(__file__).resolve().parents[1] / "service"
+    found = []
+    for path in sorted(root.rglob("*.py")):
+        for node in ast.walk(ast.parse(path.read_text())):
+            if isinstance(node, ast.ImportFrom) and node.module and node.level == 0:
+                if node.module.startswith("tracker."):
+                    found.append(f"{path.name}: from {node.module}")
+                elif node.module == "tracker":
+                    found += [
+                        f"{path.name}: {a.name}"
+                        for a in node.names
+                        if a.name not in tracker.__all__
+                    ]
+            elif isinstance(node, ast.Import):
+                found += [
+                    f"{path.name}: import {a.name}" for a in node.names if "tracker." in a.name
+                ]
+    assert found == []

@@ -63,17 +63,7 @@ def result_json(r: FrameResult) -> dict[str, object]:
             "dy": r.global_motion.dy,
             "valid": r.global_motion.valid,
         },
-        "tracks": [
-            {
-                "id": t.id,
-                "box": [round(v, 2) for v in t.box],
-                "state": t.state,
-                "estimator_frames_left": t.estimator_frames_left,
-                "n_points": t.n_points,
-                "age": t.age,
-            }
-            for t in r.tracks
-        ],
+        "tracks": [t.as_dict() for t in r.tracks],
     }
 
 

@@ -45,6 +45,18 @@ class Track:
     n_points: int
     age: int
 
+    def as_dict(self) -> dict[str, object]:
+        """JSON-ready: the box rounded to 0.1 px (the service's messages and the command
+        line's output both use this)."""
+        return {
+            "id": self.id,
+            "box": [round(v, 1) for v in self.box],
+            "state": self.state,
+            "estimator_frames_left": self.estimator_frames_left,
+            "n_points": self.n_points,
+            "age": self.age,
+        }
+
 
 @dataclass(frozen=True)
 class PointSet:
@@ -101,7 +113,7 @@ class GlobalMotion:
         return GlobalMotion(((1.0, 0.0, 0.0), (0.0, 1.0, 0.0)), 0.0, 0.0, 0.0, 1.0, 0, valid)
 
 
-FrameFlag = Literal["lighting_change", "flow_failure", "size_change"]
+FrameFlag = Literal["lighting_change", "flow_failure"]
 
 
 @dataclass(frozen=True)

@@ -11,6 +11,7 @@ from fastapi import APIRouter, HTTPException, Query, Request, Response, status
 from fastapi.responses import JSONResponse, StreamingResponse
 
 from ..manager import LimitError, Manager
+from ..model import State
 from ..pool import StreamHandle
 from ..schemas import (
     Counters,
@@ -23,7 +24,6 @@ from ..schemas import (
     ValidationErrorBody,
 )
 from ..urls import UrlError, redact
-from ..worker import State
 from .deps import ManagerDep, SettingsDep, StreamDep
 
 router = APIRouter(prefix="/v1/streams", tags=["streams"])
@@ -56,7 +56,7 @@ def stream_out(w: StreamHandle, manager: Manager) -> StreamOut:
         loop=s.loop,
         realtime=s.realtime,
         rtsp_transport="udp" if s.rtsp_transport == "udp" else "tcp",
-        state=w.state.value,
+        state=w.state,
         detail=w.detail,
         created_at=datetime.fromtimestamp(s.created_at, UTC),
         tracker=dict(s.tracker),
@@ -161,7 +161,7 @@ async def snapshot(
     if jpeg is None:
         body = NoFrame(
             detail=f"no snapshot: {info}" + (f" ({w.detail})" if w.detail else ""),
-            state=w.state.value,
+            state=w.state,
         )
         ended = w.state in (State.STOPPED, State.FAILED)
         return JSONResponse(

@@ -28,6 +28,7 @@ from service.settings import Settings
 from tracker.synth import demo_scene
 
 HERE = Path(__file__).parent
+RTSP_CAMERA = HERE.parents[1] / "docker" / "camera" / "rtsp_camera.py"
 SYSTEM_PYTHON = "/usr/bin/python3"
 
 
@@ -283,7 +284,7 @@ def start_rtsp(port: int = 0, size: str = "320x240") -> RtspServer:
     if not Path(SYSTEM_PYTHON).exists():
         pytest.fail(f"{SYSTEM_PYTHON} is missing (scripts/test installs python3-gst-1.0)")
     proc = subprocess.Popen(
-        [SYSTEM_PYTHON, str(HERE / "rtsp_server.py"), "--port", str(port), "--size", size],
+        [SYSTEM_PYTHON, str(RTSP_CAMERA), "--port", str(port), "--size", size],
         stdout=subprocess.PIPE,
         stderr=subprocess.PIPE,
         text=True,

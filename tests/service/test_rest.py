@@ -213,6 +213,7 @@ def test_health_ready_metrics(server: Server) -> None:
     assert r.status_code == 200 and r.json() == {
         "ready": True,
         "store": True,
+        "store_error": "",
         "workers": {sid: True},
     }
     wait_until(lambda: server.stream(sid)["counters"]["frames_processed"] > 25, what="frames")

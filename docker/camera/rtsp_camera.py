@@ -1,9 +1,11 @@
-"""A real RTSP server for the service tests: Debian's gst-rtsp-server, run under the system
-Python (``/usr/bin/python3``, which has the GObject bindings; the project's venv does not).
+"""A real RTSP camera: Debian's gst-rtsp-server serving a live, moving test pattern (a ball
+sweeping over the picture, H.264) at ``rtsp://ADDRESS:PORT/test``.
 
-Serves a live, moving test pattern (H.264) at ``rtsp://127.0.0.1:PORT/test``. Prints
-``PORT <n>`` on stdout once it listens. ``--port 0`` picks a free port; give the same port
-again to restart a killed server in place.
+One program for three users: the service tests and ``benchmarks/soak.py`` run it under the
+system Python (``/usr/bin/python3``, which has the GObject bindings; the project's venv does
+not), and the compose file's camera simulator runs it in its image (``docker/camera``).
+Prints ``PORT <n>`` on stdout once it listens. ``--port 0`` picks a free port; give the same
+port again to restart a killed server in place.
 """
 
 import argparse
@@ -18,6 +20,7 @@ from gi.repository import GLib, Gst, GstRtspServer  # noqa: E402
 
 def main() -> None:
     ap = argparse.ArgumentParser()
+    ap.add_argument("--address", default="127.0.0.1", help="0.0.0.0 in a container")
     ap.add_argument("--port", type=int, default=0)
     ap.add_argument("--size", default="320x240")
     ap.add_argument("--fps", type=int, default=25)
@@ -25,7 +28,7 @@ def main() -> None:
     w, h = (int(v) for v in args.size.split("x"))
     Gst.init(None)
     server = GstRtspServer.RTSPServer()
-    server.set_address("127.0.0.1")
+    server.set_address(args.address)
     server.set_service(str(args.port))
     factory = GstRtspServer.RTSPMediaFactory()
     factory.set_launch(

@@ -1,0 +1,68 @@
+"""The service's shared vocabulary, defined once: a stream's stored record, its states,
+its counters, the worker timing and the running average the counters use.
+
+Imported by the worker, the pool, the store, the metrics and the schemas; it needs neither
+the tracker nor OpenCV (the store reads a row with this module alone).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from enum import StrEnum
+from typing import Any
+
+
+class State(StrEnum):
+    STARTING = "starting"
+    RUNNING = "running"
+    RECONNECTING = "reconnecting"
+    STOPPED = "stopped"
+    FAILED = "failed"
+
+
+@dataclass(frozen=True)
+class StreamSpec:
+    """A stream's persisted definition. ``url`` may hold credentials: show ``redact(url)``."""
+
+    id: str
+    name: str
+    url: str
+    loop: bool = False
+    realtime: bool = True
+    rtsp_transport: str = "tcp"
+    tracker: dict[str, Any] = field(default_factory=dict)
+    created_at: float = 0.0
+
+
+@dataclass(frozen=True)
+class WorkerTiming:
+    """Source timeouts and reconnect backoff, seconds."""
+
+    open_timeout_s: float = 10.0
+    read_timeout_s: float = 5.0
+    reconnect_initial_s: float = 0.5
+    reconnect_max_s: float = 30.0
+
+
+# A stream's counters as its worker reports them (``Worker.counters``). The cumulative ones
+# add up over the stream's life: the pool carries them over when a worker process restarts.
+CUMULATIVE = ("frames_in", "frames_processed", "frames_dropped", "errors", "reconnects")
+GAUGES: dict[str, float | None] = {
+    "fps_in": 0.0,
+    "fps_out": 0.0,
+    "decode_ms": 0.0,
+    "track_ms": 0.0,
+    "tracks": 0,
+    "last_frame_at": None,
+}
+
+
+def zero_counters() -> dict[str, Any]:
+    """The counters of a stream that has not reported yet."""
+    return {**dict.fromkeys(CUMULATIVE, 0), **GAUGES}
+
+
+def running_mean(mean: float, x: float, first: bool) -> float:
+    """The exponentially weighted mean of the per-frame timings and the latency: the new
+    value weighs 0.1 (about the last ten frames); the first value starts it."""
+    return x if first else 0.9 * mean + 0.1 * x
