@@ -1,32 +1,19 @@
 # `docker compose -f docker/compose.yaml up` (from the repository root): the service plus a
-# camera simulator (MediaMTX) serving a looped clip over RTSP, so detections show with no
-# camera. Dashboard: http://localhost:8000/
+# camera simulator (docker/camera: Debian's gst-rtsp-server, a moving ball over RTSP), so
+# detections show with no camera. Dashboard: http://localhost:8000/
+# docker/compose-check.sh runs it here with podman-compose and checks a detection arrives.
 name: flowsentry
 
 services:
-  # Writes the synthetic demo clip (walkers, a stop, an occluder) once into the media volume.
-  demo-clip:
-    image: flowsentry:latest
+  camera:
+    image: localhost/flowsentry-camera:latest
     build:
       context: ..
-      dockerfile: docker/Dockerfile
-    command: ["flowsentry", "--write-demo-clip", "/media/flowsentry/demo.mp4"]
-    volumes:
-      - media:/media/flowsentry
-    restart: "no"
-
-  camera:
-    image: bluenviron/mediamtx:latest-ffmpeg
-    depends_on:
-      demo-clip:
-        condition: service_completed_successfully
-    volumes:
-      - media:/media/flowsentry:ro
-      - ./mediamtx.yml:/mediamtx.yml:ro
+      dockerfile: docker/camera/Dockerfile
     restart: unless-stopped
 
   flowsentry:
-    image: flowsentry:latest
+    image: localhost/flowsentry:latest
     build:
       context: ..
       dockerfile: docker/Dockerfile
@@ -36,7 +23,7 @@ services:
       - "8000:8000"
     environment:
       # Created on first start (the store is empty); later starts restore what is stored.
-      FLOWSENTRY_STREAMS: '[{"url": "rtsp://camera:8554/cam", "name": "camera simulator"}]'
+      FLOWSENTRY_STREAMS: '[{"url": "rtsp://camera:8554/test", "name": "camera simulator"}]'
       FLOWSENTRY_DEMO: "false"
       # FLOWSENTRY_API_KEY: change-me
     volumes:

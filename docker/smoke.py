@@ -1,6 +1,6 @@
 """Smoke test of a running flowsentry container (standard library only, so it runs with any
-python3): /healthz answers, the demo stream is listed, and its WebSocket delivers frame
-messages with tracks.
+python3): /healthz answers, a stream is listed (the demo, or compose's camera simulator),
+and the first stream's WebSocket delivers frame messages with tracks.
 
 Usage: python3 docker/smoke.py http://127.0.0.1:18080 [--timeout 120]
 """
@@ -89,7 +89,7 @@ def main() -> int:
     streams = get_json(args.base + "/v1/streams")["streams"]  # type: ignore[index]
     print("streams:", [(s["name"], s["url"], s["state"]) for s in streams])
     if not streams:
-        print("FAIL: no stream (the demo should start)", file=sys.stderr)
+        print("FAIL: no stream (the demo, or the one FLOWSENTRY_STREAMS names)", file=sys.stderr)
         return 1
     ws_url = args.base.replace("http://", "ws://") + f"/v1/streams/{streams[0]['id']}/ws"
     frames = with_tracks = 0

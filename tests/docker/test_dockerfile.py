@@ -20,6 +20,7 @@ from service.settings import Settings
 REPO = Path(__file__).resolve().parents[2]
 DOCKERFILE = REPO / "docker" / "Dockerfile"
 COMPOSE = REPO / "docker" / "compose.yaml"
+CAMERA = REPO / "docker" / "camera" / "Dockerfile"
 
 
 def _hadolint() -> str:
@@ -30,8 +31,9 @@ def _hadolint() -> str:
 
 
 def test_hadolint_clean() -> None:
-    r = subprocess.run([_hadolint(), "--no-color", str(DOCKERFILE)], capture_output=True, text=True)
-    assert r.returncode == 0, r.stdout + r.stderr
+    for path in (DOCKERFILE, CAMERA):
+        r = subprocess.run([_hadolint(), "--no-color", str(path)], capture_output=True, text=True)
+        assert r.returncode == 0, r.stdout + r.stderr
 
 
 def test_hadolint_catches_a_bad_dockerfile(tmp_path: Path) -> None:
@@ -64,12 +66,19 @@ def test_every_flowsentry_variable_is_a_setting() -> None:
 def test_compose_file() -> None:
     spec = yaml.safe_load(COMPOSE.read_text())
     services = spec["services"]
-    assert set(services) == {"demo-clip", "camera", "flowsentry"}
+    assert set(services) == {"camera", "flowsentry"}
     fs = services["flowsentry"]
     assert fs["build"]["dockerfile"] == "docker/Dockerfile" and fs["restart"] == "unless-stopped"
     assert "8000:8000" in fs["ports"]
     # The stream it creates on first start is valid for the service's settings.
     Settings(streams=json.loads(fs["environment"]["FLOWSENTRY_STREAMS"]))
-    assert services["camera"]["restart"] == "unless-stopped"
-    assert (REPO / "docker" / "mediamtx.yml").exists()
+    camera = services["camera"]
+    assert camera["restart"] == "unless-stopped"
+    assert camera["build"]["dockerfile"] == "docker/camera/Dockerfile"
+    # The camera serves what the service's stream names (port and path of rtsp_camera.py).
+    assert '"--port", "8554"' in CAMERA.read_text() and "EXPOSE 8554" in CAMERA.read_text()
+    assert "rtsp://camera:8554/test" in fs["environment"]["FLOWSENTRY_STREAMS"]
     assert set(spec["volumes"]) == {"data", "media"}
+    # compose-check.sh's override names only services of the compose file.
+    check = yaml.safe_load((REPO / "docker" / "compose.check.yaml").read_text())
+    assert set(check["services"]) == set(services)
