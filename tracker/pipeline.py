@@ -71,6 +71,13 @@ def _scale_motion(motion: GlobalMotion, f: int) -> GlobalMotion:
     return dataclasses.replace(motion, matrix=matrix, dx=float(t[0]), dy=float(t[1]))
 
 
+def processing_factor(width: int, height: int, config: TrackerConfig) -> int:
+    """The integer factor a ``width`` x ``height`` frame is reduced by before processing:
+    the one that brings its width closest to ``processing_width_px`` (at least 1, and
+    never below 8 rows)."""
+    return max(1, min(round(width / config.processing_width_px), height // 8))
+
+
 class Tracker:
     """Sparse-optical-flow moving-object tracker with moving window and memorized estimator.
 
@@ -135,7 +142,7 @@ class Tracker:
         if self._shape is None:
             ih, iw = gray.shape
             self._shape = (ih, iw)
-            self._factor = max(1, min(round(iw / cfg.processing_width_px), ih // 8))
+            self._factor = processing_factor(iw, ih, cfg)
             # Motion in pixels shrinks with the image: on a frame narrower than
             # processing_width_px, alpha shrinks in proportion.
             narrow = (iw // self._factor) / cfg.processing_width_px

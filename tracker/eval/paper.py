@@ -273,8 +273,10 @@ def main(data: Path, out: Path, workers: int) -> int:
     loco = run_loco(data, workers)
     elapsed = time.perf_counter() - t_start
 
+    frames = len(_SRC.raw["PETS09-S2L1"])
+    boxes = sum(len(v) for v in read_ground_truth(_SRC.gt["PETS09-S2L1"]).values())
     doc = {
-        "clip": "PETS09-S2L1 (PETS 2009 S2.L1 view 1, 795 frames, 4650 gt boxes)",
+        "clip": f"PETS09-S2L1 (PETS 2009 S2.L1 view 1, {frames} frames, {boxes} gt boxes)",
         "caviar_clips": [{"name": n, "video": str(v), "gt": str(g)} for n, v, g in caviar],
         "caviar_dir": str(data / "CAVIAR"),
         "tuned_baselines": tuned,

@@ -5,6 +5,8 @@ from __future__ import annotations
 from pathlib import Path
 from typing import Any
 
+from ..config import TrackerConfig
+from ..pipeline import processing_factor
 from . import loco, suite
 from .runner import SPEED_FRAMES, SPEED_REPEATS
 
@@ -152,7 +154,17 @@ def render_markdown(doc: dict[str, Any]) -> str:
     ]
     for r in _runs(doc, "table1"):
         lines.append(_row(r, PAPER.get(("table1", r["method"]))))
-    lines += ["", "## Table 2 — against pedestrian classifiers, 768x576 (4_L)", "", HEAD]
+    f = processing_factor(768, 576, TrackerConfig(**doc["tracker_defaults"]))
+    lines += [
+        "",
+        "## Table 2 — against pedestrian classifiers, 768x576 (4_L)",
+        "",
+        f"Every method is given the 768x576 frames; the proposed tracker reduces them by {f} "
+        f"before processing ({768 // f}x{576 // f}: the integer factor that brings the width "
+        "closest to `processing_width_px`), the classifiers and MOG2 work at full size.",
+        "",
+        HEAD,
+    ]
     for r in _runs(doc, "table2"):
         lines.append(_row(r, PAPER.get(("table2", r["method"]))))
     lines += [
