@@ -1,6 +1,6 @@
 """Objects: detections confirmed by moving points, tracked with stable ids.
 
-The paper draws a detection box around the reported points (PAPER.md, step 5) but does not
+The paper draws a detection box around the reported points (its step 5) but does not
 say how points become one box per object, nor how a box keeps an identity. Here the
 foreground gives each object its extent (blobs, regrouped into detections by the scene's
 person scale: :mod:`tracker.detections`), and the points give what a background model

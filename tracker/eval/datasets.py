@@ -1,6 +1,6 @@
 """Ground-truth readers (MOTChallenge txt, CAVIAR XML) and video loading.
 
-Conventions (PAPER.md, "How we measure"):
+Conventions (those of the datasets' own documentation):
 
 * MOTChallenge ``gt.txt``: ``frame,id,left,top,width,height,conf,x,y,z``; frames are
   1-based (frame f is the f-th decoded frame); boxes are top-left + size.

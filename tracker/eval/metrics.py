@@ -1,4 +1,5 @@
-"""Matching and metrics, exactly as in PAPER.md ("How we measure").
+"""Matching and metrics: the one protocol behind every figure of this project (the home of
+its definition; docs/results.md points here).
 
 Per frame, predictions are matched one-to-one to ground-truth boxes with the Hungarian
 algorithm (``scipy.optimize.linear_sum_assignment``):

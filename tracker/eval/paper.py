@@ -45,7 +45,7 @@ from .suite import run_suite
 SMALL = (384, 288)
 LARGE = (768, 576)
 
-# The paper's figures (PAPER.md, Tables 1-3), for the PETS clip ("video 4").
+# The paper's figures (Choi, Kang & Kim 2022, Tables 1-3), for the PETS clip ("video 4").
 PAPER = {
     ("table1", "proposed"): {"tp": 4028, "fp": 609, "fn": 622, "p": 0.88, "r": 0.86, "f": 0.87},
     ("table1", "lk"): {"tp": 3736, "fp": 476, "fn": 914, "p": 0.89, "r": 0.80, "f": 0.84},
@@ -59,7 +59,7 @@ PAPER_NOISE = {
     "lk": {"blur": 0.71, "poisson": 0.66, "gaussian": 0.62, "saltpepper": 0.50},
     "farneback": {"blur": 0.81, "poisson": 0.77, "gaussian": 0.69, "saltpepper": 0.68},
 }
-# CAVIAR, Table 1 at 384x288 (PAPER.md): F by the paper's video number (1-3).
+# CAVIAR, Table 1 at 384x288 (the paper): F by the paper's video number (1-3).
 PAPER_CAVIAR = {
     "proposed": {1: 0.77, 2: 0.80, 3: 0.74},
     "lk": {1: 0.33, 2: 0.60, 3: 0.44},

@@ -31,7 +31,7 @@ def pets_paths(root: Path | None = None) -> tuple[Path, Path]:
 
 
 VIDEO_SUFFIXES = (".mpg", ".mpeg", ".avi", ".mp4", ".mkv", ".mov")
-# The paper's names for the CAVIAR clips (PAPER.md, "The published results").
+# The paper's numbers for the CAVIAR clips (Choi, Kang & Kim 2022, Table 1: videos 1-3).
 CAVIAR_VIDEO_NUMBER = {"Browse_WhileWaiting1": 1, "Browse1": 2, "Walk1": 3}
 
 

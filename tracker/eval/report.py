@@ -143,7 +143,7 @@ def render_markdown(doc: dict[str, Any]) -> str:
         "",
         "Produced by `python -m tracker.eval paper --out docs` "
         f"(OpenCV {doc['opencv']}, {doc['cpu_count']} cores, {doc['elapsed_s']} s in all).",
-        'Protocol: PAPER.md "How we measure" — Hungarian one-to-one matching per frame; '
+        "Protocol (`tracker/eval/metrics.py`): Hungarian one-to-one matching per frame; "
         "hit rule = prediction centre inside the gt box; every gt box counted.",
         "",
         *_suite_section(doc),

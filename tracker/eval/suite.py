@@ -6,9 +6,10 @@ The clips are found, not listed: every folder of the data folder with a MOTChall
 ``gt_vis025.txt`` beside it is scored too and is the clip's headline ground truth, because
 a motion tracker cannot see people the ground truth marks as hidden), every CAVIAR folder
 with its video, and the synthetic scenes of :mod:`tracker.synth`. Each is scored with the
-protocol of PAPER.md (Hungarian one-to-one per frame; IoU >= 0.5 and the centre-hit rule),
-plus MOTA / IDF1 / HOTA and the time to the first correct box of each person, for the
-tracker's defaults and for the MOG2 baseline (:class:`tracker.baselines.MOG2Baseline`).
+protocol of :mod:`tracker.eval.metrics` (Hungarian one-to-one per frame; IoU >= 0.5 and
+the centre-hit rule), plus MOTA / IDF1 / HOTA and the time to the first correct box of
+each person, for the tracker's defaults and for the MOG2 baseline
+(:class:`tracker.baselines.MOG2Baseline`).
 
 Variants of the real clips (another frame rate, another size, a swaying camera) are scored
 beside them but kept out of the averages: they are the same people again.

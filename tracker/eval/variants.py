@@ -1,12 +1,13 @@
 """Frame variants: resizing, the paper's four noises, camera jitter (all seeded).
 
-Noise definitions (PAPER.md, Table 3): blur = 3x3 box filter; Poisson = each pixel drawn
-from a Poisson distribution with the pixel value as mean; Gaussian = zero mean, variance
-0.01 on intensities scaled to [0, 1]; salt & pepper = density 0.05 (5 % of the pixels set
-to black or white, half each). Jitter = a random integer translation of up to ``px``
-pixels per frame (border replicated), which is what a vibrating camera does to the image.
-Sway = a smooth sub-pixel translation, ``px`` sin(2 pi i / 50) across and half of it at
-another period up and down, which is what a pole-mounted camera in the wind does.
+Noise definitions (after the paper's Table 3, Choi, Kang & Kim 2022): blur = 3x3 box
+filter; Poisson = each pixel drawn from a Poisson distribution with the pixel value as
+mean; Gaussian = zero mean, variance 0.01 on intensities scaled to [0, 1]; salt & pepper =
+density 0.05 (5 % of the pixels set to black or white, half each). Jitter = a random
+integer translation of up to ``px`` pixels per frame (border replicated), which is what a
+vibrating camera does to the image. Sway = a smooth sub-pixel translation, ``px`` sin(2 pi
+i / 50) across and half of it at another period up and down, which is what a pole-mounted
+camera in the wind does.
 """
 
 from __future__ import annotations
