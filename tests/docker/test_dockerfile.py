@@ -54,6 +54,14 @@ def test_dockerfile_essentials() -> None:
     assert '".[service]"' in text  # only the service's runtime dependencies
 
 
+def test_the_image_gets_the_library_without_evaluation() -> None:
+    lines = (REPO / ".dockerignore").read_text().splitlines()
+    assert "!tracker/" in lines and "!service/" in lines
+    assert "tracker/eval/" in lines and "tracker/baselines/" in lines
+    # ... and the service never needs them (it imports only tracker.__all__: test_boundary).
+    assert lines.index("tracker/eval/") > lines.index("!tracker/")
+
+
 def test_every_flowsentry_variable_is_a_setting() -> None:
     fields = {f"FLOWSENTRY_{name.upper()}" for name in Settings.model_fields}
     for path in (DOCKERFILE, COMPOSE, REPO / "README.md", REPO / "docs" / "service.md"):

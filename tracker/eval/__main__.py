@@ -13,7 +13,7 @@ from pathlib import Path
 
 from .clip import prepare
 from .paths import data_dir
-from .runner import METHODS, SPEED_FRAMES, SPEED_REPEATS, WITH_IDS, run
+from .runner import METHODS, SPEED_FRAMES, SPEED_REPEATS, WITH_IDS, make_method, run
 from .variants import NOISES
 
 
@@ -122,7 +122,7 @@ def main(argv: list[str] | None = None) -> int:
     except ValueError as exc:
         print(f"error: {exc}", file=sys.stderr)
         return 2
-    res = run(METHODS[args.method](), clip, args.method, args.method in WITH_IDS, args.iou)
+    res = run(make_method(args.method), clip, args.method, args.method in WITH_IDS, args.iou)
     d = res.as_dict()
     if args.json:
         print(json.dumps(d))

@@ -23,49 +23,29 @@ from typing import Any
 import cv2
 import numpy as np
 
-from ..baselines import FarnebackBaseline, HaarBaseline, HOGBaseline, LKBaseline, MOG2Baseline
 from ..config import TrackerConfig
-from ..pipeline import Tracker
 from .clip import Clip, prepare
 from .datasets import load_video, read_ground_truth
 from .loco import run_loco
 from .paths import caviar_clips, pets_paths
+from .report import plots, render_markdown, speed_lines
 from .runner import (
     SPEED_FRAMES,
     SPEED_REPEATS,
     Method,
     bare_lk_ms,
+    make_method,
     pool_map,
     run,
     summary,
     time_method,
 )
 from .suite import run_suite
+from .variants import NOISES
 
 SMALL = (384, 288)
 LARGE = (768, 576)
 
-# The paper's figures (Choi, Kang & Kim 2022, Tables 1-3), for the PETS clip ("video 4").
-PAPER = {
-    ("table1", "proposed"): {"tp": 4028, "fp": 609, "fn": 622, "p": 0.88, "r": 0.86, "f": 0.87},
-    ("table1", "lk"): {"tp": 3736, "fp": 476, "fn": 914, "p": 0.89, "r": 0.80, "f": 0.84},
-    ("table1", "farneback"): {"tp": 3442, "fp": 417, "fn": 1208, "p": 0.89, "r": 0.74, "f": 0.81},
-    ("table2", "proposed"): {"tp": 4117, "fp": 440, "fn": 533, "p": 0.90, "r": 0.89, "f": 0.89},
-    ("table2", "hog"): {"tp": 2886, "fp": 63, "fn": 1764, "p": 0.98, "r": 0.62, "f": 0.76},
-    ("table2", "haar"): {"tp": 2912, "fp": 341, "fn": 1738, "p": 0.90, "r": 0.63, "f": 0.74},
-}
-PAPER_NOISE = {
-    "proposed": {"blur": 0.87, "poisson": 0.87, "gaussian": 0.82, "saltpepper": 0.77},
-    "lk": {"blur": 0.71, "poisson": 0.66, "gaussian": 0.62, "saltpepper": 0.50},
-    "farneback": {"blur": 0.81, "poisson": 0.77, "gaussian": 0.69, "saltpepper": 0.68},
-}
-# CAVIAR, Table 1 at 384x288 (the paper): F by the paper's video number (1-3).
-PAPER_CAVIAR = {
-    "proposed": {1: 0.77, 2: 0.80, 3: 0.74},
-    "lk": {1: 0.33, 2: 0.60, 3: 0.44},
-    "farneback": {1: 0.75, 2: 0.79, 3: 0.74},
-}
-NOISES = ("blur", "poisson", "gaussian", "saltpepper")
 
 STUDIES: dict[str, tuple[str, list[Any]]] = {
     "window": ("window_frames", [1, 3, 5, 10, 15, 20, 30]),
@@ -77,19 +57,6 @@ TUNING: dict[str, tuple[str, list[Any]]] = {
     "farneback": ("threshold_px", [0.5, 1.0, 2.0]),
     "mog2": ("var_threshold", [16.0, 32.0, 64.0]),
 }
-
-
-def make_method(name: str, params: dict[str, Any]) -> Method:
-    if name == "proposed":
-        return Tracker(TrackerConfig().replace(**params))
-    factories: dict[str, Callable[..., Method]] = {
-        "lk": LKBaseline,
-        "farneback": FarnebackBaseline,
-        "hog": HOGBaseline,
-        "haar": HaarBaseline,
-        "mog2": MOG2Baseline,
-    }
-    return factories[name](**params)
 
 
 @dataclass(frozen=True)
@@ -291,7 +258,6 @@ def main(data: Path, out: Path, workers: int) -> int:
         "opencv": cv2.__version__,
     }
     (out / "results.json").write_text(json.dumps(doc, indent=1, default=str))
-    from .report import plots, render_markdown
 
     plots(doc, out)
     (out / "results.md").write_text(render_markdown(doc))
@@ -304,7 +270,6 @@ def speed_main(data: Path, repeats: int, frames: int) -> int:
     if not _load_sources(data, []):
         return 2
     print(f"timing {repeats} runs of {frames} frames per method and size ...", file=sys.stderr)
-    from .report import speed_lines
 
     print("\n".join(speed_lines({"speed": speed_table(repeats, frames)}, repeats, frames)))
     return 0

@@ -8,6 +8,7 @@ from typing import Any
 from ..config import TrackerConfig
 from ..pipeline import processing_factor
 from . import loco, suite
+from .published import PAPER, PAPER_CAVIAR, PAPER_NOISE
 from .runner import SPEED_FRAMES, SPEED_REPEATS
 
 NAMES = {
@@ -43,7 +44,6 @@ HEAD = (
 
 
 def _caviar_section(doc: dict[str, Any]) -> list[str]:
-    from .paper import PAPER_CAVIAR
     from .paths import CAVIAR_VIDEO_NUMBER, VIDEO_SUFFIXES
 
     lines = ["## CAVIAR (384x288), Table 1's videos 1-3", ""]
@@ -136,7 +136,6 @@ def speed_lines(doc: dict[str, Any], repeats: int, frames: int) -> list[str]:
 
 
 def render_markdown(doc: dict[str, Any]) -> str:
-    from .paper import PAPER, PAPER_NOISE
 
     lines = [
         "# Results: every clip, and the paper's tables on PETS09-S2L1, regenerated",

@@ -28,15 +28,24 @@ class Method(Protocol):
     def reset(self) -> None: ...
 
 
-METHODS: dict[str, Callable[[], Method]] = {
-    "proposed": lambda: Tracker(TrackerConfig()),
-    "lk": lambda: LKBaseline(),
-    "farneback": lambda: FarnebackBaseline(),
-    "hog": lambda: HOGBaseline(),
-    "haar": lambda: HaarBaseline(),
-    "mog2": lambda: MOG2Baseline(),
+# The methods every command can run, by name: the tracker ("proposed") and the baselines.
+_BASELINES: dict[str, Callable[..., Method]] = {
+    "lk": LKBaseline,
+    "farneback": FarnebackBaseline,
+    "hog": HOGBaseline,
+    "haar": HaarBaseline,
+    "mog2": MOG2Baseline,
 }
-WITH_IDS = {"proposed", "lk"}
+METHODS = ("proposed", *_BASELINES)
+WITH_IDS = {"proposed", "lk"}  # the methods whose tracks carry ids (MOTA, IDF1, HOTA)
+
+
+def make_method(name: str, params: dict[str, Any] | None = None) -> Method:
+    """A fresh instance of method ``name`` (one of :data:`METHODS`) with ``params``: tracker
+    configuration fields for "proposed", constructor arguments for a baseline."""
+    if name == "proposed":
+        return Tracker(TrackerConfig().replace(**(params or {})))
+    return _BASELINES[name](**(params or {}))
 
 
 @dataclass

@@ -30,23 +30,18 @@ import cv2
 import numpy as np
 
 from .. import boxes
-from ..baselines import MOG2Baseline
 from ..config import TrackerConfig
-from ..pipeline import Tracker
 from ..synth import demo_scene, street_scene
 from ..types import Box
 from .clip import Clip, prepare, scene_clip
 from .datasets import GtBox, load_video
 from .metrics import TrackedBox, evaluate, first_reports
 from .paths import VIDEO_SUFFIXES, caviar_clips
-from .runner import Method, pool_map
+from .runner import make_method, pool_map
 from .variants import resize, sway
 
 SYNTHETIC_FPS = 25.0
-METHODS: dict[str, Callable[[dict[str, Any]], Method]] = {
-    "proposed": lambda params: Tracker(TrackerConfig().replace(**params)),
-    "mog2": lambda params: MOG2Baseline(**params),
-}
+METHODS = ("proposed", "mog2")  # the tracker beside plain background subtraction
 
 
 @dataclass(frozen=True)
@@ -168,7 +163,7 @@ def _run(job: Job) -> dict[str, Any]:
     cv2.setNumThreads(1)
     name, method, params, start = job
     clips = _LOADED.clips[name]
-    m = METHODS[method](dict(params))
+    m = make_method(method, dict(params))
     m.reset()
     pred: dict[int, list[TrackedBox]] = {}
     frames = list(range(start, len(clips[0].frames)))
