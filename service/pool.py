@@ -8,13 +8,8 @@ so streams run in parallel on all cores; a crash inside a decoder takes down one
 is restarted with its streams, never the API. Processes start with the streams that need
 them (one stream, one process).
 
-Protocol over one ``multiprocessing`` pipe per child (pickled tuples):
-
-- parent -> child: ``("start", spec, parsed, config, timing)``, ``("stop", id)``,
-  ``("config", id, config)``, ``("points", id, bool)``,
-  ``("snapshot", id, overlay, quality, request)``, ``("exit",)``
-- child -> parent: ``("msg", id, message)`` (frame, status and event messages),
-  ``("stats", {id: counters})`` twice a second, ``("snapshot", request, jpeg | None, info)``
+Protocol over one ``multiprocessing`` pipe per child: the typed messages below (pickled),
+:data:`Command` from the parent, :data:`Report` from the child.
 """
 
 from __future__ import annotations
@@ -32,15 +27,92 @@ from dataclasses import dataclass, field, replace
 from multiprocessing.connection import Connection
 from typing import Any
 
-from tracker import TrackerConfig
+import cv2
 
+from tracker import TrackerConfig, draw_result
+
+from .logs import configure_worker_process
 from .model import CUMULATIVE, State, StreamSpec, WorkerTiming, running_mean, zero_counters
 from .urls import ParsedUrl
+from .worker import Worker
 
 log = logging.getLogger("flowsentry.pool")
 
 STATS_PERIOD_S = 0.5
 _CTX = mp.get_context("spawn")  # fork is unsafe in a process that runs threads
+
+
+# --- the protocol: parent -> child ----------------------------------------------------
+
+
+@dataclass(frozen=True)
+class Start:
+    spec: StreamSpec
+    parsed: ParsedUrl
+    config: TrackerConfig
+    timing: WorkerTiming
+
+
+@dataclass(frozen=True)
+class Stop:
+    stream_id: str
+
+
+@dataclass(frozen=True)
+class SetConfig:
+    stream_id: str
+    config: TrackerConfig
+
+
+@dataclass(frozen=True)
+class SetPoints:
+    stream_id: str
+    on: bool
+
+
+@dataclass(frozen=True)
+class SnapshotRequest:
+    stream_id: str
+    overlay: bool
+    quality: int
+    request: int
+
+
+@dataclass(frozen=True)
+class Exit:
+    pass
+
+
+Command = Start | Stop | SetConfig | SetPoints | SnapshotRequest | Exit
+
+
+# --- child -> parent ------------------------------------------------------------------
+
+
+@dataclass(frozen=True)
+class Published:
+    """A frame, status or event message of a stream, for its subscribers."""
+
+    stream_id: str
+    message: dict[str, Any]
+
+
+@dataclass(frozen=True)
+class Stats:
+    """Every stream's counters (:func:`service.model.zero_counters` keys), twice a second
+    and at each state change."""
+
+    counters: dict[str, dict[str, Any]]
+
+
+@dataclass(frozen=True)
+class SnapshotReply:
+    request: int
+    jpeg: bytes | None
+    info: str  # the frame index, or why there is no picture
+
+
+Report = Published | Stats | SnapshotReply
 
 
 @dataclass
@@ -100,7 +172,7 @@ class HostProcess:
     def alive(self) -> bool:
         return self.proc.is_alive()
 
-    def send(self, *cmd: Any) -> None:
+    def send(self, cmd: Command) -> None:
         try:
             with self._send_lock:
                 self.conn.send(cmd)
@@ -150,7 +222,7 @@ class WorkerPool:
         self._closing = True
         for h in self.hosts:
             h.closing = True
-            h.send("exit")
+            h.send(Exit())
         deadline = time.monotonic() + timeout_s
         for h in self.hosts:
             h.proc.join(max(0.0, deadline - time.monotonic()))
@@ -182,13 +254,14 @@ class WorkerPool:
     def _start_on(self, host: HostProcess, handle: StreamHandle) -> None:
         handle.host = host
         host.streams.add(handle.id)
-        host.send("start", handle.spec, handle.parsed, handle.config, self.timing)
+        assert handle.parsed is not None  # launch() starts only streams with a checked URL
+        host.send(Start(handle.spec, handle.parsed, handle.config, self.timing))
 
     def stop(self, handle: StreamHandle) -> None:
         self.handles.pop(handle.id, None)
         if handle.host is not None:
             handle.host.streams.discard(handle.id)
-            handle.host.send("stop", handle.id)
+            handle.host.send(Stop(handle.id))
 
     def set_tracker(
         self, handle: StreamHandle, overrides: dict[str, Any], config: TrackerConfig
@@ -196,12 +269,12 @@ class WorkerPool:
         handle.spec = replace(handle.spec, tracker=overrides)
         handle.config = config
         if handle.host is not None:
-            handle.host.send("config", handle.id, config)
+            handle.host.send(SetConfig(handle.id, config))
 
     def set_points(self, stream_id: str, on: bool) -> None:
         h = self.handles.get(stream_id)
         if h is not None and h.host is not None:
-            h.host.send("points", stream_id, on)
+            h.host.send(SetPoints(stream_id, on))
 
     async def snapshot(
         self, handle: StreamHandle, overlay: bool, quality: int, timeout_s: float = 3.0
@@ -215,7 +288,7 @@ class WorkerPool:
             self._next_request += 1
             req = self._next_request
             self._requests[req] = (loop, fut)
-        handle.host.send("snapshot", handle.id, overlay, quality, req)
+        handle.host.send(SnapshotRequest(handle.id, overlay, quality, req))
         try:
             jpeg, info = await asyncio.wait_for(fut, timeout_s)
         except TimeoutError:
@@ -227,29 +300,27 @@ class WorkerPool:
 
     # --- from the reader threads -----------------------------------------------------
 
-    def _on_child(self, host: HostProcess, item: tuple[Any, ...]) -> None:
-        kind = item[0]
-        if kind == "msg":
-            _, sid, msg = item
-            h = self.handles.get(sid)
-            if h is None or h.host is not host:
-                return
-            if msg["type"] == "status":
-                h.state, h.detail = State(msg["state"]), msg["detail"]
-            self.deliver(sid, msg)
-        elif kind == "stats":
-            for sid, counters in item[1].items():
+    def _on_child(self, host: HostProcess, report: Report) -> None:
+        match report:
+            case Published(sid, msg):
                 h = self.handles.get(sid)
-                if h is not None and h.host is host:
-                    h.stats = counters
-        elif kind == "snapshot":
-            _, req, jpeg, info = item
-            with self._lock:
-                waiting = self._requests.get(req)
-            if waiting is not None:
-                loop, fut = waiting
-                with contextlib.suppress(RuntimeError):
-                    loop.call_soon_threadsafe(_resolve, fut, (jpeg, info))
+                if h is None or h.host is not host:
+                    return
+                if msg["type"] == "status":
+                    h.state, h.detail = State(msg["state"]), msg["detail"]
+                self.deliver(sid, msg)
+            case Stats(counters):
+                for sid, c in counters.items():
+                    h = self.handles.get(sid)
+                    if h is not None and h.host is host:
+                        h.stats = c
+            case SnapshotReply(req, jpeg, info):
+                with self._lock:
+                    waiting = self._requests.get(req)
+                if waiting is not None:
+                    loop, fut = waiting
+                    with contextlib.suppress(RuntimeError):
+                        loop.call_soon_threadsafe(_resolve, fut, (jpeg, info))
 
     def _on_death(self, host: HostProcess) -> None:
         """A child died (crash, OOM kill): its streams go to reconnecting and the child is
@@ -299,98 +370,107 @@ def host_main(conn: Connection) -> None:
     """Entry point of a worker process: runs streams until told to exit or until the
     parent goes away (the pipe closes)."""
     # Ctrl+C, systemd and `timeout` signal the whole process group: shutting down is the
-    # parent's job (it sends "exit"); if the parent dies, the pipe closes and we exit too.
+    # parent's job (it sends Exit); if the parent dies, the pipe closes and we exit too.
     signal.signal(signal.SIGINT, signal.SIG_IGN)
     signal.signal(signal.SIGTERM, signal.SIG_IGN)
-    import cv2
-
-    from tracker import draw_result
-
-    from .logs import configure_worker_process
-    from .worker import Worker
-
     configure_worker_process()
-
     cv2.setNumThreads(1)  # parallelism comes from the streams, not from OpenCV's pool
-    send_lock = threading.Lock()
-    workers: dict[str, Worker] = {}
-    points: dict[str, bool] = {}
-    done = threading.Event()
+    _Host(conn).run()
 
-    def send(*item: Any) -> None:
+
+class _Host:
+    """The worker process's side: its streams' workers, the commands from the parent."""
+
+    def __init__(self, conn: Connection) -> None:
+        self.conn = conn
+        self._send_lock = threading.Lock()
+        self.workers: dict[str, Worker] = {}
+        self.points: dict[str, bool] = {}
+        self.done = threading.Event()
+
+    def send(self, report: Report) -> None:
         try:
-            with send_lock:
-                conn.send(item)
+            with self._send_lock:
+                self.conn.send(report)
         except (OSError, ValueError):
-            done.set()
+            self.done.set()
 
-    def stats_loop() -> None:
-        while not done.wait(STATS_PERIOD_S):
-            send("stats", {sid: w.counters() for sid, w in list(workers.items())})
+    def run(self) -> None:
+        threading.Thread(target=self._stats_loop, name="stats", daemon=True).start()
+        while not self.done.is_set():
+            try:
+                cmd: Command = self.conn.recv()
+            except (EOFError, OSError):
+                break
+            match cmd:
+                case Start():
+                    self._start(cmd)
+                case Stop(sid):
+                    self.points.pop(sid, None)
+                    if (w := self.workers.pop(sid, None)) is not None:
+                        w.request_stop()  # its daemon threads end when their call does
+                case SetConfig(sid, config):
+                    if sid in self.workers:
+                        self.workers[sid].set_tracker(config)
+                case SetPoints(sid, on):
+                    self.points[sid] = on
+                case SnapshotRequest():
+                    self._snapshot(cmd)
+                case Exit():
+                    break
+        self._stop_all()
 
-    threading.Thread(target=stats_loop, name="stats", daemon=True).start()
+    def _stats_loop(self) -> None:
+        while not self.done.wait(STATS_PERIOD_S):
+            self.send(Stats({sid: w.counters() for sid, w in list(self.workers.items())}))
 
-    def encode(w: Worker, overlay: bool, quality: int) -> tuple[bytes | None, str]:
-        latest = w.latest()
-        if latest is None:
-            return None, "no frame received yet"
-        result, frame = latest
-        image = draw_result(frame.image, result) if overlay else frame.image
-        ok, buf = cv2.imencode(".jpg", image, [cv2.IMWRITE_JPEG_QUALITY, quality])
-        return (bytes(buf), str(frame.index)) if ok else (None, "JPEG encoding failed")
+    def _start(self, cmd: Start) -> None:
+        sid = cmd.spec.id
 
-    while not done.is_set():
-        try:
-            cmd = conn.recv()
-        except (EOFError, OSError):
-            break
-        op = cmd[0]
-        if op == "start":
-            _, spec, parsed, config, timing = cmd
-            sid = spec.id
+        def publish(msg: dict[str, Any]) -> None:
+            if msg["type"] == "status" and (w := self.workers.get(sid)) is not None:
+                self.send(Stats({sid: w.counters()}))  # counters as of the change
+            self.send(Published(sid, msg))
 
-            def publish(msg: dict[str, Any], sid: str = sid) -> None:
-                if msg["type"] == "status" and (w_now := workers.get(sid)) is not None:
-                    send("stats", {sid: w_now.counters()})  # counters as of the change
-                send("msg", sid, msg)
+        w = Worker(
+            cmd.spec,
+            cmd.parsed,
+            cmd.config,
+            cmd.timing,
+            publish=publish,
+            wants_points=lambda: self.points.get(sid, False),
+        )
+        self.workers[sid] = w
+        w.start()
 
-            def wants(sid: str = sid) -> bool:
-                return points.get(sid, False)
+    def _snapshot(self, cmd: SnapshotRequest) -> None:
+        w = self.workers.get(cmd.stream_id)
+        if w is None:
+            self.send(SnapshotReply(cmd.request, None, "the stream is not running"))
+            return
 
-            w = Worker(spec, parsed, config, timing, publish=publish, wants_points=wants)
-            workers[sid] = w
-            w.start()
-        elif op == "stop":
-            w_old = workers.pop(cmd[1], None)
-            points.pop(cmd[1], None)
-            if w_old is not None:
-                w_old.request_stop()  # its daemon threads end when their current call does
-        elif op == "config":
-            _, sid, config = cmd
-            if sid in workers:
-                workers[sid].set_tracker(config)
-        elif op == "points":
-            points[cmd[1]] = bool(cmd[2])
-        elif op == "snapshot":
-            _, sid, overlay, quality, req = cmd
-            w_snap = workers.get(sid)
-            if w_snap is None:
-                send("snapshot", req, None, "the stream is not running")
-            else:
-                # Encoding takes a few ms: off the command loop.
-                def answer(
-                    w: Worker = w_snap, o: bool = overlay, q: int = quality, r: int = req
-                ) -> None:
-                    jpeg, info = encode(w, o, q)
-                    send("snapshot", r, jpeg, info)
+        def answer() -> None:  # encoding takes a few ms: off the command loop
+            jpeg, info = _encode(w, cmd.overlay, cmd.quality)
+            self.send(SnapshotReply(cmd.request, jpeg, info))
 
-                threading.Thread(target=answer, daemon=True).start()
-        elif op == "exit":
-            break
-    done.set()
-    for w in workers.values():
-        w.request_stop()
-    # Brief: a thread inside a blocking read holds nothing worth waiting for (daemon threads).
-    deadline = time.monotonic() + 0.5
-    for w in workers.values():
-        w.join(max(0.0, deadline - time.monotonic()))
+        threading.Thread(target=answer, daemon=True).start()
+
+    def _stop_all(self) -> None:
+        self.done.set()
+        for w in self.workers.values():
+            w.request_stop()
+        # Brief: a thread inside a blocking read holds nothing worth waiting for (daemons).
+        deadline = time.monotonic() + 0.5
+        for w in self.workers.values():
+            w.join(max(0.0, deadline - time.monotonic()))
+
+
+def _encode(w: Worker, overlay: bool, quality: int) -> tuple[bytes | None, str]:
+    """The worker's latest frame as JPEG, with the boxes drawn when ``overlay``."""
+    latest = w.latest()
+    if latest is None:
+        return None, "no frame received yet"
+    result, frame = latest
+    image = draw_result(frame.image, result) if overlay else frame.image
+    ok, buf = cv2.imencode(".jpg", image, [cv2.IMWRITE_JPEG_QUALITY, quality])
+    return (bytes(buf), str(frame.index)) if ok else (None, "JPEG encoding failed")
