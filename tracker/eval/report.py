@@ -135,6 +135,40 @@ def speed_lines(doc: dict[str, Any], repeats: int, frames: int) -> list[str]:
     return lines
 
 
+def _study_section(doc: dict[str, Any]) -> list[str]:
+    """The parameter studies' tables; the 768x576 one is replaced by a sentence when it
+    repeats the 384x288 one value for value."""
+    lines: list[str] = []
+    study_rows: dict[str, list[str]] = {}
+    for g in ("study_window", "study_alpha", "study_tau", "size_L_study_alpha"):
+        study_rows[g] = []
+        for r in sorted(_runs(doc, g), key=lambda r: next(iter(r["job"]["params"].values()))):
+            v = next(iter(r["job"]["params"].values()))
+            h = r["hit"]
+            study_rows[g].append(
+                f"| {v} | {h['precision']:.3f} | {h['recall']:.3f} | {h['f1']:.3f} | "
+                f"{r['f1']:.3f} |"
+            )
+    for g, title in (
+        ("study_window", "window_frames"),
+        ("study_alpha", "distance_threshold_px"),
+        ("study_tau", "estimation_frames"),
+        ("size_L_study_alpha", "distance_threshold_px at 768x576"),
+    ):
+        lines += [f"**{title}**", ""]
+        if g == "size_L_study_alpha" and study_rows[g] == study_rows["study_alpha"]:
+            f = processing_factor(768, 576, TrackerConfig(**doc["tracker_defaults"]))
+            lines += [
+                f"The same figures as at 384x288, value for value: 768x576 frames are reduced "
+                f"by {f} before processing, and alpha is in pixels of the processed frame.",
+                "",
+            ]
+            continue
+        lines += ["| value | P (hit) | R (hit) | F (hit) | F IoU.5 |", "|---|---|---|---|---|"]
+        lines += [*study_rows[g], ""]
+    return lines
+
+
 def render_markdown(doc: dict[str, Any]) -> str:
 
     lines = [
@@ -204,26 +238,7 @@ def render_markdown(doc: dict[str, Any]) -> str:
                 )
     lines += ["", *speed_lines(doc, SPEED_REPEATS, SPEED_FRAMES)]
     lines += ["", "## Parameter studies (384x288; plots below)", ""]
-    for g, title in (
-        ("study_window", "window_frames"),
-        ("study_alpha", "distance_threshold_px"),
-        ("study_tau", "estimation_frames"),
-        ("size_L_study_alpha", "distance_threshold_px at 768x576"),
-    ):
-        lines += [
-            f"**{title}**",
-            "",
-            "| value | P (hit) | R (hit) | F (hit) | F IoU.5 |",
-            "|---|---|---|---|---|",
-        ]
-        for r in sorted(_runs(doc, g), key=lambda r: next(iter(r["job"]["params"].values()))):
-            v = next(iter(r["job"]["params"].values()))
-            h = r["hit"]
-            lines.append(
-                f"| {v} | {h['precision']:.3f} | {h['recall']:.3f} | {h['f1']:.3f} | "
-                f"{r['f1']:.3f} |"
-            )
-        lines.append("")
+    lines += _study_section(doc)
     lines += [
         "![window](fig12_window.png) ![alpha](fig13_alpha.png) ![tau](fig14_tau.png) "
         "![ablation](fig15_ablation.png)",
