@@ -47,3 +47,10 @@ def test_the_store_needs_neither_the_tracker_nor_opencv() -> None:
     )
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
     assert out.stdout.strip() == "[]"
+
+
+def test_every_per_stream_metric_reads_a_counter() -> None:
+    from service.metrics import _PER_STREAM
+
+    keys = {key for _, _, key, _ in _PER_STREAM}
+    assert keys <= set(zero_counters()) | {"subscribers"}
