@@ -68,6 +68,8 @@ def test_speed_prints_the_table_with_ratios(pets: tuple[Path, Path], data_root: 
     ratio = float(proposed.split("|")[4])
     assert 0.2 < ratio < 50  # a measured ratio, whatever this machine does
     assert any(line.startswith("| 768x576 | proposed |") for line in r.stdout.splitlines())
+    r = _cli("speed", "--data", str(data_root), "--frames", "796")  # PETS09 has 795
+    assert r.returncode == 2 and "[2, 795]" in r.stderr, r.stderr
 
 
 def test_speed_errors_are_clear(tmp_path: Path) -> None:

@@ -75,7 +75,9 @@ def main(argv: list[str] | None = None) -> int:
     s.add_argument(
         "--repeats", type=int, default=SPEED_REPEATS, help="timed runs per method (>= 1)"
     )
-    s.add_argument("--frames", type=int, default=SPEED_FRAMES, help="frames per run (2-795)")
+    s.add_argument(
+        "--frames", type=int, default=SPEED_FRAMES, help="frames per run (2 to the clip's length)"
+    )
     args = ap.parse_args(argv)
 
     if args.cmd == "paper":
@@ -93,8 +95,8 @@ def main(argv: list[str] | None = None) -> int:
     if args.cmd == "speed":
         from .paper import speed_main
 
-        if args.repeats < 1 or not 2 <= args.frames <= 795:
-            print("error: --repeats must be >= 1 and --frames in [2, 795]", file=sys.stderr)
+        if args.repeats < 1:
+            print("error: --repeats must be >= 1", file=sys.stderr)
             return 2
         return speed_main(args.data or data_dir(), args.repeats, args.frames)
 

@@ -269,6 +269,10 @@ def speed_main(data: Path, repeats: int, frames: int) -> int:
     """``python -m tracker.eval speed``: the speed table on PETS09, printed as markdown."""
     if not _load_sources(data, []):
         return 2
+    n = len(_SRC.raw["PETS09-S2L1"])
+    if not 2 <= frames <= n:
+        print(f"error: --frames must be in [2, {n}] (the clip's length)", file=sys.stderr)
+        return 2
     print(f"timing {repeats} runs of {frames} frames per method and size ...", file=sys.stderr)
 
     print("\n".join(speed_lines({"speed": speed_table(repeats, frames)}, repeats, frames)))
