@@ -66,3 +66,9 @@ def running_mean(mean: float, x: float, first: bool) -> float:
     """The exponentially weighted mean of the per-frame timings and the latency: the new
     value weighs 0.1 (about the last ten frames); the first value starts it."""
     return x if first else 0.9 * mean + 0.1 * x
+
+
+def status_message(state: State, detail: str) -> dict[str, Any]:
+    """The WebSocket ``status`` message (docs/service.md): sent by the worker at each state
+    change, by the pool when a worker process dies, by the WebSocket route on connect."""
+    return {"type": "status", "state": state.value, "detail": detail}

@@ -32,7 +32,15 @@ import cv2
 from tracker import TrackerConfig, draw_result
 
 from .logs import configure_worker_process
-from .model import CUMULATIVE, State, StreamSpec, WorkerTiming, running_mean, zero_counters
+from .model import (
+    CUMULATIVE,
+    State,
+    StreamSpec,
+    WorkerTiming,
+    running_mean,
+    status_message,
+    zero_counters,
+)
 from .urls import ParsedUrl
 from .worker import Worker
 
@@ -342,7 +350,7 @@ class WorkerPool:
                 State.RECONNECTING,
                 f"worker process exited (code {code}); restarting",
             )
-            self.deliver(h.id, {"type": "status", "state": h.state.value, "detail": h.detail})
+            self.deliver(h.id, status_message(h.state, h.detail))
         time.sleep(delay)
         if self._closing:
             return

@@ -26,7 +26,7 @@ import numpy as np
 from tracker import FrameResult, Track, Tracker, TrackerConfig
 
 from .logs import redact_text
-from .model import State, StreamSpec, WorkerTiming, running_mean
+from .model import State, StreamSpec, WorkerTiming, running_mean, status_message
 from .sources import Frame, Pacer, Source, SourceError, make_source
 from .urls import ParsedUrl, redact
 
@@ -199,7 +199,7 @@ class Worker:
                 return
             self.state, self.detail = state, detail
         log.info("stream %s (%s): %s %s", self.spec.id, redact(self.spec.url), state, detail)
-        self._publish({"type": "status", "state": str(state), "detail": detail})
+        self._publish(status_message(state, detail))
 
     def _source(self) -> Source:
         return make_source(

@@ -13,6 +13,7 @@ import json
 from fastapi import APIRouter, Query, WebSocket, WebSocketDisconnect
 
 from ..hub import Subscriber
+from ..model import status_message
 from .deps import ManagerDep, SettingsDep, key_ok
 
 router = APIRouter(tags=["websocket"])
@@ -44,7 +45,7 @@ async def stream_ws(
     manager.hub.subscribe(stream_id, sub)
     if points:
         manager.subscribers_changed(stream_id)
-    sub.offer("status", json.dumps({"type": "status", "state": w.state.value, "detail": w.detail}))
+    sub.offer("status", json.dumps(status_message(w.state, w.detail)))
     receiver = asyncio.create_task(_drain(websocket))
     try:
         while True:
