@@ -4,13 +4,18 @@ only those besides the web stack)."""
 
 from __future__ import annotations
 
+import ast
 import json
 import pkgutil
 import subprocess
 import sys
+from pathlib import Path
+
+import pytest
 
 import tracker
 
+REPO = Path(__file__).resolve().parents[1]
 FORBIDDEN = (
     "fastapi",
     "starlette",
@@ -87,27 +92,60 @@ def test_a_tracker_step_imports_no_eval_dependency() -> None:
     assert json.loads(out.stdout) == []
 
 
-def test_the_service_uses_only_the_trackers_public_api() -> None:
-    """``service`` imports names from ``tracker`` itself (its ``__all__``), never from its
-    modules: what the service relies on is what the library promises."""
-    import ast
-    from pathlib import Path
+def _absolute(node: ast.ImportFrom, package: str) -> str:
+    """The module an ``import from`` names, relative imports resolved within ``package``."""
+    if not node.level:
+        return node.module or ""
+    parts = package.split(".")
+    return ".".join(parts[: len(parts) - node.level + 1] + ([node.module] if node.module else []))
 
-    root = Path(__file__).resolve().parents[1] / "service"
+
+def _private_uses(root: Path, package: str, also: tuple[str, ...] = ()) -> list[str]:
+    """Imports of the library's private parts by the files under ``root`` (the package
+    ``package``): a module ``tracker.X`` or a name from ``tracker`` that is not in
+    ``tracker.__all__``. The package's own modules, and those of ``also``, are not the
+    library's."""
+    public = set(tracker.__all__)
     found = []
     for path in sorted(root.rglob("*.py")):
         for node in ast.walk(ast.parse(path.read_text())):
-            if isinstance(node, ast.ImportFrom) and node.module and node.level == 0:
-                if node.module.startswith("tracker."):
-                    found.append(f"{path.name}: from {node.module}")
-                elif node.module == "tracker":
-                    found += [
-                        f"{path.name}: {a.name}"
-                        for a in node.names
-                        if a.name not in tracker.__all__
-                    ]
+            names: list[tuple[str, list[str]]] = []
+            if isinstance(node, ast.ImportFrom):
+                names = [(_absolute(node, package), [a.name for a in node.names])]
             elif isinstance(node, ast.Import):
-                found += [
-                    f"{path.name}: import {a.name}" for a in node.names if "tracker." in a.name
-                ]
-    assert found == []
+                names = [(a.name, []) for a in node.names]
+            for module, imported in names:
+                parts = module.split(".")
+                if parts[0] != "tracker" or module.startswith((package, *also)):
+                    continue
+                if len(parts) > 1 and parts[1] not in public:
+                    found.append(f"{path.name}: from {module}")
+                elif len(parts) == 1:
+                    found += [f"{path.name}: {n}" for n in imported if n not in public]
+    return found
+
+
+@pytest.mark.parametrize(
+    ("folder", "package", "also"),
+    [
+        ("service", "service", ()),
+        ("tracker/eval", "tracker.eval", ("tracker.baselines",)),  # the harness runs them
+        ("tracker/baselines", "tracker.baselines", ()),
+    ],
+)
+def test_only_the_public_api_is_used_from_outside_the_library(
+    folder: str, package: str, also: tuple[str, ...]
+) -> None:
+    """The service, the evaluation and the baselines use what the library promises
+    (``tracker.__all__``, whose ``boxes`` is a public module), never its internals."""
+    assert _private_uses(REPO / folder, package, also) == []
+
+
+def test_the_check_catches_a_private_import(tmp_path: Path) -> None:
+    lines = ["from tracker.objects import ObjectTracker", "from ..window import x"]
+    lines += ["from tracker import Tracker, boxes", "from .metrics import evaluate"]
+    (tmp_path / "m.py").write_text("\n".join(lines) + "\n")
+    assert _private_uses(tmp_path, "tracker.eval") == [
+        "m.py: from tracker.objects",
+        "m.py: from tracker.window",
+    ]

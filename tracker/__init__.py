@@ -4,17 +4,20 @@ The method of Choi, Kang & Kim, "Moving Object Tracking Based on Sparse Optical 
 Moving Window and Target Estimator", Sensors 2022, 22, 2878 (doi:10.3390/s22082878), plus
 objects with stable ids (foreground blobs from a camera-aligned background model, confirmed
 by the moving points), camera-motion compensation and a whole-frame change guard. Pure:
-stdlib, numpy and OpenCV only. ``demo_scene`` renders the synthetic scene with its ground
-truth that the service's demo stream plays.
+stdlib, numpy and OpenCV only. ``demo_scene`` and ``street_scene`` render synthetic scenes
+with their ground truth (the service's demo stream plays the first); ``boxes`` is the box
+geometry (IoU, containment, centres) the evaluation and the baselines build on.
 """
 
+from . import boxes
 from .config import TrackerConfig
 from .draw import draw_result
-from .pipeline import Tracker
-from .synth import Scene, demo_scene
+from .pipeline import Tracker, as_gray, processing_factor
+from .synth import Scene, demo_scene, street_scene
 from .types import Box, FrameResult, GlobalMotion, PointSet, Track
 
 __all__ = [
+    "boxes",
     "Box",
     "FrameResult",
     "GlobalMotion",
@@ -23,7 +26,10 @@ __all__ = [
     "Track",
     "Tracker",
     "TrackerConfig",
+    "as_gray",
     "demo_scene",
     "draw_result",
+    "processing_factor",
+    "street_scene",
 ]
 __version__ = "0.1.0"

@@ -9,9 +9,7 @@ import cv2
 import numpy as np
 import numpy.typing as npt
 
-from ..config import TrackerConfig
-from ..pipeline import Tracker, as_gray
-from ..types import Box, FrameResult, GlobalMotion, PointSet, Track
+from tracker import Box, FrameResult, GlobalMotion, PointSet, Track, Tracker, TrackerConfig, as_gray
 
 
 def _detections(index: int, w: int, h: int, boxes: list[Box]) -> FrameResult:

@@ -8,8 +8,8 @@ from pathlib import Path
 import numpy as np
 import numpy.typing as npt
 
-from ..synth import Scene
-from ..types import Box
+from tracker import Box, Scene
+
 from .datasets import GroundTruth, GtBox, load_video, read_ground_truth, scale_ground_truth
 from .variants import add_noise, jitter, resize
 

@@ -24,7 +24,7 @@ import cv2
 import numpy as np
 import numpy.typing as npt
 
-from ..types import Box
+from tracker import Box
 
 
 @dataclass(frozen=True)

@@ -24,7 +24,8 @@ from typing import Any
 import cv2
 import numpy as np
 
-from ..config import TrackerConfig
+from tracker import TrackerConfig
+
 from .suite import _LOADED, Job, discover, load, run_command, run_jobs
 
 STARTS = (0.0, 0.2, 0.4)

@@ -24,9 +24,9 @@ import numpy as np
 import numpy.typing as npt
 from scipy.optimize import linear_sum_assignment
 
-from ..boxes import centres_inside
-from ..boxes import iou_matrix as boxes_iou
-from ..types import Box
+from tracker import Box
+from tracker.boxes import centres_inside
+from tracker.boxes import iou_matrix as boxes_iou
 
 
 def iou_matrix(a: Sequence[Box], b: Sequence[Box]) -> npt.NDArray[np.float64]:

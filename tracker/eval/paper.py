@@ -23,7 +23,8 @@ from typing import Any
 import cv2
 import numpy as np
 
-from ..config import TrackerConfig
+from tracker import TrackerConfig
+
 from .clip import Clip, prepare
 from .datasets import load_video, read_ground_truth
 from .loco import run_loco

@@ -5,8 +5,8 @@ from __future__ import annotations
 from pathlib import Path
 from typing import Any
 
-from ..config import TrackerConfig
-from ..pipeline import processing_factor
+from tracker import TrackerConfig, processing_factor
+
 from . import loco, suite
 from .published import PAPER, PAPER_CAVIAR, PAPER_NOISE
 from .runner import SPEED_FRAMES, SPEED_REPEATS

@@ -14,10 +14,9 @@ import cv2
 import numpy as np
 import numpy.typing as npt
 
-from ..baselines import FarnebackBaseline, HaarBaseline, HOGBaseline, LKBaseline, MOG2Baseline
-from ..config import TrackerConfig
-from ..pipeline import Tracker
-from ..types import FrameResult
+from tracker import FrameResult, Tracker, TrackerConfig
+from tracker.baselines import FarnebackBaseline, HaarBaseline, HOGBaseline, LKBaseline, MOG2Baseline
+
 from .clip import Clip
 from .metrics import Evaluation, TrackedBox, evaluate
 

@@ -29,10 +29,8 @@ from typing import Any
 import cv2
 import numpy as np
 
-from .. import boxes
-from ..config import TrackerConfig
-from ..synth import demo_scene, street_scene
-from ..types import Box
+from tracker import Box, TrackerConfig, boxes, demo_scene, street_scene
+
 from .clip import Clip, prepare, scene_clip
 from .datasets import GtBox, load_video
 from .metrics import TrackedBox, evaluate, first_reports
