@@ -327,12 +327,13 @@ class Worker:
 
     def _emit(self, frame: Frame, result: FrameResult) -> None:
         current = {t.id: t for t in result.tracks}
-        for tid, t in current.items():
-            if tid not in self._prev_tracks:
-                self._publish({"type": "event", "kind": "new", "track": t.as_dict()})
-        for tid, t in self._prev_tracks.items():
-            if tid not in current:
-                self._publish({"type": "event", "kind": "end", "track": t.as_dict()})
+        for kind, tracks, other in (
+            ("new", current, self._prev_tracks),
+            ("end", self._prev_tracks, current),
+        ):
+            for tid, t in tracks.items():
+                if tid not in other:
+                    self._publish({"type": "event", "kind": kind, "track": t.as_dict()})
         self._prev_tracks = current
         gm = result.global_motion
         msg: dict[str, Any] = {
