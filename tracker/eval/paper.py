@@ -245,6 +245,7 @@ def main(data: Path, out: Path, workers: int) -> int:
     boxes = sum(len(v) for v in read_ground_truth(_SRC.gt["PETS09-S2L1"]).values())
     doc = {
         "clip": f"PETS09-S2L1 (PETS 2009 S2.L1 view 1, {frames} frames, {boxes} gt boxes)",
+        "pets_gt": gt_stats(_SRC.gt["PETS09-S2L1"]),
         "caviar_clips": [{"name": n, "video": str(v), "gt": str(g)} for n, v, g in caviar],
         "caviar_dir": str(data / "CAVIAR"),
         "tuned_baselines": tuned,
@@ -264,6 +265,19 @@ def main(data: Path, out: Path, workers: int) -> int:
     (out / "results.md").write_text(render_markdown(doc))
     print(f"wrote {out / 'results.md'}, results.json and plots in {elapsed:.0f} s", file=sys.stderr)
     return 0
+
+
+def gt_stats(gt_path: Path) -> dict[str, float]:
+    """What the report's discussion says of the PETS09 ground truth (at 768x576, the
+    file's own size): boxes flagged 0 (not to be scored by MOT's rules, counted here), the
+    median box height, and the share of boxes shorter than HOG's 128 px window."""
+    rows = [b for v in read_ground_truth(gt_path).values() for b in v]
+    heights = np.array([b.box[3] - b.box[1] for b in rows])
+    return {
+        "flagged_zero": sum(b.ignore for b in rows),
+        "median_height_px": float(np.median(heights)),
+        "below_128_px": float(np.mean(heights < 128)),
+    }
 
 
 def speed_main(data: Path, repeats: int, frames: int) -> int:

@@ -6,6 +6,7 @@ from pathlib import Path
 from typing import Any
 
 from tracker import TrackerConfig, processing_factor
+from tracker.baselines import HaarBaseline
 
 from . import loco, suite
 from .published import PAPER, PAPER_CAVIAR, PAPER_NOISE
@@ -271,7 +272,13 @@ def render_markdown(doc: dict[str, Any]) -> str:
     lines += ["", f"Chosen: `{doc['tuned_baselines']}`.", ""]
     lines.append(
         DISCUSSION.format(
-            baseline_gaps=", ".join(gaps), ours_gaps=", ".join(ours), mog2_gaps=", ".join(vs_mog2)
+            baseline_gaps=", ".join(gaps),
+            ours_gaps=", ".join(ours),
+            mog2_gaps=", ".join(vs_mog2),
+            flagged=doc["pets_gt"]["flagged_zero"],
+            below=100 * doc["pets_gt"]["below_128_px"],
+            median=doc["pets_gt"]["median_height_px"],
+            haar_min=100 * HaarBaseline.min_height_fraction,
         )
     )
     return "\n".join(lines) + "\n"
@@ -288,17 +295,18 @@ DISCUSSION = """## Why our figures and the paper's differ
   from the scene, and the points decide which blobs are objects and carry them through
   merges, occlusions and stops; our F minus the MOG2 baseline's (hit / IoU 0.5):
   {mog2_gaps}. What is still missed: far and faint people near the top of the frame
-  (including the 174 boxes the MOT15 file flags 0) and people standing still longer than
+  (including the {flagged} boxes the MOT15 file flags 0) and people standing still longer than
   tau (the estimator lets them go, as the paper's does).
 * **Baselines.** Hit-rule F minus the paper's F:
   {baseline_gaps}.
   HOG's default detector looks for people at least 128 px tall (its 64x128 window) while
-  95 % of the PETS ground-truth boxes are shorter than that at 768x576 (median 80 px), so
-  it misses most people and fits the rest loosely (its recall and IoU-0.5 F in Table 2);
-  `HOGBaseline(upscale=...)` would search smaller people, at a cost not measured here.
-  Haar runs with a minimum person height of 7 % of the frame, which makes it affordable;
-  its recall may suffer for it. Farneback with a threshold on the flow magnitude (tuned
-  above) misses slow and far walkers, and its connected components merge neighbours into
+  {below:.0f} % of the PETS ground-truth boxes are shorter than that at 768x576 (median
+  {median:.0f} px), so it misses most people and fits the rest loosely (its recall and
+  IoU-0.5 F in Table 2); `HOGBaseline(upscale=...)` would search smaller people, at a cost
+  not measured here. Haar runs with a minimum person height of {haar_min:.0f} % of the
+  frame, which makes it affordable; its recall may suffer for it. Farneback with a
+  threshold on the flow magnitude (tuned above) misses slow and far walkers, and its
+  connected components merge neighbours into
   one region, so its boxes almost never reach IoU 0.5; the paper's averaging window (3-30)
   was not studied here, only the threshold. The LK baseline is our pipeline with a
   one-frame window and no estimator (same foreground, confirmation and boxes), so LK vs ours
