@@ -44,22 +44,25 @@ class WorkerTiming:
     reconnect_max_s: float = 30.0
 
 
-# A stream's counters as its worker reports them (``Worker.counters``). The cumulative ones
-# add up over the stream's life: the pool carries them over when a worker process restarts.
+# A stream's counters as its worker reports them (``Worker.counters``), with their types and
+# the value before the first report. The cumulative ones add up over the stream's life: the
+# pool carries them over when a worker process restarts. The REST ``Counters`` model
+# (service/schemas.py) is built from this table, plus what the API adds.
 CUMULATIVE = ("frames_in", "frames_processed", "frames_dropped", "errors", "reconnects")
-GAUGES: dict[str, float | None] = {
-    "fps_in": 0.0,
-    "fps_out": 0.0,
-    "decode_ms": 0.0,
-    "track_ms": 0.0,
-    "tracks": 0,
-    "last_frame_at": None,
+COUNTERS: dict[str, tuple[Any, Any]] = {
+    **{k: (int, 0) for k in CUMULATIVE},
+    "fps_in": (float, 0.0),
+    "fps_out": (float, 0.0),
+    "decode_ms": (float, 0.0),
+    "track_ms": (float, 0.0),
+    "tracks": (int, 0),
+    "last_frame_at": (float | None, None),  # capture time of the last frame, epoch s
 }
 
 
 def zero_counters() -> dict[str, Any]:
     """The counters of a stream that has not reported yet."""
-    return {**dict.fromkeys(CUMULATIVE, 0), **GAUGES}
+    return {k: zero for k, (_, zero) in COUNTERS.items()}
 
 
 def running_mean(mean: float, x: float, first: bool) -> float:

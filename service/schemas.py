@@ -12,7 +12,7 @@ from pydantic import BaseModel, ConfigDict, Field, create_model, model_validator
 
 from tracker import TrackerConfig
 
-from .model import State
+from .model import COUNTERS, State
 
 
 class _OverridesBase(BaseModel):
@@ -86,20 +86,23 @@ class StreamUpdate(BaseModel):
     )
 
 
-class Counters(BaseModel):
-    frames_in: int
-    frames_processed: int
-    frames_dropped: int
-    errors: int
-    reconnects: int
-    fps_in: float
-    fps_out: float
-    decode_ms: float
-    track_ms: float
-    latency_ms: float
-    tracks: int
-    subscribers: int
-    last_frame_at: float | None = Field(description="Capture time of the last frame, epoch s")
+def _counters_model() -> type[BaseModel]:
+    """The REST counters: the worker's (service/model.py), the running mean of the publish
+    latency, and the WebSocket subscribers."""
+    fields: dict[str, Any] = {k: (t, ...) for k, (t, _) in COUNTERS.items()}
+    fields["last_frame_at"] = (
+        float | None,
+        Field(description="Capture time of the last frame, epoch s"),
+    )
+    fields["latency_ms"] = (float, ...)
+    fields["subscribers"] = (int, ...)
+    return create_model("Counters", **fields)
+
+
+if TYPE_CHECKING:
+    Counters = BaseModel
+else:
+    Counters = _counters_model()
 
 
 class StreamOut(BaseModel):

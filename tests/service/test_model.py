@@ -9,8 +9,8 @@ import sys
 from pathlib import Path
 
 from service.model import (
+    COUNTERS,
     CUMULATIVE,
-    GAUGES,
     State,
     StreamSpec,
     WorkerTiming,
@@ -27,7 +27,7 @@ def test_rest_counters_are_the_workers_plus_what_the_api_adds(tmp_path: Path) ->
     spec = StreamSpec(id="x", name="x", url="synthetic://demo")
     parsed = check_url(spec.url, tmp_path, [])
     w = Worker(spec, parsed, TrackerConfig(), WorkerTiming(), publish=lambda m: None)
-    assert set(w.counters()) == set(zero_counters()) == set(CUMULATIVE) | set(GAUGES)
+    assert set(w.counters()) == set(zero_counters()) == set(COUNTERS) >= set(CUMULATIVE)
     assert set(Counters.model_fields) == set(zero_counters()) | {"latency_ms", "subscribers"}
 
 
