@@ -11,6 +11,7 @@ import signal
 import socket
 import subprocess
 import sys
+import tempfile
 import threading
 import time
 from collections.abc import Callable, Iterator
@@ -280,22 +281,41 @@ class RtspServer:
         os.kill(self.proc.pid, signal.SIGCONT)
 
 
-def start_rtsp(port: int = 0, size: str = "320x240") -> RtspServer:
+def start_rtsp(port: int = 0, size: str = "320x240", tries: int = 3) -> RtspServer:
+    """Start the camera and check that it accepts a connection. Once (CI, 2026-12-17) a
+    server printed its port and then refused every connection; such a start is reported
+    on stderr with the server's own output and retried, and fails the test after
+    ``tries``."""
     if not Path(SYSTEM_PYTHON).exists():
         pytest.fail(f"{SYSTEM_PYTHON} is missing (scripts/test installs python3-gst-1.0)")
-    proc = subprocess.Popen(
-        [SYSTEM_PYTHON, str(RTSP_CAMERA), "--port", str(port), "--size", size],
-        stdout=subprocess.PIPE,
-        stderr=subprocess.PIPE,
-        text=True,
-    )
-    assert proc.stdout is not None
-    line = proc.stdout.readline()
-    if not line.startswith("PORT "):
+    problems = []
+    for _ in range(tries):
+        # A file, not a pipe: it never fills up; it lives as long as the server does.
+        err = tempfile.TemporaryFile(mode="w+")  # noqa: SIM115
+        proc = subprocess.Popen(
+            [SYSTEM_PYTHON, str(RTSP_CAMERA), "--port", str(port), "--size", size],
+            stdout=subprocess.PIPE,
+            stderr=err,
+            text=True,
+        )
+        assert proc.stdout is not None
+        line = proc.stdout.readline()
+        if line.startswith("PORT ") and _accepts(int(line.split()[1])):
+            return RtspServer(int(line.split()[1]), proc)
         proc.kill()
-        err = proc.stderr.read() if proc.stderr else ""
-        pytest.fail(f"RTSP server did not start: {line!r} {err}")
-    return RtspServer(int(line.split()[1]), proc)
+        proc.wait(10)
+        err.seek(0)
+        problems.append(f"printed {line!r}, exit {proc.returncode}, stderr: {err.read()[-2000:]}")
+        print(f"RTSP server start failed, retrying: {problems[-1]}", file=sys.stderr)
+    pytest.fail(f"RTSP server did not start in {tries} tries: {problems}")
+
+
+def _accepts(port: int) -> bool:
+    try:
+        with socket.create_connection(("127.0.0.1", port), timeout=5):
+            return True
+    except OSError:
+        return False
 
 
 @pytest.fixture
