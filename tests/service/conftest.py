@@ -193,6 +193,23 @@ def collect(
             return out
 
 
+def worker_pids() -> list[int]:
+    """The service's worker processes: children of this (test) process started by
+    multiprocessing's spawn."""
+    pids = []
+    for d in Path("/proc").iterdir():
+        if not d.name.isdigit():
+            continue
+        try:
+            ppid = int((d / "stat").read_text().rsplit(")", 1)[1].split()[1])
+            cmd = (d / "cmdline").read_bytes()
+        except (OSError, IndexError, ValueError):
+            continue
+        if ppid == os.getpid() and b"spawn_main" in cmd:
+            pids.append(int(d.name))
+    return pids
+
+
 # --- the service as a user runs it ------------------------------------------------
 
 

@@ -21,8 +21,7 @@ import pytest
 
 from service.worker import Backoff
 
-from .conftest import MjpegServer, Proc, RtspServer, Server, collect, wait_until
-from .test_sources import _worker_pids
+from .conftest import MjpegServer, Proc, RtspServer, Server, collect, wait_until, worker_pids
 
 # --- the reconnect backoff ------------------------------------------------------------
 
@@ -191,7 +190,7 @@ def test_readyz_follows_the_worker_process(make_server: Callable[..., Server]) -
     ]
     server.wait_state(sid, "running")
     assert server.http.get("/readyz").status_code == 200
-    (pid,) = wait_until(_worker_pids, what="the worker process")
+    (pid,) = wait_until(worker_pids, what="the worker process")
     with server.ws(f"/v1/streams/{sid}/ws") as ws:
         collect(ws, lambda m: m["type"] == "frame")
         os.kill(pid, signal.SIGKILL)

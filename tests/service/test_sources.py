@@ -8,11 +8,10 @@ import signal
 import threading
 import time
 from collections.abc import Callable
-from pathlib import Path
 
 from service.sources import _OptionsGate
 
-from .conftest import RtspServer, Server, collect, wait_until
+from .conftest import RtspServer, Server, collect, wait_until, worker_pids
 
 
 def test_rtsp_reconnects_after_server_restart(
@@ -82,30 +81,13 @@ def test_http_mjpeg(server: Server, mjpeg: str) -> None:
     assert (m["width"], m["height"]) == (320, 240)
 
 
-def _worker_pids() -> list[int]:
-    """The service's worker processes: children of this (test) process started by
-    multiprocessing's spawn."""
-    pids = []
-    for d in Path("/proc").iterdir():
-        if not d.name.isdigit():
-            continue
-        try:
-            ppid = int((d / "stat").read_text().rsplit(")", 1)[1].split()[1])
-            cmd = (d / "cmdline").read_bytes()
-        except (OSError, IndexError, ValueError):
-            continue
-        if ppid == os.getpid() and b"spawn_main" in cmd:
-            pids.append(int(d.name))
-    return pids
-
-
 def test_a_crashed_worker_process_is_restarted(make_server: Callable[..., Server]) -> None:
     server = make_server(worker_processes=1)
     sid = server.http.post("/v1/streams", json={"url": "synthetic://demo", "loop": True}).json()[
         "id"
     ]
     server.wait_state(sid, "running")
-    (pid,) = wait_until(_worker_pids, what="the worker process")
+    (pid,) = wait_until(worker_pids, what="the worker process")
     with server.ws(f"/v1/streams/{sid}/ws") as ws:
         collect(ws, lambda m: m["type"] == "frame")
         os.kill(pid, signal.SIGKILL)  # as if a decoder had crashed
@@ -115,7 +97,7 @@ def test_a_crashed_worker_process_is_restarted(make_server: Callable[..., Server
         collect(ws, lambda m: m["type"] == "frame")
     assert server.http.get("/healthz").status_code == 200
     assert server.http.get("/readyz").json()["ready"] is True
-    assert wait_until(_worker_pids, what="a new worker process") != [pid]
+    assert wait_until(worker_pids, what="a new worker process") != [pid]
 
 
 def test_tcp_and_udp_cameras_side_by_side(server: Server, rtsp: Callable[..., RtspServer]) -> None:
