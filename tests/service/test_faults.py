@@ -150,8 +150,11 @@ def _preview_parts(client: httpx.Client, url: str, seconds: float) -> list[int]:
         assert r.headers["content-type"].startswith("multipart/x-mixed-replace")
         for chunk in r.iter_bytes():
             buf += chunk
-            sizes += [int(n) for n in re.findall(rb"Content-Length: (\d+)", buf)]
-            buf = buf[buf.rfind(b"Content-Length") + 1 :] if b"Content-Length" in buf else buf
+            # Whole header lines only: a chunk may end inside the number.
+            found = list(re.finditer(rb"Content-Length: (\d+)\r\n", buf))
+            sizes += [int(m.group(1)) for m in found]
+            if found:
+                buf = buf[found[-1].end() :]
             if time.monotonic() > deadline:
                 break
     return sizes
