@@ -10,13 +10,14 @@ geometry (IoU, containment, centres) the evaluation and the baselines build on.
 """
 
 from . import boxes
-from .config import TrackerConfig
+from .config import CORNER_GENERATORS, TrackerConfig
 from .draw import draw_result
-from .pipeline import Tracker, as_gray, processing_factor
+from .pipeline import Tracker, as_gray, processing_factor, reduced_size
 from .synth import Scene, demo_scene, street_scene
 from .types import Box, FrameResult, GlobalMotion, PointSet, Track
 
 __all__ = [
+    "CORNER_GENERATORS",
     "boxes",
     "Box",
     "FrameResult",
@@ -30,6 +31,7 @@ __all__ = [
     "demo_scene",
     "draw_result",
     "processing_factor",
+    "reduced_size",
     "street_scene",
 ]
 __version__ = "0.1.0"

@@ -12,7 +12,11 @@ from __future__ import annotations
 import dataclasses
 import math
 from dataclasses import dataclass
-from typing import Any
+from typing import Any, Literal, get_args
+
+CornerGenerator = Literal["shi-tomasi", "harris", "grid", "random"]
+"""Where new feature points go (:mod:`tracker.corners`)."""
+CORNER_GENERATORS: tuple[str, ...] = get_args(CornerGenerator)
 
 
 def _check(cond: bool, name: str, expected: str, value: object) -> None:
@@ -34,11 +38,17 @@ class TrackerConfig:
     # the same on any camera, and the cost stays that of a ~384 px frame.
     processing_width_px: int = 384
 
-    # Shi-Tomasi corners (Shi & Tomasi 1994), regenerated every ``corner_reset_frames``.
+    # Feature points, regenerated every ``corner_reset_frames``: Shi-Tomasi corners (Shi &
+    # Tomasi 1994), Harris corners, a regular grid every ``min_distance_px`` (which then
+    # fixes their number: ``max_corners`` is ignored) or random points (tracker/corners.py).
+    # The generator study (python -m tracker.eval generators, docs/results.md) chose the
+    # generator and these values on every clip.
+    corner_generator: CornerGenerator = "shi-tomasi"
     max_corners: int = 150
     corner_quality: float = 0.01
     min_distance_px: float = 10.0
     corner_block_size: int = 7
+    harris_k: float = 0.04  # the Harris detector's k (OpenCV's default)
     corner_reset_frames: int = 60
     # Refill early when fewer than this fraction of ``max_corners`` points are alive.
     refill_below_fraction: float = 0.5
@@ -133,6 +143,7 @@ class TrackerConfig:
             "min_object_area_fraction": (0.0, 1.0, True),
             "foreground_close_fraction": (0.0, 1.0, True),
             "guard_brightness_step": (0.0, 255.0, False),
+            "harris_k": (0.0, 1.0, False),
         }
         for name, (lo, hi, lo_incl) in floats.items():
             v = getattr(self, name)
@@ -144,6 +155,12 @@ class TrackerConfig:
                 and v <= hi
             )
             _check(ok, name, f"a finite number in {'[' if lo_incl else '('}{lo}, {hi}]", v)
+        _check(
+            self.corner_generator in CORNER_GENERATORS,
+            "corner_generator",
+            f"one of {CORNER_GENERATORS}",
+            self.corner_generator,
+        )
         for name in ("forward_backward", "compensate_camera_motion"):
             _check(isinstance(getattr(self, name), bool), name, "a bool", getattr(self, name))
 

@@ -12,8 +12,9 @@ Per frame (Choi, Kang & Kim, Sensors 2022, 22, 2878, section 3, plus our additio
 5. memorized estimator, eq. (4) (:mod:`tracker.estimator`);
 6. foreground blobs (background subtraction, camera-compensated: :mod:`tracker.foreground`)
    confirmed by the reported points become objects with stable ids (:mod:`tracker.objects`);
-7. every ``corner_reset_frames`` frames (or when too few points are left) new Shi-Tomasi
-   corners fill the regions without live points (:mod:`tracker.corners`).
+7. every ``corner_reset_frames`` frames (or when too few points are left) new points
+   (Shi-Tomasi corners by default) fill the regions without live points
+   (:mod:`tracker.corners`).
 """
 
 from __future__ import annotations
@@ -27,7 +28,7 @@ import numpy.typing as npt
 from . import boxes
 from .camera import estimate_camera_motion
 from .config import TrackerConfig
-from .corners import seed_corners
+from .corners import away_from, capacity, generate, seed_corners
 from .estimator import update_estimator
 from .flow import track_points
 from .foreground import Blob, Foreground
@@ -78,6 +79,13 @@ def processing_factor(width: int, height: int, config: TrackerConfig) -> int:
     return max(1, min(round(width / config.processing_width_px), height // 8))
 
 
+def reduced_size(width: int, height: int, config: TrackerConfig) -> tuple[int, int]:
+    """``(width, height)`` of a ``width`` x ``height`` frame once reduced for processing
+    (what a decoder that reduces frames itself hands to ``Tracker.step(frame, full_size)``)."""
+    f = processing_factor(width, height, config)
+    return width // f, height // f
+
+
 class Tracker:
     """Sparse-optical-flow moving-object tracker with moving window and memorized estimator.
 
@@ -122,6 +130,8 @@ class Tracker:
         self._fg = Foreground(cfg.foreground_width_px, cfg.foreground_close_fraction)
         self._next_point_id = 0
         self._since_reset = 0
+        self._capacity = cfg.max_corners  # points a processed frame holds (set at frame 1)
+        self._rng = np.random.default_rng(0)  # the "random" generator's draws
         self._frame_index = -1
 
     @property
@@ -129,51 +139,27 @@ class Tracker:
         """Index of the last frame processed (-1 before the first)."""
         return self._frame_index
 
-    def step(self, frame: npt.NDArray[np.uint8]) -> FrameResult:
+    def step(
+        self, frame: npt.NDArray[np.uint8], full_size: tuple[int, int] | None = None
+    ) -> FrameResult:
         """Process one frame and return its tracks and point states.
 
         Parameters
         ----------
         frame : (H, W) uint8 grayscale or (H, W, 3) uint8 BGR. Every frame must have the
             size of the first one until :meth:`reset`.
+        full_size : ``(width, height)`` when ``frame`` is a frame of that size already
+            reduced to the processing size (``reduced_size(width, height, config)``, e.g.
+            by the video decoder): it is then processed as given and the results are in
+            the full frame's pixels, as if the full frame had been passed.
         """
-        gray = as_gray(frame)
         cfg = self.config
-        if self._shape is None:
-            ih, iw = gray.shape
-            self._shape = (ih, iw)
-            self._factor = processing_factor(iw, ih, cfg)
-            # Motion in pixels shrinks with the image: on a frame narrower than
-            # processing_width_px, alpha shrinks in proportion.
-            narrow = (iw // self._factor) / cfg.processing_width_px
-            self._alpha_px = cfg.distance_threshold_px * min(1.0, narrow)
-            self._objects = ObjectTracker(
-                cfg.estimation_frames,
-                cfg.track_min_moving_frames,
-                cfg.track_max_lost_frames or cfg.estimation_frames,
-                cfg.min_object_area_fraction,
-                ih // self._factor,
-            )
-        elif gray.shape != self._shape:
-            raise ValueError(
-                f"frame: expected size {self._shape[1]}x{self._shape[0]} (as the "
-                f"previous frames), got {gray.shape[1]}x{gray.shape[0]}; call reset() first"
-            )
-        if self._factor > 1:
-            f = self._factor
-            gray = cv2.resize(
-                gray, (gray.shape[1] // f, gray.shape[0] // f), interpolation=cv2.INTER_AREA
-            )
-        elif np.may_share_memory(gray, frame):
-            if not self._own:
-                self._own = [np.empty_like(gray), np.empty_like(gray)]
-            self._own.reverse()
-            np.copyto(self._own[0], gray)
-            gray = self._own[0]
+        gray = self._processed(as_gray(frame), frame, full_size)
         self._frame_index += 1
         h, w = gray.shape
         level = float(cv2.mean(gray)[0])
         if self._prev is None:
+            self._capacity = capacity(cfg, w, h)
             self._prev, self._prev_level = gray, level
             self._seed(gray)
             return self._result((), GlobalMotion.identity(), ())
@@ -258,7 +244,7 @@ class Tracker:
 
         # 7. Corner reset (after the result, so new points show up from the next frame).
         self._since_reset += 1
-        low = len(self._xy) < cfg.refill_below_fraction * cfg.max_corners
+        low = len(self._xy) < cfg.refill_below_fraction * self._capacity
         if self._since_reset >= cfg.corner_reset_frames or low:
             self._seed(gray)
         elif (
@@ -268,6 +254,53 @@ class Tracker:
         return result
 
     # -- internals ---------------------------------------------------------------------
+
+    def _processed(
+        self,
+        gray: npt.NDArray[np.uint8],
+        frame: npt.NDArray[np.uint8],
+        full_size: tuple[int, int] | None,
+    ) -> npt.NDArray[np.uint8]:
+        """The frame at the processing size, in a buffer this tracker owns; the first frame
+        fixes the input size (``full_size`` or the frame's own)."""
+        cfg = self.config
+        ih, iw = gray.shape if full_size is None else (full_size[1], full_size[0])
+        if self._shape is None:
+            self._shape = (ih, iw)
+            self._factor = processing_factor(iw, ih, cfg)
+            # Motion in pixels shrinks with the image: on a frame narrower than
+            # processing_width_px, alpha shrinks in proportion.
+            narrow = (iw // self._factor) / cfg.processing_width_px
+            self._alpha_px = cfg.distance_threshold_px * min(1.0, narrow)
+            self._objects = ObjectTracker(
+                cfg.estimation_frames,
+                cfg.track_min_moving_frames,
+                cfg.track_max_lost_frames or cfg.estimation_frames,
+                cfg.min_object_area_fraction,
+                ih // self._factor,
+            )
+        elif (ih, iw) != self._shape:
+            raise ValueError(
+                f"frame: expected size {self._shape[1]}x{self._shape[0]} (as the "
+                f"previous frames), got {iw}x{ih}; call reset() first"
+            )
+        f = self._factor
+        if full_size is not None:
+            want = reduced_size(iw, ih, cfg)
+            if (gray.shape[1], gray.shape[0]) != want:
+                raise ValueError(
+                    f"frame: a {iw}x{ih} frame is processed at {want[0]}x{want[1]}, got "
+                    f"{gray.shape[1]}x{gray.shape[0]}"
+                )
+        elif f > 1:
+            return np.asarray(cv2.resize(gray, (iw // f, ih // f), interpolation=cv2.INTER_AREA))
+        if np.may_share_memory(gray, frame):
+            if not self._own:
+                self._own = [np.empty_like(gray), np.empty_like(gray)]
+            self._own.reverse()
+            np.copyto(self._own[0], gray)
+            gray = self._own[0]
+        return gray
 
     def _seed_in_blobs(
         self, gray: npt.NDArray[np.uint8], point_blob: npt.NDArray[np.int32]
@@ -285,9 +318,7 @@ class Tracker:
         # Only blobs that can be objects on their own: pieces join one and need no points.
         min_area = cfg.min_object_area_fraction * w * h
         found: list[npt.NDArray[np.float32]] = []
-        radius = max(1, int(round(cfg.min_distance_px / 2)))
-        px, py = self._xy[:, 0], self._xy[:, 1]
-        rounded = np.round(self._xy).astype(np.int32)
+        spacing = cfg.min_distance_px / 2
         for k, b in enumerate(blobs):
             if b.area < min_area or counts[k] >= cfg.points_per_blob:
                 continue
@@ -295,28 +326,19 @@ class Tracker:
             x2, y2 = min(int(b.box[2]) + f, w), min(int(b.box[3]) + f, h)
             if x2 - x1 < 4 or y2 - y1 < 4:
                 continue
+            inside = (self._xy[:, 0] >= x1 - spacing) & (self._xy[:, 0] < x2 + spacing)
+            inside &= (self._xy[:, 1] >= y1 - spacing) & (self._xy[:, 1] < y2 + spacing)
             roi = gray[y1:y2, x1:x2]
-            mask = np.full(roi.shape, 255, np.uint8)
-            near = (px >= x1 - radius) & (px < x2 + radius) & (py >= y1 - radius)
-            near &= py < y2 + radius
-            for x, y in (rounded[near] - (x1, y1)).tolist():
-                cv2.circle(mask, (x, y), radius, 0, -1)
-            c = cv2.goodFeaturesToTrack(
-                roi,
-                cfg.points_per_blob - counts[k],
-                cfg.corner_quality,
-                cfg.min_distance_px / 2,
-                mask=mask,
-                blockSize=3,
-            )
-            if c is not None:
-                found.append(
-                    np.asarray(c, np.float32).reshape(-1, 2) + np.array([x1, y1], np.float32)
-                )
+            mask = away_from(roi.shape, self._xy[inside] - (x1, y1), spacing)
+            if mask is None:
+                mask = np.full(roi.shape, 255, np.uint8)
+            c = generate(roi, mask, cfg.points_per_blob - counts[k], spacing, 3, cfg, self._rng)
+            if len(c):
+                found.append(c + np.array([x1, y1], np.float32))
         if not found:
             return
         new = np.concatenate(found)
-        excess = len(self._xy) + len(new) - cfg.max_corners
+        excess = len(self._xy) + len(new) - self._capacity
         if excess > 0:
             idle = np.flatnonzero((self._estimator == 0) & (self._track_of < 0) & ~self._moving)
             drop = idle[:excess]  # the oldest idle points
@@ -324,7 +346,7 @@ class Tracker:
             keep[drop] = False
             self._keep(keep)
             self._xy = self._xy[keep]
-            new = new[: max(cfg.max_corners - len(self._xy), 0)]
+            new = new[: max(self._capacity - len(self._xy), 0)]
         self._add_points(new)
 
     def _keep(self, ok: npt.NDArray[np.bool_]) -> None:
@@ -336,7 +358,7 @@ class Tracker:
 
     def _seed(self, gray: npt.NDArray[np.uint8]) -> None:
         self._since_reset = 0
-        self._add_points(seed_corners(gray, self._xy, self.config))
+        self._add_points(seed_corners(gray, self._xy, self.config, self._rng))
 
     def _add_points(self, new: npt.NDArray[np.float32]) -> None:
         m = int(new.shape[0])

@@ -26,6 +26,9 @@ def test_defaults_are_the_papers_where_it_gives_them() -> None:
         ("corner_quality", 0.0),
         ("forward_backward", 1),
         ("max_corners", True),
+        ("corner_generator", "sift"),
+        ("corner_generator", None),
+        ("harris_k", 0.0),
     ],
 )
 def test_invalid_values_raise_with_the_field_and_the_value(field: str, value: object) -> None:

@@ -1,7 +1,8 @@
 """``python -m tracker.eval clip ...`` (one result), ``python -m tracker.eval paper`` (the
 paper's tables and studies), ``python -m tracker.eval suite`` (every clip, beside the MOG2
-baseline), ``python -m tracker.eval loco`` (the leave-one-clip-out check of the defaults)
-and ``python -m tracker.eval speed`` (the cost table alone)."""
+baseline), ``python -m tracker.eval loco`` (the leave-one-clip-out check of the defaults),
+``python -m tracker.eval generators`` (the feature-generator study) and
+``python -m tracker.eval speed`` (the cost table alone)."""
 
 from __future__ import annotations
 
@@ -68,6 +69,18 @@ def main(argv: list[str] | None = None) -> int:
     )
     o.add_argument("--data", type=Path, default=None, help="as for paper")
     o.add_argument("--workers", type=int, default=os.cpu_count() or 1)
+    g = sub.add_parser(
+        "generators",
+        help="the feature-generator study (the paper's Figs. 6-11) on every clip",
+    )
+    g.add_argument("--data", type=Path, default=None, help="as for paper")
+    g.add_argument(
+        "--out",
+        type=Path,
+        default=Path("out/paper"),
+        help="folder of results.json (the study replaces its part) and the plots",
+    )
+    g.add_argument("--workers", type=int, default=os.cpu_count() or 1)
     s = sub.add_parser(
         "speed", help="the speed table of `paper` alone: ms/frame and ratios to bare LK"
     )
@@ -92,6 +105,10 @@ def main(argv: list[str] | None = None) -> int:
         from .loco import main as loco_main
 
         return loco_main(args.data or data_dir(), max(1, args.workers))
+    if args.cmd == "generators":
+        from .paper import generators_main
+
+        return generators_main(args.data or data_dir(), args.out, max(1, args.workers))
     if args.cmd == "speed":
         from .paper import speed_main
 

@@ -1,6 +1,7 @@
 """``python -m tracker.eval paper``: the paper's Tables 1-3 and parameter studies, regenerated,
-then every clip beside the MOG2 baseline (:mod:`tracker.eval.suite`) and the
-leave-one-clip-out check of the defaults (:mod:`tracker.eval.loco`).
+then every clip beside the MOG2 baseline (:mod:`tracker.eval.suite`), the leave-one-clip-out
+check of the defaults (:mod:`tracker.eval.loco`) and the feature-generator study
+(:mod:`tracker.eval.generators`; ``python -m tracker.eval generators`` runs it alone).
 
 Every run of the tables is one (method, parameters, size, noise, jitter) job on PETS 2009
 S2.L1 view 1 (and on the CAVIAR clips when their videos are present). Jobs run in a process
@@ -25,6 +26,7 @@ import numpy as np
 
 from tracker import TrackerConfig
 
+from . import generators
 from .clip import Clip, prepare
 from .datasets import load_video, read_ground_truth
 from .loco import run_loco
@@ -239,6 +241,7 @@ def main(data: Path, out: Path, workers: int) -> int:
     # 4. Every clip beside MOG2, and the leave-one-clip-out check of the defaults.
     suite = run_suite(data, workers)
     loco = run_loco(data, workers)
+    study = generators.run_study(data, workers)
     elapsed = time.perf_counter() - t_start
 
     frames = len(_SRC.raw["PETS09-S2L1"])
@@ -255,6 +258,7 @@ def main(data: Path, out: Path, workers: int) -> int:
         "speed": speed,
         "suite": suite,
         "loco": loco,
+        "generators": study,
         "elapsed_s": round(elapsed, 1),
         "cpu_count": os.cpu_count(),
         "opencv": cv2.__version__,
@@ -262,8 +266,36 @@ def main(data: Path, out: Path, workers: int) -> int:
     (out / "results.json").write_text(json.dumps(doc, indent=1, default=str))
 
     plots(doc, out)
+    generators.plots(study, out)
     (out / "results.md").write_text(render_markdown(doc))
     print(f"wrote {out / 'results.md'}, results.json and plots in {elapsed:.0f} s", file=sys.stderr)
+    return 0
+
+
+def generators_main(data: Path, out: Path, workers: int) -> int:
+    """``python -m tracker.eval generators``: the feature-generator study alone. It replaces
+    the study in ``out/results.json`` (the other results are kept) and renders
+    ``results.md`` again; without a ``results.json`` there, it writes ``generators.json``
+    and ``generators.md`` instead."""
+    try:
+        study = generators.run_study(data, workers)
+    except (ValueError, OSError) as exc:
+        print(f"error: {exc}", file=sys.stderr)
+        return 2
+    out.mkdir(parents=True, exist_ok=True)
+    generators.plots(study, out)
+    results = out / "results.json"
+    if results.is_file():
+        doc = json.loads(results.read_text())
+        doc["generators"] = study
+        results.write_text(json.dumps(doc, indent=1, default=str))
+        (out / "results.md").write_text(render_markdown(doc))
+        written = f"{results} and results.md"
+    else:
+        (out / "generators.json").write_text(json.dumps(study, indent=1))
+        (out / "generators.md").write_text("\n".join(generators.section(study)) + "\n")
+        written = f"{out / 'generators.json'} and generators.md"
+    print(f"wrote {written} and the plots in {study['elapsed_s']:.0f} s", file=sys.stderr)
     return 0
 
 

@@ -8,7 +8,7 @@ from typing import Any
 from tracker import TrackerConfig, processing_factor
 from tracker.baselines import HaarBaseline
 
-from . import loco, suite
+from . import generators, loco, suite
 from .published import PAPER, PAPER_CAVIAR, PAPER_NOISE
 from .runner import SPEED_FRAMES, SPEED_REPEATS
 
@@ -244,6 +244,10 @@ def render_markdown(doc: dict[str, Any]) -> str:
         "![window](fig12_window.png) ![alpha](fig13_alpha.png) ![tau](fig14_tau.png) "
         "![ablation](fig15_ablation.png)",
         "",
+    ]
+    if "generators" in doc:
+        lines += [*generators.section(doc["generators"]), "", *generators.IMAGES, ""]
+    lines += [
         "## Baseline tuning (384x288, hit-rule F)",
         "",
         "| method | parameter | value | F (hit) | F IoU.5 |",
