@@ -383,11 +383,10 @@ def _series(study: dict[str, Any], vary: int, values: tuple[Any, ...], g: str) -
 def _conclusions(study: dict[str, Any]) -> list[str]:
     base = study["default"]
     _, mc, d, r, _ = base
-    confirmed = {
-        tuple(row["setting"]): min(v["iou50_f1"] for v in row["clips"].values())
-        for row in study["confirmed"]
-    }
-    best = {g: confirmed[tuple(s)] for g, s in study["best"].items()}
+    best: dict[str, float] = {}  # per generator, its best confirmed worst-clip F
+    for row in study["confirmed"]:
+        g, f = row["setting"][0], min(v["iou50_f1"] for v in row["clips"].values())
+        best[g] = max(best.get(g, f), f)
     ranked = sorted(best, key=lambda g: -best[g])
     recall = ", ".join(
         f"{g} {_worst(study, _with(base, generator=g), 'recall'):.3f}" for g in DETECTORS
@@ -408,7 +407,7 @@ def _conclusions(study: dict[str, Any]) -> list[str]:
         "the sweep, from frame 0, unless said) |",
         "|---|---|---|",
         "| generator | Shi-Tomasi: the best recall; precision about Harris's, slightly better "
-        f"| each generator's best setting, run from {len(STARTS)} starts: {ranks}; "
+        f"| each generator's best confirmed setting (mean of {len(STARTS)} starts): {ranks}; "
         f"recall at {mc} corners, {d:g} px: {recall} |",
         "| max corners | 150-200: recall rises with the number, then converges "
         f"| Shi-Tomasi at {d:g} px: {_series(study, 1, MAX_CORNERS, 'shi-tomasi')} |",
