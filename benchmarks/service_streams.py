@@ -1,8 +1,9 @@
-"""How many PETS09 streams (384x288, 25 fps) does the service track in real time?
+"""How many camera streams does the service track in real time, and at what cost?
 
 Starts ``python -m service`` as a separate process, adds N looping file streams of PETS09
-(transcoded once to H.264 384x288 25 fps, like a camera's stream), subscribes one WebSocket
-client per stream, and after a warm-up measures for ``--seconds``:
+(transcoded once to H.264 at ``--size``, 25 fps, a keyframe every 2 s, like a camera's
+stream: ``benchmarks/clips.py``), subscribes one WebSocket client per stream, and after a
+warm-up measures for ``--seconds``:
 
 - fps out per stream and the fraction of frames dropped (real time = fps out >= 95% of 25
   and drops < 1%),
@@ -11,8 +12,12 @@ client per stream, and after a warm-up measures for ``--seconds``:
 - CPU (% of one core) and RSS of the service (its API process and worker processes), per
   stream (RSS: above the idle service).
 
+``--capture pyav,opencv`` runs the whole ladder once per decoding path
+(``FLOWSENTRY_CAPTURE``), one service after the other, in the same invocation: old path
+beside new.
+
 Usage: python benchmarks/service_streams.py [--streams 1,2,4,8,12] [--seconds 10]
-       [--worker-processes N]
+       [--size 384x288] [--capture pyav] [--worker-processes N]
 The data folder comes from FLOWSENTRY_DATA (default ../shared/data). Prints a markdown table.
 """
 
@@ -22,7 +27,6 @@ import argparse
 import asyncio
 import json
 import os
-import shutil
 import signal
 import socket
 import subprocess
@@ -37,9 +41,7 @@ import numpy as np
 import websockets
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
-from tracker.eval.paths import pets_paths  # noqa: E402
-
-FPS = 25.0
+from benchmarks.clips import FPS, parse_size, pets_h264  # noqa: E402
 
 
 def free_port() -> int:
@@ -67,22 +69,6 @@ def proc_stats(pid: int) -> tuple[float, int]:
     return cpu, rss
 
 
-def prepare_clip(media: Path) -> Path:
-    video, _ = pets_paths()
-    if not video.exists():
-        sys.exit(f"PETS09 video not found at {video} (set FLOWSENTRY_DATA)")
-    if shutil.which("ffmpeg") is None:
-        sys.exit("ffmpeg is needed (apt-get install ffmpeg)")
-    out = media / "pets_384.mp4"
-    subprocess.run(
-        ["ffmpeg", "-loglevel", "error", "-y", "-i", str(video), "-vf",
-         "scale=384:288:flags=area", "-r", str(int(FPS)), "-c:v", "libx264", "-preset",
-         "veryfast", "-g", str(int(FPS)), "-pix_fmt", "yuv420p", str(out)],
-        check=True,
-    )  # fmt: skip
-    return out
-
-
 async def subscribe(url: str, stop_at: float, measure_from: float, sink: dict[str, Any]) -> None:
     async with websockets.connect(url, max_size=2**22, compression=None) as ws:
         while True:
@@ -105,10 +91,12 @@ async def subscribe(url: str, stop_at: float, measure_from: float, sink: dict[st
                 sink["lag"] += m["dropped"]
 
 
-def run_level(base: str, pid: int, n: int, seconds: float, warmup: float) -> dict[str, Any]:
+def run_level(
+    base: str, pid: int, n: int, seconds: float, warmup: float, clip: str
+) -> dict[str, Any]:
     http = httpx.Client(base_url=base, timeout=30)
     ids = [
-        http.post("/v1/streams", json={"url": "file:pets_384.mp4", "loop": True}).json()["id"]
+        http.post("/v1/streams", json={"url": f"file:{clip}", "loop": True}).json()["id"]
         for _ in range(n)
     ]
     t0 = time.time()
@@ -170,66 +158,84 @@ def run_level(base: str, pid: int, n: int, seconds: float, warmup: float) -> dic
     }
 
 
+def run_service(
+    tmp: Path, clip: Path, capture: str, levels: list[int], args: argparse.Namespace
+) -> tuple[float, list[dict[str, Any]]]:
+    """One service with ``FLOWSENTRY_CAPTURE=capture``: its idle RSS (MB) and a row per
+    level."""
+    port = free_port()
+    env = {k: v for k, v in os.environ.items() if not k.startswith("FLOWSENTRY_")}
+    env.update(
+        FLOWSENTRY_DB=str(tmp / f"{capture}.db"),
+        FLOWSENTRY_MEDIA_DIR=str(clip.parent),
+        FLOWSENTRY_PORT=str(port),
+        FLOWSENTRY_DEMO="0",
+        FLOWSENTRY_MAX_STREAMS="256",
+        FLOWSENTRY_LOG_LEVEL="warning",
+        FLOWSENTRY_WORKER_PROCESSES=str(args.worker_processes),
+        FLOWSENTRY_CAPTURE=capture,
+    )
+    server = subprocess.Popen([sys.executable, "-m", "service"], env=env)
+    base = f"http://127.0.0.1:{port}"
+    rows = []
+    try:
+        for _ in range(300):
+            try:
+                if httpx.get(base + "/healthz", timeout=1).status_code == 200:
+                    break
+            except httpx.HTTPError:
+                time.sleep(0.1)
+        time.sleep(1.0)
+        _, idle_rss = proc_stats(server.pid)
+        for n in levels:
+            print(f"{capture}: {n} stream(s) ...", file=sys.stderr)
+            row = run_level(base, server.pid, n, args.seconds, args.warmup, clip.name)
+            row["capture"] = capture
+            row["rss_mb_per_stream"] = (row["rss_mb"] - idle_rss / 2**20) / n
+            rows.append(row)
+            time.sleep(1.0)
+    finally:
+        server.send_signal(signal.SIGTERM)
+        server.wait(30)
+    return idle_rss / 2**20, rows
+
+
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--streams", default="1,2,4,8,12", help="comma-separated N values")
     ap.add_argument("--seconds", type=float, default=10.0)
     ap.add_argument("--warmup", type=float, default=3.0)
+    ap.add_argument("--size", type=parse_size, default=(384, 288), help="WxH of the H.264 clip")
+    ap.add_argument("--capture", default="pyav", help="pyav, opencv, or both: pyav,opencv")
     ap.add_argument("--worker-processes", type=int, default=0, help="0 = the service default")
     ap.add_argument("--json", action="store_true")
     args = ap.parse_args()
     levels = [int(v) for v in args.streams.split(",")]
+    captures = args.capture.split(",")
+    if not set(captures) <= {"pyav", "opencv"}:
+        sys.exit(f"error: --capture: pyav and/or opencv, got {args.capture!r}")
     with tempfile.TemporaryDirectory() as tmp:
         media = Path(tmp) / "media"
         media.mkdir()
-        print("transcoding PETS09 to 384x288 H.264 ...", file=sys.stderr)
-        prepare_clip(media)
-        port = free_port()
-        env = {k: v for k, v in os.environ.items() if not k.startswith("FLOWSENTRY_")}
-        env.update(
-            FLOWSENTRY_DB=str(Path(tmp) / "s.db"),
-            FLOWSENTRY_MEDIA_DIR=str(media),
-            FLOWSENTRY_PORT=str(port),
-            FLOWSENTRY_DEMO="0",
-            FLOWSENTRY_MAX_STREAMS="256",
-            FLOWSENTRY_LOG_LEVEL="warning",
-            FLOWSENTRY_WORKER_PROCESSES=str(args.worker_processes),
-        )
-        server = subprocess.Popen([sys.executable, "-m", "service"], env=env)
-        base = f"http://127.0.0.1:{port}"
-        try:
-            for _ in range(300):
-                try:
-                    if httpx.get(base + "/healthz", timeout=1).status_code == 200:
-                        break
-                except httpx.HTTPError:
-                    time.sleep(0.1)
-            time.sleep(1.0)
-            _, idle_rss = proc_stats(server.pid)
-            rows = []
-            for n in levels:
-                print(f"{n} stream(s) ...", file=sys.stderr)
-                row = run_level(base, server.pid, n, args.seconds, args.warmup)
-                row["rss_mb_per_stream"] = (row["rss_mb"] - idle_rss / 2**20) / n
-                rows.append(row)
-                time.sleep(1.0)
-        finally:
-            server.send_signal(signal.SIGTERM)
-            server.wait(30)
+        print(f"transcoding PETS09 to {args.size[0]}x{args.size[1]} H.264 ...", file=sys.stderr)
+        clip = pets_h264(media, args.size)
+        idle, rows = {}, []
+        for capture in captures:
+            idle[capture], more = run_service(Path(tmp), clip, capture, levels, args)
+            rows += more
     if args.json:
-        print(json.dumps({"idle_rss_mb": idle_rss / 2**20, "rows": rows}, indent=2))
+        print(json.dumps({"idle_rss_mb": idle, "rows": rows}, indent=2))
         return
-    print(
-        f"idle service RSS (API process + worker processes): {idle_rss / 2**20:.0f} MB; "
-        f"{os.cpu_count()} CPUs\n"
-    )
-    print("| streams | real-time | fps out min / mean | drops max | publish p50 / p99 ms "
+    w, h = args.size
+    idle_text = ", ".join(f"{c} {v:.0f} MB" for c, v in idle.items())
+    print(f"{w}x{h} H.264; idle service RSS (API process): {idle_text}; {os.cpu_count()} CPUs\n")
+    print("| capture | streams | real-time | fps out min / mean | drops max | publish p50 / p99 ms "
           "| client p50 / p99 ms | CPU %/stream | RSS MB/stream | RSS MB total |")  # fmt: skip
-    print("|---|---|---|---|---|---|---|---|---|")
+    print("|---|---|---|---|---|---|---|---|---|---|")
     for r in rows:
         print(
-            f"| {r['streams']} | {r['realtime_streams']} | {r['fps_out_min']:.1f} / "
-            f"{r['fps_out_mean']:.1f} | {r['dropped_pct_max']:.1f}% | "
+            f"| {r['capture']} | {r['streams']} | {r['realtime_streams']} | "
+            f"{r['fps_out_min']:.1f} / {r['fps_out_mean']:.1f} | {r['dropped_pct_max']:.1f}% | "
             f"{r['publish_p50_ms']:.1f} / {r['publish_p99_ms']:.1f} | "
             f"{r['client_p50_ms']:.1f} / {r['client_p99_ms']:.1f} | "
             f"{r['cpu_pct_per_stream']:.1f} | {r['rss_mb_per_stream']:.1f} | {r['rss_mb']:.0f} |"

@@ -18,7 +18,7 @@ from urllib.parse import urlsplit
 
 from .hub import Hub
 from .metrics import Metrics
-from .model import State, StreamSpec, WorkerTiming
+from .model import Decoding, State, StreamSpec, WorkerTiming
 from .pool import StreamHandle, WorkerPool
 from .schemas import StreamCreate
 from .settings import Settings
@@ -47,6 +47,12 @@ class Manager:
             read_timeout_s=settings.read_timeout_s,
             reconnect_initial_s=settings.reconnect_initial_s,
             reconnect_max_s=max(settings.reconnect_max_s, settings.reconnect_initial_s),
+            decoding=Decoding(
+                settings.capture,
+                settings.decoder,
+                settings.decode_threads,
+                settings.decode_thread_type,
+            ),
         )
         self.pool = WorkerPool(settings.worker_processes, timing, self._publish)
 

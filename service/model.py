@@ -35,13 +35,27 @@ class StreamSpec:
 
 
 @dataclass(frozen=True)
+class Decoding:
+    """How network and file sources are decoded (``Settings``): ``capture`` "pyav" or
+    "opencv";
+    ``decoder`` "software" or an FFmpeg decoder to try first (``h264_v4l2m2m``); the
+    decoder's ``threads`` and ``thread_type`` ("none", "slice", "frame", "auto")."""
+
+    capture: str = "pyav"
+    decoder: str = "software"
+    threads: int = 1
+    thread_type: str = "slice"
+
+
+@dataclass(frozen=True)
 class WorkerTiming:
-    """Source timeouts and reconnect backoff, seconds."""
+    """Source timeouts and reconnect backoff, seconds, and how sources are decoded."""
 
     open_timeout_s: float = 10.0
     read_timeout_s: float = 5.0
     reconnect_initial_s: float = 0.5
     reconnect_max_s: float = 30.0
+    decoding: Decoding = Decoding()
 
 
 # A stream's counters as its worker reports them (``Worker.counters``), with their types and
@@ -57,6 +71,7 @@ COUNTERS: dict[str, tuple[Any, Any]] = {
     "track_ms": (float, 0.0),
     "tracks": (int, 0),
     "last_frame_at": (float | None, None),  # capture time of the last frame, epoch s
+    "decoder": (str, ""),  # what decodes the source, e.g. "h264 (software, 1 thread)"
 }
 
 

@@ -479,6 +479,7 @@ def _encode(w: Worker, overlay: bool, quality: int) -> tuple[bytes | None, str]:
     if latest is None:
         return None, "no frame received yet"
     result, frame = latest
-    image = draw_result(frame.image, result) if overlay else frame.image
+    colour = frame.bgr()  # full size; decoded to colour only here, at the snapshot's rate
+    image = draw_result(colour, result) if overlay else colour
     ok, buf = cv2.imencode(".jpg", image, [cv2.IMWRITE_JPEG_QUALITY, quality])
     return (bytes(buf), str(frame.index)) if ok else (None, "JPEG encoding failed")

@@ -9,7 +9,7 @@ from __future__ import annotations
 
 import os
 from pathlib import Path
-from typing import Any
+from typing import Any, Literal
 
 from pydantic import Field, SecretStr, field_validator
 from pydantic_settings import BaseSettings, SettingsConfigDict
@@ -52,6 +52,15 @@ class Settings(BaseSettings):
     read_timeout_s: float = Field(default=5.0, gt=0, le=300)
     reconnect_initial_s: float = Field(default=0.5, gt=0, le=600)
     reconnect_max_s: float = Field(default=30.0, gt=0, le=3600)
+
+    # Decoding of network and file sources (docs/service.md, "Decoding"): PyAV hands the
+    # tracker the luma already reduced to its processing size; "opencv" is the former path
+    # (cv2.VideoCapture, full-size BGR). decoder: "software" or an FFmpeg decoder tried
+    # first, with software as the fallback (Raspberry Pi 4: "h264_v4l2m2m").
+    capture: Literal["pyav", "opencv"] = "pyav"
+    decoder: str = Field(default="software", min_length=1, max_length=64, pattern=r"^[a-z0-9_]+$")
+    decode_threads: int = Field(default=1, ge=1, le=16)
+    decode_thread_type: Literal["none", "slice", "frame", "auto"] = "slice"
 
     # Streams run in this many worker processes (0 = one per CPU); see service/pool.py.
     worker_processes: int = Field(default=0, ge=0, le=256)

@@ -1,10 +1,14 @@
-"""Frame sources: one class per kind of URL, all behind :class:`Source`.
+"""Frame sources: one class per kind of URL, all behind :class:`Source` (:func:`make_source`
+picks one).
 
+Network and file sources are decoded by PyAV by default (:mod:`service.av_source`); the
+OpenCV capture classes here serve V4L2 devices and the ``capture = "opencv"`` setting.
 A source is opened, read frame by frame and closed, from one worker thread. Every open and
 read has a deadline: OpenCV's FFmpeg backend takes ``CAP_PROP_OPEN_TIMEOUT_MSEC`` and
 ``CAP_PROP_READ_TIMEOUT_MSEC`` at construction (without them a hung RTSP server blocks
-``read()`` for about 30 s). Files and synthetic scenes say their frame rate (``pace_fps``);
-the worker paces them with :class:`Pacer`. Live sources have ``pace_fps = None``.
+``read()`` for about 30 s); PyAV takes FFmpeg's own timeouts. Files and synthetic scenes
+say their frame rate (``pace_fps``); the worker paces them with :class:`Pacer`. Live
+sources have ``pace_fps = None``.
 """
 
 from __future__ import annotations
@@ -13,10 +17,10 @@ import math
 import os
 import threading
 import time
-from collections.abc import Iterator
+from collections.abc import Callable, Iterator
 from contextlib import contextmanager
 from dataclasses import dataclass
-from typing import Protocol
+from typing import Any, Protocol
 
 import cv2
 import numpy as np
@@ -24,18 +28,33 @@ import numpy.typing as npt
 
 from tracker import Scene, demo_scene
 
+from .model import Decoding
 from .urls import ParsedUrl
 
 
 @dataclass(frozen=True)
 class Frame:
     """One decoded frame: ``index`` counts frames from the source (for a file, its position
-    in the file), ``t`` is the capture time (epoch seconds), ``image`` is (H, W) or (H, W, 3)
-    uint8 (BGR)."""
+    in the file), ``t`` is the capture time (epoch seconds), ``image`` is what the tracker
+    is given: (H, W) or (H, W, 3) uint8 (BGR) at the frame's size, or, when ``full_size``
+    is set, the luma already reduced to the processing size of a ``full_size`` frame.
+    ``picture`` is the decoded frame itself where the decoder keeps one (PyAV), converted
+    to colour only on demand (:meth:`bgr`)."""
 
     index: int
     t: float
     image: npt.NDArray[np.uint8]
+    full_size: tuple[int, int] | None = None
+    picture: Any = None
+
+    def bgr(self) -> npt.NDArray[np.uint8]:
+        """The frame in colour at its full size, (H, W, 3) uint8 BGR (a gray source gives
+        gray in three channels)."""
+        if self.picture is not None:
+            return np.asarray(self.picture.to_ndarray(format="bgr24"), np.uint8)
+        if self.image.ndim == 2:
+            return np.asarray(cv2.cvtColor(self.image, cv2.COLOR_GRAY2BGR), np.uint8)
+        return self.image
 
 
 class SourceError(Exception):
@@ -49,6 +68,7 @@ class SourceError(Exception):
 
 class Source(Protocol):
     pace_fps: float | None
+    decoder: str  # what decodes, for the stream's counters
 
     def open(self) -> None: ...
 
@@ -127,6 +147,7 @@ class _OpenCvSource:
 
     cap: cv2.VideoCapture | None = None
     index = 0
+    decoder = "opencv (full-size BGR)"
 
     def _frame(self, image: npt.NDArray[np.uint8]) -> Frame:
         frame = Frame(self.index, time.time(), image)
@@ -249,6 +270,7 @@ class SyntheticSource:
             width=p.get("width", 320), height=p.get("height", 240), frames=p.get("frames", 300)
         )
         self.pace_fps: float | None = float(p.get("fps", 25))
+        self.decoder = "synthetic"
         self.loop = loop
         self.index = 0
 
@@ -276,9 +298,31 @@ def make_source(
     rtsp_transport: str,
     open_timeout_s: float,
     read_timeout_s: float,
+    decoding: Decoding | None = None,
+    size_for: Callable[[int, int], tuple[int, int]] | None = None,
 ) -> Source:
-    if parsed.scheme == "file":
-        return FileSource(parsed, loop)
+    """The source for ``parsed``. Network and file sources are decoded by PyAV, reduced to
+    ``size_for(width, height)`` (:mod:`service.av_source`), unless ``decoding.capture`` is
+    "opencv" or no ``size_for`` is given; V4L2 devices always use OpenCV's capture (PyAV's
+    gain is in skipping the BGR conversion of compressed streams; a device's frames arrive
+    raw, and OpenCV's V4L2 backend sets the device up)."""
     if parsed.scheme == "synthetic":
         return SyntheticSource(parsed, loop)
+    decoding = decoding or Decoding()
+    if decoding.capture == "pyav" and size_for is not None and parsed.scheme != "device":
+        from .av_source import AvSource  # PyAV loads FFmpeg's libraries: only when used
+
+        return AvSource(
+            parsed,
+            loop=loop,
+            rtsp_transport=rtsp_transport,
+            open_timeout_s=open_timeout_s,
+            read_timeout_s=read_timeout_s,
+            size_for=size_for,
+            decoder=decoding.decoder,
+            threads=decoding.threads,
+            thread_type=decoding.thread_type,
+        )
+    if parsed.scheme == "file":
+        return FileSource(parsed, loop)
     return CaptureSource(parsed, open_timeout_s, read_timeout_s, rtsp_transport)

@@ -21,9 +21,10 @@ from collections.abc import Callable
 from dataclasses import replace
 from typing import Any
 
+import cv2
 import numpy as np
 
-from tracker import FrameResult, Track, Tracker, TrackerConfig
+from tracker import FrameResult, Track, Tracker, TrackerConfig, reduced_size
 
 from .logs import redact_text
 from .model import State, StreamSpec, WorkerTiming, running_mean, status_message
@@ -78,6 +79,21 @@ class Rate:
         return (len(self.times) - 1) / max(now - self.times[0], 1e-6)
 
 
+def _tracker_input(
+    frame: Frame, config: TrackerConfig
+) -> tuple[np.ndarray, tuple[int, int] | None]:
+    """``Tracker.step``'s arguments for ``frame``: a frame the decoder reduced comes with its
+    full size; one reduced under a configuration just replaced is reduced again to this
+    one's processing size."""
+    if frame.full_size is None:
+        return frame.image, None
+    want = reduced_size(*frame.full_size, config)
+    image = frame.image
+    if (image.shape[1], image.shape[0]) != want:
+        image = cv2.resize(image, want, interpolation=cv2.INTER_AREA)
+    return image, frame.full_size
+
+
 def _points_json(r: FrameResult) -> dict[str, Any]:
     p = r.points
     return {
@@ -127,6 +143,7 @@ class Worker:
         self.track_ms = 0.0
         self.n_tracks = 0
         self.last_frame_t: float | None = None
+        self.decoder = ""  # what decodes the source (set at each open)
         self._last_frame_mono = time.monotonic()
         self._fps_in = Rate()
         self._fps_out = Rate()
@@ -188,6 +205,7 @@ class Worker:
             "track_ms": round(self.track_ms, 3),
             "tracks": self.n_tracks,
             "last_frame_at": self.last_frame_t,
+            "decoder": self.decoder,
         }
 
     # --- internals -------------------------------------------------------------------
@@ -208,7 +226,16 @@ class Worker:
             rtsp_transport=self.spec.rtsp_transport,
             open_timeout_s=self.timing.open_timeout_s,
             read_timeout_s=self.timing.read_timeout_s,
+            decoding=self.timing.decoding,
+            size_for=self._processing_size,
         )
+
+    def _processing_size(self, width: int, height: int) -> tuple[int, int]:
+        """The size the decoder reduces a frame to: the tracker's, under the configuration
+        in force (the reader thread asks for every frame)."""
+        with self._lock:
+            config = self._config
+        return reduced_size(width, height, config)
 
     def _read_loop(self) -> None:
         try:
@@ -225,6 +252,7 @@ class Worker:
             reason = ""
             try:
                 source.open()
+                self.decoder = source.decoder
                 if self._stop.is_set():
                     break
                 paced = source.pace_fps is not None and self.spec.realtime
@@ -309,7 +337,7 @@ class Worker:
                 self._prev_tracks = {}
             t0 = time.perf_counter()
             try:
-                result = tracker.step(frame.image)
+                result = tracker.step(*_tracker_input(frame, tracker.config))
             except Exception:
                 self.errors += 1
                 log.exception("stream %s: tracker failed on frame %d", self.spec.id, frame.index)

@@ -10,27 +10,37 @@ from collections.abc import Callable
 from pathlib import Path
 from typing import Any
 
-import cv2
 import pytest
 from websockets.exceptions import ConnectionClosed
 from websockets.sync.client import connect
 
-from tracker import Tracker
+from service.av_source import AvSource
+from service.urls import ParsedUrl
+from tracker import Tracker, TrackerConfig, reduced_size
 from tracker.synth import demo_scene
 
 from .conftest import Server, collect, wait_until
 
 
 def _offline_boxes(video: Path) -> list[list[tuple[int, list[float], str]]]:
-    cap = cv2.VideoCapture(str(video), cv2.CAP_FFMPEG)
-    tracker = Tracker()
+    """The library's tracks on the frames as the service decodes them (PyAV, reduced to
+    the processing size)."""
+    cfg = TrackerConfig()
+    source = AvSource(
+        ParsedUrl(video.as_uri(), "file", video),
+        loop=False,
+        rtsp_transport="tcp",
+        open_timeout_s=10,
+        read_timeout_s=10,
+        size_for=lambda w, h: reduced_size(w, h, cfg),
+    )
+    source.open()
+    tracker = Tracker(cfg)
     out = []
-    while True:
-        ok, img = cap.read()
-        if not ok:
-            break
-        r = tracker.step(img)
+    while (frame := source.read()) is not None:
+        r = tracker.step(frame.image, frame.full_size)
         out.append([(t.id, [round(v, 1) for v in t.box], t.state) for t in r.tracks])
+    source.close()
     return out
 
 

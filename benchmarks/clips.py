@@ -1,0 +1,47 @@
+"""PETS09 re-encoded as a camera would send it: H.264 (libx264 ``veryfast``, yuv420p, one
+keyframe every 2 s), at a chosen size and 25 fps, cached by size and length under a folder.
+Used by the decoding and service benchmarks."""
+
+from __future__ import annotations
+
+import shutil
+import subprocess
+import sys
+from pathlib import Path
+
+sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
+from tracker.eval.paths import pets_paths  # noqa: E402
+
+FPS = 25
+
+
+def parse_size(text: str) -> tuple[int, int]:
+    """``WxH`` -> (W, H), both even and at least 16 (what libx264's yuv420p needs)."""
+    try:
+        w, h = (int(v) for v in text.lower().split("x"))
+    except ValueError:
+        raise SystemExit(f"error: expected a size WxH (e.g. 1920x1080), got {text!r}") from None
+    if w < 16 or h < 16 or w % 2 or h % 2:
+        raise SystemExit(f"error: {text}: width and height must be even and >= 16")
+    return w, h
+
+
+def pets_h264(folder: Path, size: tuple[int, int], frames: int | None = None) -> Path:
+    """The clip at ``size`` (all of PETS09's 795 frames unless ``frames``), made once."""
+    video, _ = pets_paths()
+    if not video.exists():
+        sys.exit(f"PETS09 video not found at {video} (set FLOWSENTRY_DATA)")
+    if shutil.which("ffmpeg") is None:
+        sys.exit("ffmpeg is needed (apt-get install ffmpeg)")
+    w, h = size
+    out = folder / f"pets_{w}x{h}_{frames or 'all'}.mp4"
+    if out.exists():
+        return out
+    count = ["-frames:v", str(frames)] if frames else []
+    subprocess.run(
+        ["ffmpeg", "-loglevel", "error", "-y", "-i", str(video), "-vf",
+         f"scale={w}:{h}:flags=area", "-r", str(FPS), *count, "-c:v", "libx264", "-preset",
+         "veryfast", "-g", str(2 * FPS), "-pix_fmt", "yuv420p", str(out)],
+        check=True,
+    )  # fmt: skip
+    return out
