@@ -26,21 +26,26 @@ def parse_size(text: str) -> tuple[int, int]:
     return w, h
 
 
-def pets_h264(folder: Path, size: tuple[int, int], frames: int | None = None) -> Path:
-    """The clip at ``size`` (all of PETS09's 795 frames unless ``frames``), made once."""
+def pets_h264(
+    folder: Path, size: tuple[int, int], frames: int | None = None, fps: int | None = FPS
+) -> Path:
+    """The clip at ``size`` (all of PETS09 unless ``frames``), made once. At ``fps`` (PETS09's
+    file is 10 fps: 25 repeats frames, as a camera at 25 fps filming it would); ``None`` keeps
+    the frames one for one, aligned with the ground truth."""
     video, _ = pets_paths()
     if not video.exists():
         sys.exit(f"PETS09 video not found at {video} (set FLOWSENTRY_DATA)")
     if shutil.which("ffmpeg") is None:
         sys.exit("ffmpeg is needed (apt-get install ffmpeg)")
     w, h = size
-    out = folder / f"pets_{w}x{h}_{frames or 'all'}.mp4"
+    out = folder / f"pets_{w}x{h}_{frames or 'all'}_{fps or 'native'}.mp4"
     if out.exists():
         return out
     count = ["-frames:v", str(frames)] if frames else []
+    rate = ["-r", str(fps)] if fps else []
     subprocess.run(
         ["ffmpeg", "-loglevel", "error", "-y", "-i", str(video), "-vf",
-         f"scale={w}:{h}:flags=area", "-r", str(FPS), *count, "-c:v", "libx264", "-preset",
+         f"scale={w}:{h}:flags=area", *rate, *count, "-c:v", "libx264", "-preset",
          "veryfast", "-g", str(2 * FPS), "-pix_fmt", "yuv420p", str(out)],
         check=True,
     )  # fmt: skip

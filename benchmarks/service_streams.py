@@ -17,7 +17,7 @@ warm-up measures for ``--seconds``:
 beside new.
 
 Usage: python benchmarks/service_streams.py [--streams 1,2,4,8,12] [--seconds 10]
-       [--size 384x288] [--capture pyav] [--worker-processes N]
+       [--size 384x288] [--capture pyav] [--worker-processes N] [--set NAME=VALUE ...]
 The data folder comes from FLOWSENTRY_DATA (default ../shared/data). Prints a markdown table.
 """
 
@@ -175,6 +175,7 @@ def run_service(
         FLOWSENTRY_WORKER_PROCESSES=str(args.worker_processes),
         FLOWSENTRY_CAPTURE=capture,
     )
+    env.update({f"FLOWSENTRY_{k.upper()}": v for k, v in args.set})
     server = subprocess.Popen([sys.executable, "-m", "service"], env=env)
     base = f"http://127.0.0.1:{port}"
     rows = []
@@ -200,6 +201,13 @@ def run_service(
     return idle_rss / 2**20, rows
 
 
+def setting(text: str) -> tuple[str, str]:
+    name, sep, value = text.partition("=")
+    if not sep or not name:
+        raise argparse.ArgumentTypeError(f"expected NAME=VALUE, got {text!r}")
+    return name, value
+
+
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--streams", default="1,2,4,8,12", help="comma-separated N values")
@@ -208,6 +216,14 @@ def main() -> None:
     ap.add_argument("--size", type=parse_size, default=(384, 288), help="WxH of the H.264 clip")
     ap.add_argument("--capture", default="pyav", help="pyav, opencv, or both: pyav,opencv")
     ap.add_argument("--worker-processes", type=int, default=0, help="0 = the service default")
+    ap.add_argument(
+        "--set",
+        type=setting,
+        action="append",
+        default=[],
+        metavar="NAME=VALUE",
+        help="another service setting, e.g. decode_threads=2 (FLOWSENTRY_DECODE_THREADS)",
+    )
     ap.add_argument("--json", action="store_true")
     args = ap.parse_args()
     levels = [int(v) for v in args.streams.split(",")]
@@ -227,6 +243,8 @@ def main() -> None:
         print(json.dumps({"idle_rss_mb": idle, "rows": rows}, indent=2))
         return
     w, h = args.size
+    if args.set:
+        print("settings: " + ", ".join(f"{k}={v}" for k, v in args.set))
     idle_text = ", ".join(f"{c} {v:.0f} MB" for c, v in idle.items())
     print(f"{w}x{h} H.264; idle service RSS (API process): {idle_text}; {os.cpu_count()} CPUs\n")
     print("| capture | streams | real-time | fps out min / mean | drops max | publish p50 / p99 ms "

@@ -35,6 +35,10 @@ from .urls import ParsedUrl
 log = logging.getLogger("flowsentry.sources")
 
 SOFTWARE = "software"
+# ``fast`` decoding: no deblocking filter, and the H.264 decoder's non-conforming shortcuts.
+# A deblocked picture matters to a viewer, hardly to a tracker that averages 5x5 blocks
+# away; docs/service.md ("Decoding") has the measured cost and accuracy of both.
+FAST_OPTIONS = {"skip_loop_filter": "all", "flags2": "+fast"}
 THREAD_TYPES = ("none", "slice", "frame", "auto")
 
 
@@ -59,6 +63,7 @@ class AvSource:
         decoder: str = SOFTWARE,
         threads: int = 1,
         thread_type: str = "slice",
+        fast: bool = False,
     ) -> None:
         self.parsed = parsed
         self.is_file = parsed.scheme == "file"
@@ -69,6 +74,7 @@ class AvSource:
         self.wanted_decoder = decoder
         self.threads = threads
         self.thread_type = thread_type
+        self.fast = fast
         self.pace_fps: float | None = 25.0 if self.is_file else None
         self.decoder = ""  # what decodes, once open: e.g. "h264 (software, 1 thread)"
         self.index = 0
@@ -164,12 +170,15 @@ class AvSource:
                 )
                 log.warning("decoder %s unavailable (%s): software", self.wanted_decoder, e)
         ctx = stream.codec_context
+        if self.fast:
+            ctx.options = dict(FAST_OPTIONS)
         if self.thread_type != "none":
             ctx.thread_type = self.thread_type.upper()
             ctx.thread_count = self.threads
         if not self.decoder:
             n = 1 if self.thread_type == "none" else self.threads
-            self.decoder = f"{ctx.name} (software, {n} thread{'s' if n != 1 else ''})"
+            fast = ", fast" if self.fast else ""
+            self.decoder = f"{ctx.name} (software, {n} thread{'s' if n != 1 else ''}{fast})"
         return ctx
 
     def _read_picture(self) -> Any:

@@ -52,6 +52,7 @@ class Manager:
                 settings.decoder,
                 settings.decode_threads,
                 settings.decode_thread_type,
+                settings.decode_fast,
             ),
         )
         self.pool = WorkerPool(settings.worker_processes, timing, self._publish)

@@ -39,12 +39,14 @@ class Decoding:
     """How network and file sources are decoded (``Settings``): ``capture`` "pyav" or
     "opencv";
     ``decoder`` "software" or an FFmpeg decoder to try first (``h264_v4l2m2m``); the
-    decoder's ``threads`` and ``thread_type`` ("none", "slice", "frame", "auto")."""
+    decoder's ``threads`` and ``thread_type`` ("none", "slice", "frame", "auto"); ``fast``
+    skips the deblocking filter (``service.av_source.FAST_OPTIONS``)."""
 
     capture: str = "pyav"
     decoder: str = "software"
     threads: int = 1
     thread_type: str = "slice"
+    fast: bool = False
 
 
 @dataclass(frozen=True)

@@ -61,6 +61,7 @@ class Settings(BaseSettings):
     decoder: str = Field(default="software", min_length=1, max_length=64, pattern=r"^[a-z0-9_]+$")
     decode_threads: int = Field(default=1, ge=1, le=16)
     decode_thread_type: Literal["none", "slice", "frame", "auto"] = "slice"
+    decode_fast: bool = False
 
     # Streams run in this many worker processes (0 = one per CPU); see service/pool.py.
     worker_processes: int = Field(default=0, ge=0, le=256)

@@ -322,6 +322,7 @@ def make_source(
             decoder=decoding.decoder,
             threads=decoding.threads,
             thread_type=decoding.thread_type,
+            fast=decoding.fast,
         )
     if parsed.scheme == "file":
         return FileSource(parsed, loop)
