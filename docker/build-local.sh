@@ -55,6 +55,8 @@ unshare --mount --propagation private bash -euo pipefail -c '
   "${podman[@]}" exec fs-smoke flowsentry --healthcheck && echo "HEALTHCHECK command: ok"
   "${podman[@]}" inspect fs-smoke --format "healthcheck in image: {{.Config.Healthcheck.Test}}"
   "${podman[@]}" exec fs-smoke id
+  "${podman[@]}" cp docker/decode_check.py fs-smoke:/tmp/decode_check.py
+  "${podman[@]}" exec fs-smoke /opt/flowsentry/bin/python /tmp/decode_check.py || status=$?
   t0=$(date +%s%N)
   "${podman[@]}" stop -t 30 fs-smoke >/dev/null
   echo "podman stop (SIGTERM -> exit): $(( ($(date +%s%N) - t0) / 1000000 )) ms"

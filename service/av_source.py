@@ -156,19 +156,12 @@ class AvSource:
             ) from None
 
     def _codec(self, stream: Any) -> Any:
-        """The decoder: the hardware one asked for if it opens, else the stream's own."""
+        """The decoder: the one asked for if it opens on this stream, else the stream's own
+        (software) one."""
         if self.wanted_decoder != SOFTWARE:
-            try:
-                ctx = av.CodecContext.create(self.wanted_decoder, "r")
-                ctx.extradata = stream.codec_context.extradata
-                ctx.open()
-                self.decoder = f"{self.wanted_decoder} (hardware)"
+            ctx = self._asked_for(stream)
+            if ctx is not None:
                 return ctx
-            except (av.error.FFmpegError, ValueError, OSError) as e:
-                self.decoder = (
-                    f"{stream.codec_context.name} (software: {self.wanted_decoder} {_reason(e)})"
-                )
-                log.warning("decoder %s unavailable (%s): software", self.wanted_decoder, e)
         ctx = stream.codec_context
         if self.fast:
             ctx.options = dict(FAST_OPTIONS)
@@ -179,6 +172,24 @@ class AvSource:
             n = 1 if self.thread_type == "none" else self.threads
             fast = ", fast" if self.fast else ""
             self.decoder = f"{ctx.name} (software, {n} thread{'s' if n != 1 else ''}{fast})"
+        return ctx
+
+    def _asked_for(self, stream: Any) -> Any:
+        """The ``decoder`` setting's decoder opened for ``stream``, or None (the reason is in
+        :attr:`decoder` and the log)."""
+        name = self.wanted_decoder
+        try:
+            codec = av.codec.Codec(name, "r")
+            if codec.id != stream.codec_context.codec.id:  # h264_v4l2m2m on MJPEG
+                raise ValueError(f"decodes {codec.canonical_name}, not this stream")
+            ctx = codec.create()
+            ctx.extradata = stream.codec_context.extradata
+            ctx.open()
+        except (av.error.FFmpegError, ValueError, OSError) as e:
+            self.decoder = f"{stream.codec_context.name} (software: {name} {_reason(e)})"
+            log.warning("decoder %s unavailable (%s): software", name, _reason(e))
+            return None
+        self.decoder = f"{name} (as asked)"
         return ctx
 
     def _read_picture(self) -> Any:
@@ -206,7 +217,7 @@ class AvSource:
         return self._pending.popleft()
 
     def _fall_back(self, error: Exception) -> None:
-        log.warning("decoder %s failed (%s): software", self.wanted_decoder, error)
+        log.warning("decoder %s failed (%s): software", self.wanted_decoder, _reason(error))
         self.wanted_decoder = SOFTWARE
         self.decoder = ""
         self._ctx = self._codec(self._stream)
@@ -232,5 +243,6 @@ class AvSource:
 
 def _reason(e: BaseException) -> str:
     """An FFmpeg error without the file name it quotes (a URL may hold a password)."""
-    text = getattr(e, "strerror", None) or type(e).__name__
-    return str(text)
+    if isinstance(e, OSError | av.error.FFmpegError):  # the message without the file name
+        return str(getattr(e, "strerror", None) or type(e).__name__)
+    return str(e) or type(e).__name__
