@@ -39,7 +39,6 @@ SOFTWARE = "software"
 # A deblocked picture matters to a viewer, hardly to a tracker that averages 5x5 blocks
 # away; docs/service.md ("Decoding") has the measured cost and accuracy of both.
 FAST_OPTIONS = {"skip_loop_filter": "all", "flags2": "+fast"}
-THREAD_TYPES = ("none", "slice", "frame", "auto")
 
 
 class AvSource:
@@ -48,7 +47,8 @@ class AvSource:
     ``size_for(width, height)`` is the processing size of a frame of that size (the
     tracker's ``reduced_size`` under the stream's configuration), asked for every frame.
     ``decoder`` is ``"software"`` or an FFmpeg decoder name; ``threads`` and
-    ``thread_type`` (one of :data:`THREAD_TYPES`) set the decoder's threading.
+    ``thread_type`` ("none", "slice", "frame" or "auto": ``Settings.decode_thread_type``)
+    set the software decoder's threading; ``fast`` applies :data:`FAST_OPTIONS`.
     """
 
     def __init__(

@@ -42,7 +42,7 @@ import cv2
 import numpy as np
 import numpy.typing as npt
 
-from tracker import CORNER_GENERATORS, Box, TrackerConfig
+from tracker import CORNER_GENERATORS, Box, Tracker, TrackerConfig
 
 from .clip import Clip
 from .loco import MARGIN, STARTS
@@ -111,7 +111,7 @@ def run(job: Job) -> dict[str, Any]:
     cv2.setNumThreads(1)
     name, setting, start = job
     clip: Clip = _LOADED.clips[name][0]
-    tracker = _tracker(setting)
+    tracker = Tracker(config(setting))
     frames = list(range(start, len(clip.frames)))
     pred: dict[int, list[TrackedBox]] = {}
     missing: list[int] = []
@@ -147,12 +147,6 @@ def run(job: Job) -> dict[str, Any]:
         "first_point": _first(first_seen, first_point, start),
         "first_report": _first_reports(clip, pred, frames),
     }
-
-
-def _tracker(setting: Setting) -> Any:
-    from tracker import Tracker
-
-    return Tracker(config(setting))
 
 
 def _scores(
