@@ -107,6 +107,8 @@ class Manager:
             rtsp_transport=req.rtsp_transport,
             tracker=overrides,
             created_at=time.time(),
+            zones=[z.model_dump() for z in req.zones],
+            lines=[ln.model_dump() for ln in req.lines],
         )
         await asyncio.to_thread(self.store.put, spec)
         return self._launch(spec, parsed)

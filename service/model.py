@@ -32,6 +32,9 @@ class StreamSpec:
     rtsp_transport: str = "tcp"
     tracker: dict[str, Any] = field(default_factory=dict)
     created_at: float = 0.0
+    # Zones and lines as the API took them (service/schemas.py ZoneIn, LineIn).
+    zones: list[dict[str, Any]] = field(default_factory=list)
+    lines: list[dict[str, Any]] = field(default_factory=list)
 
 
 @dataclass(frozen=True)

@@ -6,13 +6,14 @@ from __future__ import annotations
 import dataclasses
 import typing
 from datetime import datetime
-from typing import TYPE_CHECKING, Any, Literal
+from typing import TYPE_CHECKING, Annotated, Any, Literal
 
 from pydantic import BaseModel, ConfigDict, Field, create_model, model_validator
 
 from tracker import TrackerConfig
 
 from .model import COUNTERS, State
+from .zones import MAX_POINTS, line_problem, polygon_problem
 
 
 class _OverridesBase(BaseModel):
@@ -50,6 +51,62 @@ else:
     TrackerOverrides = _overrides_model()
 
 
+Coordinate = Annotated[float, Field(ge=0.0, le=1.0)]
+# [x, y], relative to the frame (a list: strict models take no JSON array as a tuple).
+RelPoint = Annotated[list[Coordinate], Field(min_length=2, max_length=2)]
+
+
+class ZoneIn(BaseModel):
+    """A zone (or a mask) in coordinates relative to the frame (service/zones.py)."""
+
+    model_config = ConfigDict(extra="forbid", strict=True)
+
+    name: str = Field(min_length=1, max_length=64, pattern=r"^[A-Za-z0-9_.-]+$")
+    points: list[RelPoint] = Field(
+        min_length=3, max_length=MAX_POINTS, description="The polygon's corners, x and y in 0-1"
+    )
+    kind: Literal["zone", "mask"] = Field(
+        default="zone", description="mask: nothing whose place is inside is reported"
+    )
+    inertia: int = Field(default=3, ge=1, le=1000, description="frames inside before it counts")
+    loiter_s: float = Field(default=0.0, ge=0, le=86_400, description="dwell that is loitering")
+
+    @model_validator(mode="after")
+    def _simple(self) -> ZoneIn:
+        problem = polygon_problem([(x, y) for x, y in self.points])
+        if problem:
+            raise ValueError(f"zone {self.name!r}: {problem}")
+        return self
+
+
+class LineIn(BaseModel):
+    """A counting line from ``a`` to ``b``, relative to the frame (service/zones.py)."""
+
+    model_config = ConfigDict(extra="forbid", strict=True)
+
+    name: str = Field(min_length=1, max_length=64, pattern=r"^[A-Za-z0-9_.-]+$")
+    a: RelPoint
+    b: RelPoint
+    inbound: Literal["left", "right"] = Field(
+        default="left",
+        description="The side a track enters by (seen standing at a, looking at b)",
+    )
+    min_crossing: int = Field(default=2, ge=1, le=1000, description="frames on each side")
+
+    @model_validator(mode="after")
+    def _long_enough(self) -> LineIn:
+        problem = line_problem((self.a[0], self.a[1]), (self.b[0], self.b[1]))
+        if problem:
+            raise ValueError(f"line {self.name!r}: {problem}")
+        return self
+
+
+def _unique(items: list[ZoneIn] | list[LineIn], what: str) -> None:
+    names = [i.name for i in items]
+    if len(names) != len(set(names)):
+        raise ValueError(f"{what} names must be unique")
+
+
 class StreamCreate(BaseModel):
     model_config = ConfigDict(extra="forbid", strict=True)
 
@@ -73,6 +130,14 @@ class StreamCreate(BaseModel):
     )
     rtsp_transport: Literal["tcp", "udp"] = "tcp"
     tracker: TrackerOverrides = Field(default_factory=TrackerOverrides)
+    zones: list[ZoneIn] = Field(default_factory=list, max_length=32)
+    lines: list[LineIn] = Field(default_factory=list, max_length=32)
+
+    @model_validator(mode="after")
+    def _names(self) -> StreamCreate:
+        _unique(self.zones, "zone")
+        _unique(self.lines, "line")
+        return self
 
 
 class StreamUpdate(BaseModel):
@@ -117,6 +182,8 @@ class StreamOut(BaseModel):
     created_at: datetime
     tracker: dict[str, Any] = Field(description="This stream's overrides")
     tracker_config: dict[str, Any] = Field(description="The effective configuration")
+    zones: list[ZoneIn]
+    lines: list[LineIn]
     counters: Counters
 
 

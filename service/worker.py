@@ -30,6 +30,7 @@ from .logs import redact_text
 from .model import State, StreamSpec, WorkerTiming, running_mean, status_message
 from .sources import Frame, Pacer, Source, SourceError, make_source
 from .urls import ParsedUrl, redact
+from .zones import Analytics
 
 log = logging.getLogger("flowsentry.worker")
 
@@ -133,6 +134,7 @@ class Worker:
         self._latest: tuple[FrameResult, Frame] | None = None
         self._seq = 0
         self._prev_tracks: dict[int, Track] = {}
+        self._analytics = Analytics.of(spec.zones, spec.lines)
         # Counters (written by the worker threads, read by the API).
         self.frames_in = 0
         self.frames_processed = 0
@@ -354,12 +356,13 @@ class Worker:
             self._emit(frame, result)
 
     def _emit(self, frame: Frame, result: FrameResult) -> None:
-        current = {t.id: t for t in result.tracks}
-        for kind, tracks, other in (
+        tracks = self._analytics.visible(result.tracks, result.width, result.height)
+        current = {t.id: t for t in tracks}
+        for kind, these, other in (
             ("new", current, self._prev_tracks),
             ("end", self._prev_tracks, current),
         ):
-            for tid, t in tracks.items():
+            for tid, t in these.items():
                 if tid not in other:
                     self._publish({"type": "event", "kind": kind, "track": t.as_dict()})
         self._prev_tracks = current
@@ -372,7 +375,7 @@ class Worker:
             "ts": frame.t,
             "width": result.width,
             "height": result.height,
-            "tracks": [t.as_dict() for t in result.tracks],
+            "tracks": [t.as_dict() for t in tracks],
             "global_motion": {
                 "dx": round(gm.dx, 3),
                 "dy": round(gm.dy, 3),
@@ -383,6 +386,11 @@ class Worker:
             "flags": list(result.flags),
             "latency_ms": None,
         }
+        if self._analytics.active:
+            per_track, where = self._analytics.update(tracks, result.width, result.height, frame.t)
+            for t in msg["tracks"]:
+                t.update(per_track[t["id"]])
+            msg.update(where)
         if self._wants_points():
             msg["points"] = _points_json(result)
         self._seq += 1

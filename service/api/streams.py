@@ -16,12 +16,14 @@ from ..pool import StreamHandle
 from ..schemas import (
     Counters,
     ErrorBody,
+    LineIn,
     NoFrame,
     StreamCreate,
     StreamList,
     StreamOut,
     StreamUpdate,
     ValidationErrorBody,
+    ZoneIn,
 )
 from ..urls import UrlError, redact
 from .deps import ManagerDep, SettingsDep, StreamDep
@@ -61,6 +63,8 @@ def stream_out(w: StreamHandle, manager: Manager) -> StreamOut:
         created_at=datetime.fromtimestamp(s.created_at, UTC),
         tracker=dict(s.tracker),
         tracker_config=w.config.to_dict(),
+        zones=[ZoneIn.model_validate(z) for z in s.zones],
+        lines=[LineIn.model_validate(ln) for ln in s.lines],
         counters=Counters(**counters),
     )
 

@@ -383,7 +383,8 @@ def start_mjpeg(clip: Path, port: int = 0, tries: int = 5) -> MjpegServer:
         proc = subprocess.Popen(cmd, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
 
         # Probing the port would take ffmpeg's single connection: look for ffmpeg's own
-        # listening socket in /proc instead.
+        # socket on the port in /proc instead (listening, or already serving a client that
+        # connected first: a restarted camera's client retries all the time).
         def up(proc: subprocess.Popen[bytes] = proc, p: int = p) -> bool:
             return proc.poll() is not None or _listens(proc.pid, p)
 
@@ -401,7 +402,8 @@ def _free_port_number() -> int:
 
 
 def _listens(pid: int, port: int) -> bool:
-    """Whether process ``pid`` holds a socket listening on local TCP ``port``."""
+    """Whether process ``pid`` holds a socket on local TCP ``port`` that listens (0A) or
+    serves a connection (01)."""
     try:
         inodes = {
             os.readlink(f"/proc/{pid}/fd/{fd}")[8:-1]
@@ -413,7 +415,7 @@ def _listens(pid: int, port: int) -> bool:
         return False  # the process is gone (or going): the caller sees it exit
     hexport = f":{port:04X}"
     return any(
-        f[1].endswith(hexport) and f[3] == "0A" and f[9] in inodes
+        f[1].endswith(hexport) and f[3] in ("0A", "01") and f[9] in inodes
         for f in (ln.split() for ln in lines)
     )
 

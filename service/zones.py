@@ -1,0 +1,274 @@
+"""Zones and lines of a stream, and what the tracks do with them, frame by frame.
+
+Coordinates are relative to the frame (0-1, x right, y down), so a definition survives a
+change of the camera's resolution. A track's *place* is the bottom centre of its box
+(where the feet are: the convention of Frigate, supervision and DeepStream).
+
+- A **zone** is a simple polygon. A track is in it once its place has been inside for
+  ``inertia`` consecutive frames, and leaves after as many frames outside (against jitter
+  at the edge). A track the estimator holds (stopped or hidden) keeps its box, so it stays
+  in its zone. ``loiter_s`` > 0: the track is *loitering* once it has been in the zone that
+  long. A ``mask`` zone hides what is in it: a track whose place is inside is not reported.
+- A **line** goes from ``a`` to ``b``; ``inbound`` is the side ("left" or "right", as seen
+  standing at ``a`` looking at ``b`` in the picture) a track enters by crossing it. A
+  crossing counts once the track has been ``min_crossing`` frames on one side and then
+  ``min_crossing`` frames on the other, and its path crossed the segment itself (not the
+  line's extension).
+
+No web framework here: the schemas validate requests with :func:`polygon_problem` and
+:func:`line_problem`, the worker runs :class:`Analytics`.
+"""
+
+from __future__ import annotations
+
+import math
+from collections import deque
+from dataclasses import dataclass, field
+from typing import Any
+
+from tracker import Track
+
+Point = tuple[float, float]
+MAX_POINTS = 100  # per polygon
+MIN_LINE_LENGTH = 1e-3  # relative to the frame
+HISTORY = 10  # places kept per track, for the direction of travel
+
+
+@dataclass(frozen=True)
+class Zone:
+    name: str
+    points: tuple[Point, ...]
+    kind: str = "zone"  # or "mask"
+    inertia: int = 3
+    loiter_s: float = 0.0
+
+
+@dataclass(frozen=True)
+class Line:
+    name: str
+    a: Point
+    b: Point
+    inbound: str = "left"
+    min_crossing: int = 2
+
+
+def polygon_problem(points: list[Point]) -> str | None:
+    """Why ``points`` is not a usable zone (None: it is)."""
+    if not 3 <= len(points) <= MAX_POINTS:
+        return f"a zone needs 3 to {MAX_POINTS} points, got {len(points)}"
+    if any(not (0.0 <= v <= 1.0) for p in points for v in p):
+        return "points are relative to the frame: every coordinate in [0, 1]"
+    n = len(points)
+    edges = [(points[i], points[(i + 1) % n]) for i in range(n)]
+    for i in range(n):
+        for j in range(i + 1, n):
+            if j == i + 1 or (i == 0 and j == n - 1):
+                continue  # neighbours share a corner
+            if _segments_cross(*edges[i], *edges[j]):
+                return f"the polygon intersects itself (edges {i} and {j})"
+    if abs(_area(points)) < 1e-6:
+        return "the polygon has no area"
+    return None
+
+
+def line_problem(a: Point, b: Point) -> str | None:
+    """Why ``a``-``b`` is not a usable line (None: it is)."""
+    if any(not (0.0 <= v <= 1.0) for v in (*a, *b)):
+        return "points are relative to the frame: every coordinate in [0, 1]"
+    if math.dist(a, b) < MIN_LINE_LENGTH:
+        return "the line has (almost) no length"
+    return None
+
+
+def place(track: Track, width: int, height: int) -> Point:
+    """The track's place: its box's bottom centre, relative to the frame."""
+    x1, _, x2, y2 = track.box
+    return ((x1 + x2) / 2.0 / width, y2 / height)
+
+
+@dataclass
+class _Membership:
+    inside_run: int = 0
+    outside_run: int = 0
+    member: bool = False
+    since: float = 0.0
+
+
+@dataclass
+class _LineState:
+    side: str | None = None  # confirmed side
+    run_side: str | None = None
+    run: int = 0
+    last_on_side: Point | None = None  # the place on the confirmed side before the run
+
+
+@dataclass
+class _TrackState:
+    history: deque[tuple[float, Point]] = field(default_factory=lambda: deque(maxlen=HISTORY))
+    zones: dict[str, _Membership] = field(default_factory=dict)
+    lines: dict[str, _LineState] = field(default_factory=dict)
+
+
+class Analytics:
+    """A stream's zones and lines applied to its tracks, one frame after the other."""
+
+    def __init__(self, zones: list[Zone], lines: list[Line]) -> None:
+        self.zones = [z for z in zones if z.kind == "zone"]
+        self.masks = [z for z in zones if z.kind == "mask"]
+        self.lines = lines
+        self.counts = {ln.name: {"in": 0, "out": 0} for ln in lines}
+        self._tracks: dict[int, _TrackState] = {}
+
+    @classmethod
+    def of(cls, zones: list[dict[str, Any]], lines: list[dict[str, Any]]) -> Analytics:
+        """From a stream's stored definitions (``StreamSpec.zones`` / ``lines``)."""
+        return cls(
+            [Zone(**{**z, "points": tuple(tuple(p) for p in z["points"])}) for z in zones],
+            [Line(**{**ln, "a": tuple(ln["a"]), "b": tuple(ln["b"])}) for ln in lines],
+        )
+
+    @property
+    def active(self) -> bool:
+        """Whether there is anything to report: zones or lines (masks only hide tracks)."""
+        return bool(self.zones or self.lines)
+
+    def reset_counts(self) -> None:
+        self.counts = {ln.name: {"in": 0, "out": 0} for ln in self.lines}
+
+    def visible(self, tracks: tuple[Track, ...], width: int, height: int) -> list[Track]:
+        """The tracks outside every mask."""
+        return [
+            t
+            for t in tracks
+            if not any(_inside(place(t, width, height), m.points) for m in self.masks)
+        ]
+
+    def update(
+        self, tracks: list[Track], width: int, height: int, t: float
+    ) -> tuple[dict[int, dict[str, Any]], dict[str, Any]]:
+        """Per track (by id): ``zones`` (names it is in), ``loitering`` (names),
+        ``direction`` (``angle_deg``, 0 = right, 90 = down, and ``speed_px_s``; None until
+        it has moved for two frames); and for the frame: per zone its occupancy and tracks,
+        per line its cumulative ``in`` / ``out``."""
+        seen = {tr.id for tr in tracks}
+        for tid in list(self._tracks):
+            if tid not in seen:
+                del self._tracks[tid]
+        per_track: dict[int, dict[str, Any]] = {}
+        for tr in tracks:
+            st = self._tracks.setdefault(tr.id, _TrackState())
+            p = place(tr, width, height)
+            st.history.append((t, p))
+            per_track[tr.id] = {
+                "zones": [z.name for z in self.zones if self._zone_step(st, z, p, t)],
+                "loitering": [
+                    z.name
+                    for z in self.zones
+                    if z.loiter_s > 0
+                    and st.zones[z.name].member
+                    and t - st.zones[z.name].since >= z.loiter_s
+                ],
+                "direction": _direction(st.history, width, height),
+            }
+            for ln in self.lines:
+                self._line_step(st, ln, p)
+        zones = {
+            z.name: {
+                "occupancy": sum(z.name in d["zones"] for d in per_track.values()),
+                "tracks": sorted(i for i, d in per_track.items() if z.name in d["zones"]),
+            }
+            for z in self.zones
+        }
+        lines = {name: dict(c) for name, c in self.counts.items()}
+        return per_track, {"zones": zones, "lines": lines}
+
+    def _zone_step(self, st: _TrackState, z: Zone, p: Point, t: float) -> bool:
+        m = st.zones.setdefault(z.name, _Membership())
+        if _inside(p, z.points):
+            m.inside_run, m.outside_run = m.inside_run + 1, 0
+            if not m.member and m.inside_run >= z.inertia:
+                m.member, m.since = True, t
+        else:
+            m.inside_run, m.outside_run = 0, m.outside_run + 1
+            if m.member and m.outside_run >= z.inertia:
+                m.member = False
+        return m.member
+
+    def _line_step(self, st: _TrackState, ln: Line, p: Point) -> None:
+        s = st.lines.setdefault(ln.name, _LineState())
+        side = _side(p, ln.a, ln.b)
+        if side == s.run_side:
+            s.run += 1
+        else:
+            if s.side is not None and side != s.side and s.run_side == s.side:
+                s.last_on_side = st.history[-2][1] if len(st.history) > 1 else p
+            s.run_side, s.run = side, 1
+        if s.run < ln.min_crossing:
+            return
+        if s.side is None:
+            s.side = side
+        elif side != s.side:
+            start = s.last_on_side or p
+            if _segments_cross(start, p, ln.a, ln.b):
+                self.counts[ln.name]["in" if side == ln.inbound else "out"] += 1
+            s.side = side
+
+
+def _area(points: list[Point] | tuple[Point, ...]) -> float:
+    return 0.5 * sum(
+        points[i][0] * points[(i + 1) % len(points)][1]
+        - points[(i + 1) % len(points)][0] * points[i][1]
+        for i in range(len(points))
+    )
+
+
+def _inside(p: Point, poly: tuple[Point, ...]) -> bool:
+    """Even-odd ray casting."""
+    x, y = p
+    inside = False
+    n = len(poly)
+    for i in range(n):
+        (x1, y1), (x2, y2) = poly[i], poly[(i + 1) % n]
+        if (y1 > y) != (y2 > y) and x < x1 + (y - y1) * (x2 - x1) / (y2 - y1):
+            inside = not inside
+    return inside
+
+
+def _cross(o: Point, a: Point, b: Point) -> float:
+    return (a[0] - o[0]) * (b[1] - o[1]) - (a[1] - o[1]) * (b[0] - o[0])
+
+
+def _side(p: Point, a: Point, b: Point) -> str:
+    """ "left" or "right" of a->b, seen in the picture (y down): left is where the cross
+    product (b - a) x (p - a) is negative."""
+    return "left" if _cross(a, b, p) < 0 else "right"
+
+
+def _segments_cross(p1: Point, p2: Point, q1: Point, q2: Point) -> bool:
+    """Whether segments p1-p2 and q1-q2 share a point (touching counts)."""
+    d1, d2 = _cross(q1, q2, p1), _cross(q1, q2, p2)
+    d3, d4 = _cross(p1, p2, q1), _cross(p1, p2, q2)
+    if d1 * d2 < 0 and d3 * d4 < 0:
+        return True
+    ends = ((d1, q1, q2, p1), (d2, q1, q2, p2), (d3, p1, p2, q1), (d4, p1, p2, q2))
+    return any(d == 0 and _within(a, b, c) for d, a, b, c in ends)
+
+
+def _within(a: Point, b: Point, c: Point) -> bool:
+    """Whether ``c``, on the line a-b, lies between a and b."""
+    return min(a[0], b[0]) <= c[0] <= max(a[0], b[0]) and min(a[1], b[1]) <= c[1] <= max(a[1], b[1])
+
+
+def _direction(
+    history: deque[tuple[float, Point]], width: int, height: int
+) -> dict[str, float] | None:
+    if len(history) < 3:
+        return None
+    (t0, a), (t1, b) = history[0], history[-1]
+    if t1 <= t0:
+        return None
+    dx, dy = (b[0] - a[0]) * width, (b[1] - a[1]) * height
+    return {
+        "angle_deg": round(math.degrees(math.atan2(dy, dx)) % 360.0, 1),
+        "speed_px_s": round(math.hypot(dx, dy) / (t1 - t0), 1),
+    }
