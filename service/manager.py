@@ -22,8 +22,10 @@ from .model import Decoding, State, StreamSpec, WorkerTiming
 from .pool import StreamHandle, WorkerPool
 from .schemas import StreamCreate
 from .settings import Settings
-from .store import Store
+from .store import Store, StoreError
 from .urls import ParsedUrl, UrlError, check_url, redact
+
+COUNTS_SAVE_S = 5.0  # how often changed line counts are stored
 
 log = logging.getLogger("flowsentry.manager")
 
@@ -42,6 +44,10 @@ class Manager:
         self.metrics = metrics
         self.streams: dict[str, StreamHandle] = {}
         self._loop: asyncio.AbstractEventLoop | None = None
+        self._saver: asyncio.Task[None] | None = None
+        # Held across a stored record's read, write and replacement (update, delete, the
+        # counts' saving), so that none of them writes back a record another just changed.
+        self._specs = asyncio.Lock()
         timing = WorkerTiming(
             open_timeout_s=settings.open_timeout_s,
             read_timeout_s=settings.read_timeout_s,
@@ -78,8 +84,34 @@ class Manager:
         elif not specs and self.settings.demo:
             await self.create(StreamCreate(url=DEMO_URL, name="demo", loop=True))
         log.info("%d stream(s); up to %d worker process(es)", len(self.streams), self.pool.n)
+        self._saver = asyncio.create_task(self._save_counts_every(COUNTS_SAVE_S))
+
+    async def _save_counts_every(self, period_s: float) -> None:
+        while True:
+            await asyncio.sleep(period_s)
+            await self.save_counts()
+
+    async def save_counts(self) -> None:
+        """Store each stream's line counts where they changed (every ``COUNTS_SAVE_S`` and
+        at shutdown, so that a restart goes on from them). A store that cannot be written
+        is logged and tried again next time."""
+        for h in list(self.streams.values()):
+            async with self._specs:
+                counts = h.counters().get("lines") or {}
+                if h.id not in self.streams or not counts or counts == h.spec.line_counts:
+                    continue
+                spec = replace(h.spec, line_counts=counts)
+                try:
+                    await asyncio.to_thread(self.store.put, spec)
+                except StoreError as e:
+                    log.warning("stream %s: line counts not saved: %s", h.id, e)
+                    continue
+                h.spec = spec
 
     async def shutdown(self) -> None:
+        if self._saver is not None:
+            self._saver.cancel()
+        await self.save_counts()
         self.streams.clear()
         # Shutdown must be prompt (< 2 s) even with a source hung in a read: the pool waits
         # 1 s for its processes, then kills them.
@@ -114,11 +146,33 @@ class Manager:
         return self._launch(spec, parsed)
 
     async def update(
-        self, stream_id: str, name: str | None, tracker: dict[str, Any] | None
+        self,
+        stream_id: str,
+        name: str | None,
+        tracker: dict[str, Any] | None,
+        zones: list[dict[str, Any]] | None = None,
+        lines: list[dict[str, Any]] | None = None,
     ) -> StreamHandle:
-        """Raises ValueError (config) or StoreError (not saved: nothing was changed)."""
+        """Raises ValueError (config) or StoreError (not saved: nothing was changed).
+        ``None``: unchanged."""
+        async with self._specs:
+            return await self._update(stream_id, name, tracker, zones, lines)
+
+    async def _update(
+        self,
+        stream_id: str,
+        name: str | None,
+        tracker: dict[str, Any] | None,
+        zones: list[dict[str, Any]] | None,
+        lines: list[dict[str, Any]] | None,
+    ) -> StreamHandle:
         h = self.streams[stream_id]
         spec = h.spec if name is None else replace(h.spec, name=name)
+        spec = replace(
+            spec,
+            zones=spec.zones if zones is None else zones,
+            lines=spec.lines if lines is None else lines,
+        )
         config = None
         if tracker is not None:
             merged = {**h.spec.tracker, **tracker}
@@ -128,15 +182,22 @@ class Manager:
         await asyncio.to_thread(self.store.put, spec)
         if config is not None:
             self.pool.set_tracker(h, spec.tracker, config)
+        if zones is not None or lines is not None:
+            self.pool.set_zones(h, spec.zones, spec.lines)
         h.spec = spec
         return h
+
+    def reset_counts(self, stream_id: str) -> None:
+        """The stream's line counts back to 0 (from the worker's next frame)."""
+        self.pool.reset_counts(self.streams[stream_id])
 
     async def delete(self, stream_id: str) -> None:
         """Returns at once: the worker stops in its process, even from a blocking read.
         Raises StoreError (not deleted from the store: the stream keeps running, or it
         would come back at the next start)."""
-        await asyncio.to_thread(self.store.delete, stream_id)
-        h = self.streams.pop(stream_id)
+        async with self._specs:
+            await asyncio.to_thread(self.store.delete, stream_id)
+            h = self.streams.pop(stream_id)
         self.pool.stop(h)
         for sub in self.hub.close_stream(stream_id):
             sub.offer("close", "stream deleted")

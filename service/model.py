@@ -35,6 +35,8 @@ class StreamSpec:
     # Zones and lines as the API took them (service/schemas.py ZoneIn, LineIn).
     zones: list[dict[str, Any]] = field(default_factory=list)
     lines: list[dict[str, Any]] = field(default_factory=list)
+    # The lines' counts as last saved ({name: {"in", "out"}}): a restart goes on from them.
+    line_counts: dict[str, dict[str, int]] = field(default_factory=dict)
 
 
 @dataclass(frozen=True)
@@ -77,12 +79,13 @@ COUNTERS: dict[str, tuple[Any, Any]] = {
     "tracks": (int, 0),
     "last_frame_at": (float | None, None),  # capture time of the last frame, epoch s
     "decoder": (str, ""),  # what decodes the source, e.g. "h264 (software, 1 thread)"
+    "lines": (dict[str, dict[str, int]], {}),  # each line's "in" / "out" counts
 }
 
 
 def zero_counters() -> dict[str, Any]:
     """The counters of a stream that has not reported yet."""
-    return {k: zero for k, (_, zero) in COUNTERS.items()}
+    return {k: dict(zero) if isinstance(zero, dict) else zero for k, (_, zero) in COUNTERS.items()}
 
 
 def running_mean(mean: float, x: float, first: bool) -> float:

@@ -73,6 +73,18 @@ class SetConfig:
 
 
 @dataclass(frozen=True)
+class SetZones:
+    stream_id: str
+    zones: list[dict[str, Any]]
+    lines: list[dict[str, Any]]
+
+
+@dataclass(frozen=True)
+class ResetCounts:
+    stream_id: str
+
+
+@dataclass(frozen=True)
 class SetPoints:
     stream_id: str
     on: bool
@@ -91,7 +103,7 @@ class Exit:
     pass
 
 
-Command = Start | Stop | SetConfig | SetPoints | SnapshotRequest | Exit
+Command = Start | Stop | SetConfig | SetZones | ResetCounts | SetPoints | SnapshotRequest | Exit
 
 
 # --- child -> parent ------------------------------------------------------------------
@@ -279,6 +291,17 @@ class WorkerPool:
         if handle.host is not None:
             handle.host.send(SetConfig(handle.id, config))
 
+    def set_zones(
+        self, handle: StreamHandle, zones: list[dict[str, Any]], lines: list[dict[str, Any]]
+    ) -> None:
+        handle.spec = replace(handle.spec, zones=zones, lines=lines)
+        if handle.host is not None:
+            handle.host.send(SetZones(handle.id, zones, lines))
+
+    def reset_counts(self, handle: StreamHandle) -> None:
+        if handle.host is not None:
+            handle.host.send(ResetCounts(handle.id))
+
     def set_points(self, stream_id: str, on: bool) -> None:
         h = self.handles.get(stream_id)
         if h is not None and h.host is not None:
@@ -420,6 +443,12 @@ class _Host:
                 case SetConfig(sid, config):
                     if sid in self.workers:
                         self.workers[sid].set_tracker(config)
+                case SetZones(sid, zones, lines):
+                    if sid in self.workers:
+                        self.workers[sid].set_zones(zones, lines)
+                case ResetCounts(sid):
+                    if sid in self.workers:
+                        self.workers[sid].reset_counts()
                 case SetPoints(sid, on):
                     self.points[sid] = on
                 case SnapshotRequest():

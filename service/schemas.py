@@ -149,6 +149,21 @@ class StreamUpdate(BaseModel):
         description="Merged into the stream's overrides (null removes one); applied live, "
         "the tracker restarts with the new parameters",
     )
+    zones: list[ZoneIn] | None = Field(
+        None, max_length=32, description="Replace the zones ([] removes them)"
+    )
+    lines: list[LineIn] | None = Field(
+        None,
+        max_length=32,
+        description="Replace the lines ([] removes them); a line that keeps its name keeps "
+        "its counts",
+    )
+
+    @model_validator(mode="after")
+    def _names(self) -> StreamUpdate:
+        _unique(self.zones or [], "zone")
+        _unique(self.lines or [], "line")
+        return self
 
 
 def _counters_model() -> type[BaseModel]:

@@ -134,7 +134,7 @@ class Worker:
         self._latest: tuple[FrameResult, Frame] | None = None
         self._seq = 0
         self._prev_tracks: dict[int, Track] = {}
-        self._analytics = Analytics.of(spec.zones, spec.lines)
+        self._analytics = Analytics.of(spec.zones, spec.lines, spec.line_counts)
         # Counters (written by the worker threads, read by the API).
         self.frames_in = 0
         self.frames_processed = 0
@@ -183,6 +183,16 @@ class Worker:
             self._config = config
             self._pending_config = config
 
+    def set_zones(self, zones: list[dict[str, Any]], lines: list[dict[str, Any]]) -> None:
+        """New zones and lines from the next frame; a line that keeps its name keeps its
+        counts."""
+        new = Analytics.of(zones, lines)
+        new.carry_counts(self._analytics)
+        self._analytics = new  # one assignment: the processor reads it once per frame
+
+    def reset_counts(self) -> None:
+        self._analytics.reset_counts()
+
     def latest(self) -> tuple[FrameResult, Frame] | None:
         with self._lock:
             return self._latest
@@ -208,6 +218,7 @@ class Worker:
             "tracks": self.n_tracks,
             "last_frame_at": self.last_frame_t,
             "decoder": self.decoder,
+            "lines": {name: dict(c) for name, c in self._analytics.counts.items()},
         }
 
     # --- internals -------------------------------------------------------------------
@@ -356,7 +367,8 @@ class Worker:
             self._emit(frame, result)
 
     def _emit(self, frame: Frame, result: FrameResult) -> None:
-        tracks = self._analytics.visible(result.tracks, result.width, result.height)
+        analytics = self._analytics
+        tracks = analytics.visible(result.tracks, result.width, result.height)
         current = {t.id: t for t in tracks}
         for kind, these, other in (
             ("new", current, self._prev_tracks),
@@ -386,8 +398,8 @@ class Worker:
             "flags": list(result.flags),
             "latency_ms": None,
         }
-        if self._analytics.active:
-            per_track, where = self._analytics.update(tracks, result.width, result.height, frame.t)
+        if analytics.active:
+            per_track, where = analytics.update(tracks, result.width, result.height, frame.t)
             for t in msg["tracks"]:
                 t.update(per_track[t["id"]])
             msg.update(where)

@@ -120,12 +120,22 @@ class Analytics:
         self._tracks: dict[int, _TrackState] = {}
 
     @classmethod
-    def of(cls, zones: list[dict[str, Any]], lines: list[dict[str, Any]]) -> Analytics:
-        """From a stream's stored definitions (``StreamSpec.zones`` / ``lines``)."""
-        return cls(
+    def of(
+        cls,
+        zones: list[dict[str, Any]],
+        lines: list[dict[str, Any]],
+        counts: dict[str, dict[str, int]] | None = None,
+    ) -> Analytics:
+        """From a stream's stored definitions (``StreamSpec.zones`` / ``lines``) and the
+        counts saved for its lines (``StreamSpec.line_counts``)."""
+        a = cls(
             [Zone(**{**z, "points": tuple(tuple(p) for p in z["points"])}) for z in zones],
             [Line(**{**ln, "a": tuple(ln["a"]), "b": tuple(ln["b"])}) for ln in lines],
         )
+        for name, c in (counts or {}).items():
+            if name in a.counts:
+                a.counts[name] = {"in": int(c.get("in", 0)), "out": int(c.get("out", 0))}
+        return a
 
     @property
     def active(self) -> bool:
@@ -134,6 +144,12 @@ class Analytics:
 
     def reset_counts(self) -> None:
         self.counts = {ln.name: {"in": 0, "out": 0} for ln in self.lines}
+
+    def carry_counts(self, old: Analytics) -> None:
+        """Take over the counts of ``old``'s lines that have the same names as these."""
+        for name, c in old.counts.items():
+            if name in self.counts:
+                self.counts[name] = dict(c)
 
     def visible(self, tracks: tuple[Track, ...], width: int, height: int) -> list[Track]:
         """The tracks outside every mask."""

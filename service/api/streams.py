@@ -120,13 +120,27 @@ async def get_stream(w: StreamDep, manager: ManagerDep) -> StreamOut:
     },
 )
 async def update_stream(body: StreamUpdate, w: StreamDep, manager: ManagerDep) -> StreamOut:
-    """Rename, or change tracker parameters live (the stream's tracker restarts)."""
+    """Rename, change tracker parameters live (the stream's tracker restarts), or replace
+    the zones or lines (from the next frame)."""
     tracker = body.tracker.overrides() if body.tracker is not None else None
+    zones = None if body.zones is None else [z.model_dump() for z in body.zones]
+    lines = None if body.lines is None else [ln.model_dump() for ln in body.lines]
     try:
-        await manager.update(w.spec.id, body.name, tracker)
+        await manager.update(w.spec.id, body.name, tracker, zones, lines)
     except (ValueError, TypeError) as e:
         raise HTTPException(status.HTTP_422_UNPROCESSABLE_CONTENT, f"tracker: {e}") from None
     return stream_out(w, manager)
+
+
+@router.post(
+    "/{stream_id}/counters/reset",
+    status_code=status.HTTP_204_NO_CONTENT,
+    responses=_ERRORS,
+)
+async def reset_counters(w: StreamDep, manager: ManagerDep) -> Response:
+    """Set the stream's line counts (``in`` / ``out``) back to 0, from its next frame."""
+    manager.reset_counts(w.spec.id)
+    return Response(status_code=status.HTTP_204_NO_CONTENT)
 
 
 @router.delete(

@@ -5,6 +5,7 @@ stream carrying what the same engine computes on the library's tracks."""
 from __future__ import annotations
 
 import math
+from collections.abc import Callable
 from pathlib import Path
 from typing import Any
 
@@ -15,7 +16,7 @@ from service.urls import ParsedUrl
 from service.zones import Analytics, Line, Zone, line_problem, polygon_problem
 from tracker import Track, Tracker, TrackerConfig, demo_scene, reduced_size
 
-from .conftest import Server, collect
+from .conftest import Server, collect, wait_until
 
 FPS = 25.0
 # In the demo scene walker 1 walks along y = 0.82 (its feet): right from x 0.09 to 0.47
@@ -195,3 +196,54 @@ def test_the_websocket_frames_carry_zones_and_line_counts(server: Server, demo_v
             assert t["zones"] == want["per"][t["id"]]["zones"]
     assert frames[-1]["lines"]["gate"]["in"] >= 1  # walker 1 was tracked over the gate
     assert any(f["zones"]["stop"]["occupancy"] for f in frames)
+
+
+def test_zones_change_live_and_counts_reset_on_request(
+    make_server: Callable[..., Server],
+) -> None:
+    server = make_server()
+    line = {"name": "gate", "a": list(GATE.a), "b": list(GATE.b)}
+    body = {"url": "synthetic://demo?fps=100", "loop": True, "lines": [line]}
+    sid = server.http.post("/v1/streams", json=body).json()["id"]
+    with server.ws(f"/v1/streams/{sid}/ws") as ws:
+        # Walker 1 crosses the gate once each way per 3 s loop (300 frames at 100 fps).
+        collect(ws, lambda m: m["type"] == "frame" and m["lines"]["gate"]["in"] >= 1, 60)
+        assert server.http.post(f"/v1/streams/{sid}/counters/reset").status_code == 204
+        collect(ws, lambda m: m["type"] == "frame" and m["lines"]["gate"] == {"in": 0, "out": 0})
+        zone = {"name": "stop", "points": [list(p) for p in STOP_ZONE.points]}
+        r = server.http.patch(f"/v1/streams/{sid}", json={"zones": [zone]})
+        assert r.status_code == 200 and r.json()["zones"][0]["name"] == "stop"
+        assert r.json()["lines"][0]["name"] == "gate"  # lines unchanged
+        got = collect(ws, lambda m: m["type"] == "frame" and "stop" in m.get("zones", {}), 30)
+        assert "gate" in got[-1]["lines"]
+        r = server.http.patch(f"/v1/streams/{sid}", json={"zones": [], "lines": []})
+        assert r.status_code == 200 and r.json()["zones"] == r.json()["lines"] == []
+        collect(ws, lambda m: m["type"] == "frame" and "lines" not in m, 30)
+    assert server.http.post("/v1/streams/nope/counters/reset").status_code == 404
+    bad = {"zones": [{"name": "bow", "points": [[0, 0], [1, 1], [1, 0], [0, 1]]}]}
+    r = server.http.patch(f"/v1/streams/{sid}", json=bad)
+    assert r.status_code == 422 and "intersects" in r.text
+    # Stored: a service started on the same store has the stream with its zones.
+    zone = {"name": "stop", "points": [list(p) for p in STOP_ZONE.points]}
+    assert server.http.patch(f"/v1/streams/{sid}", json={"zones": [zone]}).status_code == 200
+    server.stop()
+    again = make_server()
+    assert [z["name"] for z in again.stream(sid)["zones"]] == ["stop"]
+    assert again.stream(sid)["lines"] == []
+
+
+def test_line_counts_go_on_after_a_restart(make_server: Callable[..., Server]) -> None:
+    server = make_server()
+    line = {"name": "gate", "a": list(GATE.a), "b": list(GATE.b)}
+    body = {"url": "synthetic://demo?fps=100", "loop": True, "lines": [line]}
+    sid = server.http.post("/v1/streams", json=body).json()["id"]
+    counted = wait_until(
+        lambda: (c := server.stream(sid)["counters"]["lines"]).get("gate", {}).get("in") and c,
+        30,
+        "a crossing in the counters",
+    )
+    server.stop()  # the shutdown stores the counts
+    again = make_server()
+    with again.ws(f"/v1/streams/{sid}/ws") as ws:
+        first = collect(ws, lambda m: m["type"] == "frame")[-1]
+    assert first["lines"]["gate"]["in"] >= counted["gate"]["in"] >= 1
