@@ -19,6 +19,7 @@ from urllib.parse import urlsplit
 from .hub import Hub
 from .metrics import Metrics
 from .model import Decoding, State, StreamSpec, WorkerTiming
+from .mqtt import MqttBridge
 from .pool import StreamHandle, WorkerPool
 from .schemas import StreamCreate
 from .settings import Settings
@@ -48,6 +49,14 @@ class Manager:
         # Held across a stored record's read, write and replacement (update, delete, the
         # counts' saving), so that none of them writes back a record another just changed.
         self._specs = asyncio.Lock()
+        self.mqtt: MqttBridge | None = None
+        if settings.mqtt_url is not None:
+            self.mqtt = MqttBridge(
+                settings.mqtt_url.get_secret_value(),
+                settings.mqtt_prefix,
+                settings.node_id,
+                settings.mqtt_queue,
+            )
         timing = WorkerTiming(
             open_timeout_s=settings.open_timeout_s,
             read_timeout_s=settings.read_timeout_s,
@@ -70,6 +79,8 @@ class Manager:
 
     async def start(self) -> None:
         self._loop = asyncio.get_running_loop()
+        if self.mqtt is not None:
+            self.mqtt.start()
         self.pool.start()
         specs = await asyncio.to_thread(self.store.list)
         for spec in specs:
@@ -84,12 +95,15 @@ class Manager:
         elif not specs and self.settings.demo:
             await self.create(StreamCreate(url=DEMO_URL, name="demo", loop=True))
         log.info("%d stream(s); up to %d worker process(es)", len(self.streams), self.pool.n)
-        self._saver = asyncio.create_task(self._save_counts_every(COUNTS_SAVE_S))
+        self._saver = asyncio.create_task(self._every(COUNTS_SAVE_S))
 
-    async def _save_counts_every(self, period_s: float) -> None:
+    async def _every(self, period_s: float) -> None:
+        """The periodic work: the line counts stored, the stats published over MQTT."""
         while True:
             await asyncio.sleep(period_s)
             await self.save_counts()
+            if self.mqtt is not None:
+                self.mqtt.stats({sid: _stats(h) for sid, h in list(self.streams.items())})
 
     async def save_counts(self) -> None:
         """Store each stream's line counts where they changed (every ``COUNTS_SAVE_S`` and
@@ -112,6 +126,8 @@ class Manager:
         if self._saver is not None:
             self._saver.cancel()
         await self.save_counts()
+        if self.mqtt is not None:
+            self.mqtt.stop()
         self.streams.clear()
         # Shutdown must be prompt (< 2 s) even with a source hung in a read: the pool waits
         # 1 s for its processes, then kills them.
@@ -237,6 +253,15 @@ class Manager:
     def _deliver(self, stream_id: str, message: dict[str, Any]) -> None:
         if stream_id in self.streams:
             self.hub.publish(stream_id, message)
+            if self.mqtt is not None:
+                self.mqtt.publish(stream_id, message)
+
+
+def _stats(h: StreamHandle) -> dict[str, Any]:
+    """What ``<prefix>/<node>/stats`` says of a stream."""
+    c = h.counters()
+    keys = ("fps_in", "fps_out", "frames_dropped", "tracks", "latency_ms")
+    return {"name": h.spec.name, "state": h.state.value, **{k: c.get(k) for k in keys}}
 
 
 def _default_name(parsed: ParsedUrl) -> str:

@@ -218,6 +218,11 @@ class Readiness(BaseModel):
         "streams keep running meanwhile"
     )
     workers: dict[str, bool]
+    mqtt: dict[str, Any] | None = Field(
+        None,
+        description="With FLOWSENTRY_MQTT_URL: connected, and the messages dropped while "
+        "the broker was away and the queue full (tracking goes on either way)",
+    )
 
 
 class ErrorBody(BaseModel):

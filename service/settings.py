@@ -8,6 +8,7 @@ environment at import time.
 from __future__ import annotations
 
 import os
+import socket
 from pathlib import Path
 from typing import Any, Literal
 
@@ -63,6 +64,20 @@ class Settings(BaseSettings):
     decode_thread_type: Literal["none", "slice", "frame", "auto"] = "slice"
     decode_fast: bool = False
 
+    # MQTT (service/mqtt.py): off unless a broker URL is set, mqtt:// or mqtts://, with
+    # user:password@ where the broker needs them (kept out of the logs and the API).
+    mqtt_url: SecretStr | None = None
+    mqtt_prefix: str = Field(
+        default="flowsentry", min_length=1, max_length=64, pattern=r"^[A-Za-z0-9_.-]+$"
+    )
+    node_id: str = Field(
+        default_factory=lambda: socket.gethostname() or "node",
+        min_length=1,
+        max_length=64,
+        pattern=r"^[A-Za-z0-9_.-]+$",
+    )
+    mqtt_queue: int = Field(default=1000, ge=1, le=1_000_000)
+
     # Streams run in this many worker processes (0 = one per CPU); see service/pool.py.
     worker_processes: int = Field(default=0, ge=0, le=256)
 
@@ -93,6 +108,16 @@ class Settings(BaseSettings):
                 StreamCreate.model_validate(body)
             except ValueError as e:
                 raise ValueError(f"stream {i}: {e}") from e
+        return v
+
+    @field_validator("mqtt_url")
+    @classmethod
+    def _mqtt_url_valid(cls, v: SecretStr | None) -> SecretStr | None:
+        if v is None or not v.get_secret_value():
+            return None
+        from .mqtt import parse_url
+
+        parse_url(v.get_secret_value())  # ValueError with the expected form
         return v
 
     @field_validator("api_key")

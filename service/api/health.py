@@ -28,6 +28,7 @@ async def readyz(manager: ManagerDep, response: Response) -> Readiness:
         store=store_ok,
         store_error=manager.store.write_error,
         workers=workers,
+        mqtt=manager.mqtt.status() if manager.mqtt is not None else None,
     )
     if not body.ready:
         response.status_code = status.HTTP_503_SERVICE_UNAVAILABLE

@@ -438,3 +438,105 @@ def mjpeg_server(demo_video_master: Path) -> Iterator[Callable[..., MjpegServer]
 @pytest.fixture
 def mjpeg(mjpeg_server: Callable[..., MjpegServer]) -> str:
     return mjpeg_server().url
+
+
+# --- a real MQTT broker (Debian's mosquitto) -------------------------------------------
+
+
+@dataclass
+class Broker:
+    port: int
+    proc: subprocess.Popen[bytes]
+    url: str
+
+    def kill(self) -> None:
+        self.proc.kill()
+        self.proc.wait(10)
+
+
+def start_mosquitto(folder: Path, port: int = 0, user: str | None = None, tries: int = 5) -> Broker:
+    """A broker on a free loopback port (``port`` restarts one there); with ``user`` it
+    needs that user and the password "secret". Mosquitto takes a port number, not a socket:
+    a port is picked, and picked again if mosquitto could not listen on it."""
+    if shutil.which("mosquitto") is None:
+        pytest.fail("mosquitto is missing (scripts/test installs it)")
+    for _ in range(tries):
+        p = port or _free_port_number()
+        conf = folder / f"mosquitto-{p}.conf"
+        lines = [f"listener {p} 127.0.0.1", "persistence false"]
+        if os.geteuid() == 0:  # as root, mosquitto would switch to a user who cannot read tmp
+            lines.append("user root")
+        if user:
+            pw = folder / "passwd"
+            subprocess.run(["mosquitto_passwd", "-b", "-c", str(pw), user, "secret"], check=True)
+            lines += ["allow_anonymous false", f"password_file {pw}"]
+        else:
+            lines.append("allow_anonymous true")
+        conf.write_text("\n".join(lines) + "\n")
+        log = (folder / f"mosquitto-{p}.log").open("wb")
+        proc = subprocess.Popen(["mosquitto", "-c", str(conf)], stdout=log, stderr=log)
+
+        def up(proc: subprocess.Popen[bytes] = proc, p: int = p) -> bool:
+            return proc.poll() is not None or _accepts(p)
+
+        wait_until(up, 10, "mosquitto to listen")
+        if proc.poll() is None:
+            auth = f"{user}:secret@" if user else ""
+            return Broker(p, proc, f"mqtt://{auth}127.0.0.1:{p}")
+    pytest.fail(f"mosquitto could not listen after {tries} tries")
+
+
+@pytest.fixture
+def mosquitto(tmp_path: Path) -> Iterator[Callable[..., Broker]]:
+    """Factory: ``mosquitto()``, ``mosquitto(user="u")``, ``mosquitto(port=p)`` (restart)."""
+    started: list[Broker] = []
+
+    def make(port: int = 0, user: str | None = None) -> Broker:
+        b = start_mosquitto(tmp_path, port, user)
+        started.append(b)
+        return b
+
+    yield make
+    for b in started:
+        if b.proc.poll() is None:
+            b.kill()
+
+
+class Subscriber:
+    """A real MQTT client that keeps every message under ``topic`` (the latest per topic
+    in ``last``, all of them in ``all``)."""
+
+    def __init__(self, broker: Broker, topic: str = "flowsentry/#", user: str | None = None):
+        import paho.mqtt.client as mqtt
+        from paho.mqtt.enums import CallbackAPIVersion
+
+        self.all: list[tuple[str, str]] = []
+        self.last: dict[str, str] = {}
+        self._lock = threading.Lock()
+        self.client = mqtt.Client(CallbackAPIVersion.VERSION2)
+        if user:
+            self.client.username_pw_set(user, "secret")
+        self.client.on_message = self._on_message
+        self.client.on_connect = lambda c, *a: c.subscribe(topic, qos=1)
+        self.client.connect("127.0.0.1", broker.port)
+        self.client.loop_start()
+
+    def _on_message(self, client: Any, userdata: Any, msg: Any) -> None:
+        with self._lock:
+            self.all.append((msg.topic, msg.payload.decode()))
+            self.last[msg.topic] = msg.payload.decode()
+
+    def get(self, topic: str) -> str | None:
+        with self._lock:
+            return self.last.get(topic)
+
+    def wait(self, topic: str, cond: Callable[[str], bool] = bool, timeout_s: float = 30) -> str:
+        return str(
+            wait_until(
+                lambda: (v := self.get(topic)) is not None and cond(v) and v, timeout_s, topic
+            )
+        )
+
+    def close(self) -> None:
+        self.client.loop_stop()
+        self.client.disconnect()

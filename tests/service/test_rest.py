@@ -215,6 +215,7 @@ def test_health_ready_metrics(server: Server) -> None:
         "store": True,
         "store_error": "",
         "workers": {sid: True},
+        "mqtt": None,  # no broker configured
     }
     wait_until(lambda: server.stream(sid)["counters"]["frames_processed"] > 25, what="frames")
     text = server.http.get("/metrics").text

@@ -1,0 +1,176 @@
+"""MQTT: a node's streams, zones and lines published to one broker, so that a fleet of nodes
+reports to one place (paho-mqtt 2.x, ``CallbackAPIVersion.VERSION2``).
+
+Topics (``P`` = ``FLOWSENTRY_MQTT_PREFIX``, ``N`` = ``FLOWSENTRY_NODE_ID``; docs/service.md):
+
+- ``P/N/available``: ``online``; the broker publishes the retained last will ``offline``
+  when the node goes away;
+- ``P/N/<stream>/state``: the stream's state (retained);
+- ``P/N/<stream>/<zone>/occupancy``: the number of tracks in the zone (retained, on change);
+- ``P/N/<stream>/lines/<line>``: ``{"in", "out"}`` (retained, on change);
+- ``P/N/events``: each track event, QoS 1;
+- ``P/N/stats``: every few seconds, each stream's state, rates and track count;
+- ``homeassistant/sensor/flowsentry_N_<key>/config``: Home Assistant MQTT discovery, one
+  sensor per stream state, zone occupancy and line direction, grouped as the node's
+  device (retained), so they show up in Home Assistant with no custom integration.
+
+The broker going away never stalls tracking: publishing only queues (paho's queue,
+bounded by ``queue_limit``; what does not fit is counted in :attr:`MqttBridge.dropped`),
+paho reconnects with a capped backoff, and the retained values are published again on
+each connection, so a consumer that subscribes late, or a broker that restarted, gets the
+current state.
+"""
+
+from __future__ import annotations
+
+import json
+import logging
+import threading
+from typing import Any
+from urllib.parse import unquote, urlsplit
+
+import paho.mqtt.client as mqtt
+from paho.mqtt.enums import CallbackAPIVersion
+
+log = logging.getLogger("flowsentry.mqtt")
+HA_PREFIX = "homeassistant"  # Home Assistant's default discovery prefix
+
+
+def parse_url(url: str) -> tuple[str, int, bool, str | None, str | None]:
+    """``(host, port, tls, user, password)`` of ``mqtt://`` or ``mqtts://`` URL; ValueError
+    otherwise."""
+    parts = urlsplit(url)
+    if parts.scheme not in ("mqtt", "mqtts") or not parts.hostname:
+        raise ValueError(f"expected mqtt://[user:password@]host[:port] or mqtts://..., got {url!r}")
+    tls = parts.scheme == "mqtts"
+    port = parts.port or (8883 if tls else 1883)
+    user = unquote(parts.username) if parts.username else None
+    password = unquote(parts.password) if parts.password else None
+    return parts.hostname, port, tls, user, password
+
+
+class MqttBridge:
+    """Publishes what the node's workers report (:meth:`publish`, called on the event loop)
+    to the broker at ``url``."""
+
+    def __init__(self, url: str, prefix: str, node: str, queue_limit: int = 1000) -> None:
+        host, port, tls, user, password = parse_url(url)
+        self.host, self.port = host, port
+        self.node = node
+        self.base = f"{prefix}/{node}"
+        self.dropped = 0
+        self.connected = False
+        self._retained: dict[str, str] = {}  # topic -> last payload, sent again on connect
+        self._lock = threading.Lock()
+        c = mqtt.Client(CallbackAPIVersion.VERSION2, client_id=f"flowsentry-{node}")
+        c.will_set(f"{self.base}/available", "offline", qos=1, retain=True)
+        if user is not None:
+            c.username_pw_set(user, password)
+        if tls:
+            c.tls_set()
+        c.max_queued_messages_set(queue_limit)
+        c.reconnect_delay_set(min_delay=1, max_delay=30)
+        c.on_connect = self._on_connect
+        c.on_disconnect = self._on_disconnect
+        self.client = c
+
+    def start(self) -> None:
+        self.client.connect_async(self.host, self.port, keepalive=30)
+        self.client.loop_start()
+
+    def stop(self) -> None:
+        if self.connected:
+            self.client.publish(f"{self.base}/available", "offline", qos=1, retain=True)
+        self.client.disconnect()
+        self.client.loop_stop()
+
+    def status(self) -> dict[str, Any]:
+        """For ``/readyz``: connected, and the messages dropped while the queue was full."""
+        return {"connected": self.connected, "dropped": self.dropped}
+
+    def publish(self, stream_id: str, message: dict[str, Any]) -> None:
+        """One worker message: states, zone occupancy and line counts (when they change)
+        and track events."""
+        kind = message.get("type")
+        base = f"{self.base}/{stream_id}"
+        if kind == "status":
+            self._sensor(f"{stream_id}_state", f"{stream_id} state", f"{base}/state")
+            self._retain(f"{base}/state", message["state"])
+        elif kind == "frame":
+            for zone, z in message.get("zones", {}).items():
+                topic = f"{base}/{zone}/occupancy"
+                self._sensor(
+                    f"{stream_id}_{zone}_occupancy", f"{stream_id} {zone} occupancy", topic
+                )
+                self._retain(topic, str(z["occupancy"]))
+            for line, counts in message.get("lines", {}).items():
+                topic = f"{base}/lines/{line}"
+                for way in ("in", "out"):
+                    self._sensor(
+                        f"{stream_id}_{line}_{way}",
+                        f"{stream_id} {line} {way}",
+                        topic,
+                        f"{{{{ value_json['{way}'] }}}}",
+                    )
+                self._retain(topic, json.dumps(counts, sort_keys=True))
+        elif kind == "event":
+            self._send(f"{self.base}/events", json.dumps({"stream_id": stream_id, **message}), 1)
+
+    def stats(self, streams: dict[str, dict[str, Any]]) -> None:
+        self._send(f"{self.base}/stats", json.dumps(streams, sort_keys=True), 0)
+
+    def _sensor(self, key: str, name: str, state_topic: str, template: str | None = None) -> None:
+        """Home Assistant MQTT discovery: the value at ``state_topic`` as a sensor of this
+        node's device (retained, so Home Assistant finds it whenever it starts)."""
+        unique = f"flowsentry_{self.node}_{key}"
+        config: dict[str, Any] = {
+            "name": name,
+            "unique_id": unique,
+            "state_topic": state_topic,
+            "availability_topic": f"{self.base}/available",
+            "device": {
+                "identifiers": [f"flowsentry_{self.node}"],
+                "name": f"flowsentry {self.node}",
+                "manufacturer": "flowsentry",
+            },
+        }
+        if template is not None:
+            config["value_template"] = template
+        self._retain(f"{HA_PREFIX}/sensor/{unique}/config", json.dumps(config, sort_keys=True))
+
+    def _retain(self, topic: str, payload: str) -> None:
+        with self._lock:
+            if self._retained.get(topic) == payload:
+                return
+            self._retained[topic] = payload
+        self._send(topic, payload, 1, retain=True)
+
+    def _send(self, topic: str, payload: str, qos: int, retain: bool = False) -> None:
+        info = self.client.publish(topic, payload, qos=qos, retain=retain)
+        if info.rc == mqtt.MQTT_ERR_QUEUE_SIZE:
+            self.dropped += 1
+
+    def _on_connect(
+        self, client: mqtt.Client, userdata: Any, flags: Any, reason: Any, props: Any
+    ) -> None:
+        if reason.is_failure:
+            log.warning(
+                "MQTT broker %s:%d refused the connection: %s", self.host, self.port, reason
+            )
+            return
+        self.connected = True
+        log.info("MQTT connected to %s:%d", self.host, self.port)
+        client.publish(f"{self.base}/available", "online", qos=1, retain=True)
+        with self._lock:
+            retained = list(self._retained.items())
+        for topic, payload in retained:
+            client.publish(topic, payload, qos=1, retain=True)
+
+    def _on_disconnect(
+        self, client: mqtt.Client, userdata: Any, flags: Any, reason: Any, props: Any
+    ) -> None:
+        if self.connected:
+            log.warning(
+                "MQTT disconnected from %s:%d (%s); reconnecting", self.host, self.port, reason
+            )
+        self.connected = False

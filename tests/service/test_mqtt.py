@@ -1,0 +1,108 @@
+"""MQTT (service/mqtt.py) against a real Mosquitto broker and a real subscriber: what a node
+publishes, a broker that goes away and comes back, two nodes on one broker, passwords."""
+
+from __future__ import annotations
+
+import json
+from collections.abc import Callable
+from typing import Any
+
+from .conftest import Broker, Server, Subscriber, collect, wait_until
+
+GATE = {"name": "gate", "a": [0.6, 0.6], "b": [0.6, 1.0]}
+STOP = {"name": "stop", "points": [[0.40, 0.70], [0.55, 0.70], [0.55, 0.95], [0.40, 0.95]]}
+DEMO = {"url": "synthetic://demo?fps=100", "loop": True, "zones": [STOP], "lines": [GATE]}
+
+
+def _node(make_server: Callable[..., Server], broker: Broker, node: str, **kw: Any) -> Server:
+    return make_server(mqtt_url=broker.url, node_id=node, **kw)
+
+
+def test_a_node_publishes_states_zones_lines_and_events(
+    make_server: Callable[..., Server], mosquitto: Callable[..., Broker]
+) -> None:
+    broker = mosquitto()
+    sub = Subscriber(broker)
+    server = _node(make_server, broker, "node-a")
+    sid = server.http.post("/v1/streams", json=DEMO).json()["id"]
+    base = f"flowsentry/node-a/{sid}"
+    assert sub.wait("flowsentry/node-a/available") == "online"
+    assert sub.wait(f"{base}/state", lambda v: v == "running") == "running"
+    gate = json.loads(sub.wait(f"{base}/lines/gate", lambda v: json.loads(v)["in"] >= 1))
+    assert set(gate) == {"in", "out"}
+    sub.wait(f"{base}/stop/occupancy", lambda v: v == "1")  # walker 1 standing in it
+    event = json.loads(sub.wait("flowsentry/node-a/events"))
+    assert event["stream_id"] == sid and event["kind"] in ("new", "end") and "box" in event["track"]
+    stats = json.loads(sub.wait("flowsentry/node-a/stats", timeout_s=20))
+    assert stats[sid]["state"] == "running" and stats[sid]["fps_out"] > 0
+    assert server.http.get("/readyz").json()["mqtt"] == {"connected": True, "dropped": 0}
+    # Home Assistant discovery: each zone and line direction a sensor of the node's device.
+    ha = Subscriber(broker, topic="homeassistant/#")
+    sensors = f"homeassistant/sensor/flowsentry_node-a_{sid}"
+    config = json.loads(ha.wait(f"{sensors}_stop_occupancy/config"))
+    assert config["state_topic"] == f"{base}/stop/occupancy"
+    assert config["availability_topic"] == "flowsentry/node-a/available"
+    gate_in = json.loads(ha.wait(f"{sensors}_gate_in/config"))
+    assert gate_in["state_topic"] == f"{base}/lines/gate" and "in" in gate_in["value_template"]
+    assert gate_in["device"]["identifiers"] == ["flowsentry_node-a"]
+    ha.close()
+    server.stop()  # a clean stop says offline (the broker's last will says it otherwise)
+    sub.wait("flowsentry/node-a/available", lambda v: v == "offline")
+    sub.close()
+
+
+def test_the_broker_going_away_stalls_nothing_and_the_state_comes_back(
+    make_server: Callable[..., Server], mosquitto: Callable[..., Broker]
+) -> None:
+    broker = mosquitto()
+    server = _node(make_server, broker, "node-a")
+    sid = server.http.post("/v1/streams", json=DEMO).json()["id"]
+    wait_until(lambda: server.http.get("/readyz").json()["mqtt"]["connected"], 30, "connected")
+    broker.kill()
+    wait_until(lambda: not server.http.get("/readyz").json()["mqtt"]["connected"], 30, "lost")
+    before = server.stream(sid)["counters"]["frames_processed"]
+    with server.ws(f"/v1/streams/{sid}/ws") as ws:
+        frames = collect(ws, lambda m: m["type"] == "frame" and m["lines"]["gate"]["in"] >= 1, 60)
+    assert server.stream(sid)["counters"]["frames_processed"] > before + 50  # tracking went on
+    assert frames[-1]["lines"]["gate"]["in"] >= 1
+    again = mosquitto(port=broker.port)  # a restarted broker that remembers nothing
+    wait_until(lambda: server.http.get("/readyz").json()["mqtt"]["connected"], 60, "reconnected")
+    sub = Subscriber(again)  # subscribes after the fact: the retained state is there
+    base = f"flowsentry/node-a/{sid}"
+    assert sub.wait("flowsentry/node-a/available") == "online"
+    assert sub.wait(f"{base}/state") == "running"
+    assert json.loads(sub.wait(f"{base}/lines/gate"))["in"] >= 1
+    sub.close()
+
+
+def test_two_nodes_one_broker_one_consumer(
+    make_server: Callable[..., Server], mosquitto: Callable[..., Broker], tmp_path: Any
+) -> None:
+    broker = mosquitto()
+    sub = Subscriber(broker)
+    a = _node(make_server, broker, "node-a")
+    b = _node(make_server, broker, "node-b", db=tmp_path / "b.db")
+    ids = {
+        n: s.http.post("/v1/streams", json=DEMO).json()["id"]
+        for n, s in (("node-a", a), ("node-b", b))
+    }
+    for node, sid in ids.items():
+        assert sub.wait(f"flowsentry/{node}/available") == "online"
+        assert sub.wait(f"flowsentry/{node}/{sid}/state", lambda v: v == "running") == "running"
+    sub.close()
+
+
+def test_a_broker_with_a_password(
+    make_server: Callable[..., Server], mosquitto: Callable[..., Broker]
+) -> None:
+    broker = mosquitto(user="fleet")
+    sub = Subscriber(broker, user="fleet")
+    good = _node(make_server, broker, "node-a")
+    assert sub.wait("flowsentry/node-a/available") == "online"
+    wrong = broker.url.replace(":secret@", ":wrong@")
+    bad = make_server(mqtt_url=wrong, node_id="node-b", db=good.settings.db.with_name("b.db"))
+    assert bad.http.get("/readyz").json()["mqtt"]["connected"] is False
+    sid = bad.http.post("/v1/streams", json=DEMO).json()["id"]  # tracking works regardless
+    bad.wait_state(sid, "running")
+    assert sub.get("flowsentry/node-b/available") is None
+    sub.close()
