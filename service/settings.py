@@ -8,6 +8,7 @@ environment at import time.
 from __future__ import annotations
 
 import os
+import re
 import socket
 from pathlib import Path
 from typing import Any, Literal
@@ -71,7 +72,9 @@ class Settings(BaseSettings):
         default="flowsentry", min_length=1, max_length=64, pattern=r"^[A-Za-z0-9_.-]+$"
     )
     node_id: str = Field(
-        default_factory=lambda: socket.gethostname() or "node",
+        default_factory=lambda: (
+            re.sub(r"[^A-Za-z0-9_.-]", "-", socket.gethostname())[:64] or "node"
+        ),
         min_length=1,
         max_length=64,
         pattern=r"^[A-Za-z0-9_.-]+$",
