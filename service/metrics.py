@@ -8,7 +8,7 @@ from __future__ import annotations
 
 import contextlib
 from collections.abc import Callable, Iterable, Mapping
-from typing import TYPE_CHECKING
+from typing import TYPE_CHECKING, Any
 
 from prometheus_client import CollectorRegistry, Histogram, generate_latest
 from prometheus_client.core import CounterMetricFamily, GaugeMetricFamily, Metric
@@ -69,6 +69,22 @@ class _StreamCollector(Collector):
         yield state
 
 
+class _MqttCollector(Collector):
+    def __init__(self, status: Callable[[], dict[str, Any]]) -> None:
+        self.status = status
+
+    def collect(self) -> Iterable[Metric]:
+        st = self.status()
+        up = GaugeMetricFamily("flowsentry_mqtt_connected", "1 while connected to the broker")
+        up.add_metric([], 1.0 if st["connected"] else 0.0)
+        dropped = CounterMetricFamily(
+            "flowsentry_mqtt_dropped", "Messages dropped while the broker was away (queue full)"
+        )
+        dropped.add_metric([], st["dropped"])
+        yield up
+        yield dropped
+
+
 class Metrics:
     def __init__(self) -> None:
         self.registry = CollectorRegistry()
@@ -84,6 +100,10 @@ class Metrics:
         self, streams: Callable[[], Mapping[str, StreamHandle]], subscribers: Callable[[str], int]
     ) -> None:
         self.registry.register(_StreamCollector(streams, subscribers))
+
+    def bind_mqtt(self, status: Callable[[], dict[str, Any]]) -> None:
+        """The MQTT connection's state and drops (with ``FLOWSENTRY_MQTT_URL``)."""
+        self.registry.register(_MqttCollector(status))
 
     def observe_latency(self, stream_id: str, ms: float) -> None:
         self.latency.labels(stream_id).observe(ms)

@@ -36,6 +36,9 @@ def test_a_node_publishes_states_zones_lines_and_events(
     stats = json.loads(sub.wait("flowsentry/node-a/stats", timeout_s=20))
     assert stats[sid]["state"] == "running" and stats[sid]["fps_out"] > 0
     assert server.http.get("/readyz").json()["mqtt"] == {"connected": True, "dropped": 0}
+    metrics = server.http.get("/metrics").text
+    assert "flowsentry_mqtt_connected 1.0" in metrics
+    assert "flowsentry_mqtt_dropped_total 0.0" in metrics
     # Home Assistant discovery: each zone and line direction a sensor of the node's device.
     ha = Subscriber(broker, topic="homeassistant/#")
     sensors = f"homeassistant/sensor/flowsentry_node-a_{sid}"
