@@ -49,7 +49,6 @@ def measure(video: Path, method: str) -> dict[str, Any]:
     import cv2
 
     from service.av_source import AvSource  # both libraries loaded before the baseline
-    from service.urls import ParsedUrl
     from tracker import TrackerConfig, as_gray, reduced_size
 
     cv2.setNumThreads(1)
@@ -73,16 +72,7 @@ def measure(video: Path, method: str) -> dict[str, Any]:
         cap.release()
     else:
         kind, threads = method.removeprefix("pyav ").split(":")
-        src = AvSource(
-            ParsedUrl(video.as_uri(), "file", video),
-            loop=False,
-            rtsp_transport="tcp",
-            open_timeout_s=10,
-            read_timeout_s=10,
-            size_for=lambda w, h: reduced_size(w, h, cfg),
-            threads=int(threads),
-            thread_type=kind,
-        )
+        src = AvSource.for_file(video, cfg, threads=int(threads), thread_type=kind)
         src.open()
         t0 = time.perf_counter()
         while src.read() is not None:

@@ -40,7 +40,6 @@ def frames(video: Path, mode: str) -> tuple[list[Any], tuple[int, int]]:
     import cv2
 
     from service.av_source import AvSource
-    from service.urls import ParsedUrl
     from tracker import TrackerConfig, as_gray, reduced_size
 
     cfg = TrackerConfig()
@@ -55,15 +54,7 @@ def frames(video: Path, mode: str) -> tuple[list[Any], tuple[int, int]]:
             size = reduced_size(*full, cfg)
             out.append(cv2.resize(as_gray(image), size, interpolation=cv2.INTER_AREA))
         return out, full
-    src = AvSource(
-        ParsedUrl(video.as_uri(), "file", video),
-        loop=False,
-        rtsp_transport="tcp",
-        open_timeout_s=10,
-        read_timeout_s=10,
-        size_for=lambda w, h: reduced_size(w, h, cfg),
-        fast=mode == "pyav fast",
-    )
+    src = AvSource.for_file(video, cfg, fast=mode == "pyav fast")
     src.open()
     while (frame := src.read()) is not None:
         out.append(frame.image)

@@ -12,8 +12,6 @@ import av
 import numpy as np
 
 from service.av_source import AvSource
-from service.urls import ParsedUrl
-from tracker import TrackerConfig, reduced_size
 
 
 def main() -> int:
@@ -26,16 +24,7 @@ def main() -> int:
             image = rng.integers(0, 255, (720, 1280, 3), dtype=np.uint8)
             out.mux(stream.encode(av.VideoFrame.from_ndarray(image, format="bgr24")))
         out.mux(stream.encode(None))
-    cfg = TrackerConfig()
-    src = AvSource(
-        ParsedUrl(path.as_uri(), "file", path),
-        loop=False,
-        rtsp_transport="tcp",
-        open_timeout_s=10,
-        read_timeout_s=10,
-        size_for=lambda w, h: reduced_size(w, h, cfg),
-        decoder="h264_v4l2m2m",
-    )
+    src = AvSource.for_file(path, decoder="h264_v4l2m2m")
     src.open()
     frames = []
     while (frame := src.read()) is not None:

@@ -22,12 +22,15 @@ import math
 import time
 from collections import deque
 from collections.abc import Callable, Iterator
+from pathlib import Path
 from typing import Any
 
 import av
 import av.error
 import numpy as np
 from av.video.reformatter import VideoReformatter
+
+from tracker import TrackerConfig, reduced_size
 
 from .sources import Frame, SourceError
 from .urls import ParsedUrl
@@ -84,6 +87,25 @@ class AvSource:
         self._packets: Iterator[Any] | None = None
         self._pending: deque[Any] = deque()
         self._scaler = VideoReformatter()
+
+    @classmethod
+    def for_file(
+        cls, path: Path, config: TrackerConfig | None = None, *, loop: bool = False, **options: Any
+    ) -> AvSource:
+        """``path`` decoded as the service decodes a ``file:`` stream for a tracker with
+        ``config`` (default: the defaults); ``options`` as for the constructor (``decoder``,
+        ``threads``, ``thread_type``, ``fast``). For the benchmarks, the tests and checks
+        that must see the frames the service's tracker sees."""
+        cfg = config or TrackerConfig()
+        return cls(
+            ParsedUrl(path.as_uri(), "file", path),
+            loop=loop,
+            rtsp_transport="tcp",
+            open_timeout_s=10.0,
+            read_timeout_s=10.0,
+            size_for=lambda w, h: reduced_size(w, h, cfg),
+            **options,
+        )
 
     # -- Source ------------------------------------------------------------------------
 

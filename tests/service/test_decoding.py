@@ -6,6 +6,7 @@ from __future__ import annotations
 
 from collections.abc import Callable
 from pathlib import Path
+from typing import Any
 
 import cv2
 import numpy as np
@@ -13,24 +14,15 @@ import pytest
 
 from service.av_source import AvSource
 from service.sources import SourceError
-from service.urls import ParsedUrl
-from tracker import TrackerConfig, demo_scene, reduced_size
+from tracker import TrackerConfig, demo_scene
 
 from .conftest import Server, wait_until
 
 CFG = TrackerConfig()
 
 
-def _source(path: Path, **kw: object) -> AvSource:
-    opts: dict[str, object] = {
-        "loop": False,
-        "rtsp_transport": "tcp",
-        "open_timeout_s": 5.0,
-        "read_timeout_s": 5.0,
-        "size_for": lambda w, h: reduced_size(w, h, CFG),
-    }
-    opts.update(kw)
-    return AvSource(ParsedUrl(path.as_uri(), "file", path), **opts)  # type: ignore[arg-type]
+def _source(path: Path, **kw: Any) -> AvSource:
+    return AvSource.for_file(path, CFG, **kw)
 
 
 @pytest.fixture(scope="module")

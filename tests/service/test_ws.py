@@ -15,8 +15,7 @@ from websockets.exceptions import ConnectionClosed
 from websockets.sync.client import connect
 
 from service.av_source import AvSource
-from service.urls import ParsedUrl
-from tracker import Tracker, TrackerConfig, reduced_size
+from tracker import Tracker, TrackerConfig
 from tracker.synth import demo_scene
 
 from .conftest import Server, collect, wait_until
@@ -26,14 +25,7 @@ def _offline_boxes(video: Path) -> list[list[tuple[int, list[float], str]]]:
     """The library's tracks on the frames as the service decodes them (PyAV, reduced to
     the processing size)."""
     cfg = TrackerConfig()
-    source = AvSource(
-        ParsedUrl(video.as_uri(), "file", video),
-        loop=False,
-        rtsp_transport="tcp",
-        open_timeout_s=10,
-        read_timeout_s=10,
-        size_for=lambda w, h: reduced_size(w, h, cfg),
-    )
+    source = AvSource.for_file(video, cfg)
     source.open()
     tracker = Tracker(cfg)
     out = []

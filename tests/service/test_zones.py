@@ -12,9 +12,8 @@ from typing import Any
 import pytest
 
 from service.av_source import AvSource
-from service.urls import ParsedUrl
 from service.zones import Analytics, Line, Zone, line_problem, polygon_problem
-from tracker import Track, Tracker, TrackerConfig, demo_scene, reduced_size
+from tracker import Track, Tracker, TrackerConfig, demo_scene
 
 from .conftest import Server, collect, wait_until
 
@@ -154,14 +153,7 @@ def _offline(video: Path, zones: list[Zone], lines: list[Line]) -> dict[int, dic
     """Per frame index: the zones and lines part of the frame message, from the library's
     tracks on the frames as the service decodes them (times: frame index / 50 fps)."""
     cfg = TrackerConfig()
-    src = AvSource(
-        ParsedUrl(video.as_uri(), "file", video),
-        loop=False,
-        rtsp_transport="tcp",
-        open_timeout_s=10,
-        read_timeout_s=10,
-        size_for=lambda w, h: reduced_size(w, h, cfg),
-    )
+    src = AvSource.for_file(video, cfg)
     src.open()
     tracker, a, out = Tracker(cfg), Analytics(zones, lines), {}
     while (frame := src.read()) is not None:
