@@ -86,7 +86,16 @@ def main(argv: list[str] | None = None) -> int:
     overrides = {k: v for k, v in (("host", args.host), ("port", args.port)) if v is not None}
     try:
         settings = Settings(**overrides)
-    except (ValidationError, SettingsError) as e:
+    except ValidationError as e:
+        # Without the values: a bad API key or broker URL must not end up in a log.
+        problems = "\n".join(
+            f"  {'.'.join(map(str, err['loc']))}: {err['msg']}" for err in e.errors()
+        )
+        print(
+            f"flowsentry: invalid settings (FLOWSENTRY_* environment):\n{problems}", file=sys.stderr
+        )
+        return 2
+    except SettingsError as e:
         print(f"flowsentry: invalid settings (FLOWSENTRY_* environment):\n{e}", file=sys.stderr)
         return 2
     if args.healthcheck:

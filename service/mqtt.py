@@ -41,7 +41,11 @@ def parse_url(url: str) -> tuple[str, int, bool, str | None, str | None]:
     otherwise."""
     parts = urlsplit(url)
     if parts.scheme not in ("mqtt", "mqtts") or not parts.hostname:
-        raise ValueError(f"expected mqtt://[user:password@]host[:port] or mqtts://..., got {url!r}")
+        got = f"a {parts.scheme} URL" if parts.scheme else "no scheme"
+        raise ValueError(
+            "expected mqtt://[user:password@]host[:port] or mqtts://... "
+            f"(got {got}{'' if parts.hostname else ', no host'})"
+        )
     tls = parts.scheme == "mqtts"
     port = parts.port or (8883 if tls else 1883)
     user = unquote(parts.username) if parts.username else None

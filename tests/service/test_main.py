@@ -190,3 +190,12 @@ def test_shutdown_is_prompt_with_a_hung_source(env: dict[str, str]) -> None:
         cam.kill()
     assert p.proc.returncode == 0, out
     assert elapsed < 10.0, f"shutdown took {elapsed:.2f} s with a read blocked for 30 s"
+
+
+def test_a_bad_secret_setting_is_reported_without_its_value(env: dict[str, str]) -> None:
+    env["FLOWSENTRY_MQTT_URL"] = "http://fleet:pw123@broker.local"
+    r = subprocess.run(
+        [sys.executable, "-m", "service"], env=env, capture_output=True, text=True, timeout=60
+    )
+    assert r.returncode == 2 and "mqtt_url" in r.stderr and "mqtt://" in r.stderr
+    assert "pw123" not in r.stdout + r.stderr
