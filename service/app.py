@@ -17,7 +17,7 @@ from starlette.routing import compile_path
 
 import tracker
 
-from .api import health, streams, tickets, ws
+from .api import events, health, streams, tickets, ws
 from .api.deps import require_key
 from .hub import Hub
 from .manager import Manager
@@ -73,6 +73,7 @@ def create_app(settings: Settings | None = None) -> FastAPI:
     )
     app.include_router(health.router)
     app.include_router(streams.router, dependencies=[Depends(require_key)])
+    app.include_router(events.router, dependencies=[Depends(require_key)])
     app.include_router(tickets.router, dependencies=[Depends(require_key)])
     app.include_router(ws.router)
     app.add_exception_handler(HTTPException, _http_error)

@@ -21,6 +21,7 @@ from .metrics import Metrics
 from .model import Decoding, State, StreamSpec, WorkerTiming
 from .mqtt import MqttBridge
 from .pool import StreamHandle, WorkerPool
+from .recorder import EventRecorder
 from .schemas import StreamCreate
 from .settings import Settings
 from .store import Store, StoreError
@@ -69,8 +70,17 @@ class Manager:
                 settings.decode_thread_type,
                 settings.decode_fast,
             ),
+            snapshot_quality=settings.jpeg_quality,
         )
-        self.pool = WorkerPool(settings.worker_processes, timing, self._publish)
+        self.recorder = EventRecorder(
+            store,
+            settings.snapshot_dir,
+            settings.events_max,
+            settings.events_max_age_days * 86400.0,
+        )
+        self.pool = WorkerPool(
+            settings.worker_processes, timing, self._publish, self._keep_snapshot
+        )
 
     def check(self, url: str) -> ParsedUrl:
         return check_url(url, self.settings.media_dir, self.settings.allowed_hosts)
@@ -81,6 +91,7 @@ class Manager:
         self._loop = asyncio.get_running_loop()
         if self.mqtt is not None:
             self.mqtt.start()
+        await self.recorder.start()
         self.pool.start()
         specs = await asyncio.to_thread(self.store.list)
         for spec in specs:
@@ -132,6 +143,7 @@ class Manager:
         # Shutdown must be prompt (< 2 s) even with a source hung in a read: the pool waits
         # 1 s for its processes, then kills them.
         await asyncio.to_thread(self.pool.shutdown, 1.0)
+        await self.recorder.stop()
 
     # --- operations ------------------------------------------------------------------
 
@@ -215,6 +227,7 @@ class Manager:
             await asyncio.to_thread(self.store.delete, stream_id)
             h = self.streams.pop(stream_id)
         self.pool.stop(h)
+        await self.recorder.end_stream(stream_id)
         for sub in self.hub.close_stream(stream_id):
             sub.offer("close", "stream deleted")
         self.metrics.forget(stream_id)
@@ -252,9 +265,16 @@ class Manager:
 
     def _deliver(self, stream_id: str, message: dict[str, Any]) -> None:
         if stream_id in self.streams:
+            if message["type"] == "event":
+                self.recorder.add(message)
             self.hub.publish(stream_id, message)
             if self.mqtt is not None:
                 self.mqtt.publish(stream_id, message)
+
+    def _keep_snapshot(self, stream_id: str, event_id: str, jpeg: bytes) -> None:
+        """Called from the pool's reader threads."""
+        if stream_id in self.streams:
+            self.recorder.add_snapshot(event_id, jpeg)
 
 
 def _stats(h: StreamHandle) -> dict[str, Any]:

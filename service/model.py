@@ -1,5 +1,6 @@
 """The service's shared vocabulary, defined once: a stream's stored record, its states,
-its counters, the worker timing and the running average the counters use.
+its counters, the worker timing, the running average the counters use, and the object
+events with their lifecycle.
 
 Imported by the worker, the pool, the store, the metrics and the schemas; it needs neither
 the tracker nor OpenCV (the store reads a row with this module alone).
@@ -56,13 +57,15 @@ class Decoding:
 
 @dataclass(frozen=True)
 class WorkerTiming:
-    """Source timeouts and reconnect backoff, seconds, and how sources are decoded."""
+    """Source timeouts and reconnect backoff, seconds, how sources are decoded, and the JPEG
+    quality of the event snapshots."""
 
     open_timeout_s: float = 10.0
     read_timeout_s: float = 5.0
     reconnect_initial_s: float = 0.5
     reconnect_max_s: float = 30.0
     decoding: Decoding = Decoding()
+    snapshot_quality: int = 80
 
 
 # A stream's counters as its worker reports them (``Worker.counters``), with their types and
@@ -92,6 +95,43 @@ def running_mean(mean: float, x: float, first: bool) -> float:
     """The exponentially weighted mean of the per-frame timings and the latency: the new
     value weighs 0.1 (about the last ten frames); the first value starts it."""
     return x if first else 0.9 * mean + 0.1 * x
+
+
+# An event's lifecycle (service/events.py): ``new`` once the tracker has confirmed the object,
+# ``update`` when something a site acts on changed (``EVENT_CHANGES``), ``end`` when it is gone.
+EVENT_KINDS = ("new", "update", "end")
+EVENT_CHANGES = ("entered", "left", "crossed", "stationary", "moving", "loitering")
+
+
+@dataclass
+class Event:
+    """One object from its confirmation to its end, as stored, served by ``GET /v1/events``
+    and sent in the ``event`` messages (WebSocket, MQTT). Times are epoch seconds, boxes
+    ``[x1, y1, x2, y2]`` in pixels of a ``width`` x ``height`` frame, places relative."""
+
+    id: str  # "<stream_id>-<start, ms>-<track_id>": unique across restarts
+    stream_id: str
+    track_id: int
+    start_time: float
+    end_time: float | None  # None while the object is tracked
+    last_seen: float
+    kind: str  # the latest of EVENT_KINDS
+    width: int
+    height: int
+    box: list[float]  # the latest box
+    area: float  # of the latest box, px^2
+    max_area: float  # of the largest box seen
+    state: str  # the track's latest state: "moving" or "estimated" (held)
+    stationary: bool  # held still by the estimator for STILL_S (stopped, or hidden)
+    entered_zones: list[str] = field(default_factory=list)  # every zone it entered, in order
+    current_zones: list[str] = field(default_factory=list)
+    loitering: list[str] = field(default_factory=list)  # zones where it is loitering now
+    # Each counted crossing: {"line", "direction": "in" | "out", "t"}.
+    crossings: list[dict[str, Any]] = field(default_factory=list)
+    # Its path: the place (bottom centre of the box, relative) at most once per
+    # PATH_PERIOD_S, the latest PATH_POINTS: [[t, x, y], ...].
+    positions: list[list[float]] = field(default_factory=list)
+    has_snapshot: bool = False  # GET /v1/events/{id}/snapshot.jpg has a picture
 
 
 def status_message(state: State, detail: str) -> dict[str, Any]:

@@ -132,7 +132,16 @@ class SnapshotReply:
     info: str  # the frame index, or why there is no picture
 
 
-Report = Published | Stats | SnapshotReply
+@dataclass(frozen=True)
+class EventSnapshot:
+    """The picture of an event (service/events.py), to be stored with it."""
+
+    stream_id: str
+    event_id: str
+    jpeg: bytes
+
+
+Report = Published | Stats | SnapshotReply | EventSnapshot
 
 
 @dataclass
@@ -223,10 +232,12 @@ class WorkerPool:
         processes: int,
         timing: WorkerTiming,
         deliver: Callable[[str, dict[str, Any]], None],
+        keep_snapshot: Callable[[str, str, bytes], None] | None = None,
     ) -> None:
         self.n = max(1, processes or (os.cpu_count() or 1))
         self.timing = timing
         self.deliver = deliver
+        self.keep_snapshot = keep_snapshot
         self.hosts: list[HostProcess] = []
         self.handles: dict[str, StreamHandle] = {}
         self._lock = threading.Lock()
@@ -352,6 +363,10 @@ class WorkerPool:
                     loop, fut = waiting
                     with contextlib.suppress(RuntimeError):
                         loop.call_soon_threadsafe(_resolve, fut, (jpeg, info))
+            case EventSnapshot(sid, event_id, jpeg):
+                h = self.handles.get(sid)
+                if self.keep_snapshot is not None and h is not None and h.host is host:
+                    self.keep_snapshot(sid, event_id, jpeg)
 
     def _on_death(self, host: HostProcess) -> None:
         """A child died (crash, OOM kill): its streams go to reconnecting and the child is
@@ -476,6 +491,7 @@ class _Host:
             cmd.timing,
             publish=publish,
             wants_points=lambda: self.points.get(sid, False),
+            keep_snapshot=lambda event_id, jpeg: self.send(EventSnapshot(sid, event_id, jpeg)),
         )
         self.workers[sid] = w
         w.start()

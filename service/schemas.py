@@ -12,7 +12,7 @@ from pydantic import BaseModel, ConfigDict, Field, create_model, model_validator
 
 from tracker import TrackerConfig
 
-from .model import COUNTERS, State
+from .model import COUNTERS, Event, State
 from .zones import MAX_POINTS, line_problem, polygon_problem
 
 
@@ -204,6 +204,14 @@ class StreamOut(BaseModel):
 
 class StreamList(BaseModel):
     streams: list[StreamOut]
+
+
+class EventPage(BaseModel):
+    events: list[Event] = Field(description="Newest first")
+    next: str | None = Field(
+        description="Pass as ?cursor= for the next page, with the same filters; null on "
+        "the last page"
+    )
 
 
 class Health(BaseModel):

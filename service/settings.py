@@ -81,6 +81,11 @@ class Settings(BaseSettings):
     )
     mqtt_queue: int = Field(default=1000, ge=1, le=1_000_000)
 
+    # Object events (service/events.py): kept in the store, with their snapshots under
+    # snapshot_dir, up to this many and this old (the oldest go first).
+    events_max: int = Field(default=10_000, ge=1, le=10_000_000)
+    events_max_age_days: float = Field(default=10.0, gt=0, le=3650)
+
     # Streams run in this many worker processes (0 = one per CPU); see service/pool.py.
     worker_processes: int = Field(default=0, ge=0, le=256)
 
@@ -127,6 +132,11 @@ class Settings(BaseSettings):
     @classmethod
     def _key_not_blank(cls, v: SecretStr | None) -> SecretStr | None:
         return None if v is None or not v.get_secret_value() else v
+
+    @property
+    def snapshot_dir(self) -> Path:
+        """Where the events' snapshots are kept: ``snapshots/`` beside the store."""
+        return self.db.parent / "snapshots"
 
     def tracker_config(self, overrides: dict[str, Any] | None = None) -> TrackerConfig:
         return TrackerConfig().replace(**{**self.tracker, **(overrides or {})})

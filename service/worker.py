@@ -12,7 +12,9 @@ non-looping file, ``failed`` when retrying cannot help (file missing, not a vide
 
 from __future__ import annotations
 
+import contextlib
 import logging
+import queue
 import random
 import threading
 import time
@@ -24,8 +26,9 @@ from typing import Any
 import cv2
 import numpy as np
 
-from tracker import FrameResult, Track, Tracker, TrackerConfig, reduced_size
+from tracker import FrameResult, Tracker, TrackerConfig, reduced_size
 
+from .events import Events, SnapshotDue
 from .logs import redact_text
 from .model import State, StreamSpec, WorkerTiming, running_mean, status_message
 from .sources import Frame, Pacer, Source, SourceError, make_source
@@ -117,6 +120,7 @@ class Worker:
         timing: WorkerTiming,
         publish: Callable[[dict[str, Any]], None],
         wants_points: Callable[[], bool] = lambda: False,
+        keep_snapshot: Callable[[str, bytes], None] | None = None,
     ) -> None:
         self.spec = spec
         self.parsed = parsed
@@ -133,8 +137,13 @@ class Worker:
         self.detail = ""
         self._latest: tuple[FrameResult, Frame] | None = None
         self._seq = 0
-        self._prev_tracks: dict[int, Track] = {}
         self._analytics = Analytics.of(spec.zones, spec.lines, spec.line_counts)
+        self._events = Events(spec.id)
+        self._snapshots = (
+            None
+            if keep_snapshot is None
+            else SnapshotEncoder(keep_snapshot, timing.snapshot_quality)
+        )
         # Counters (written by the worker threads, read by the API).
         self.frames_in = 0
         self.frames_processed = 0
@@ -323,6 +332,24 @@ class Worker:
             self._cond.notify()
 
     def _process_loop(self) -> None:
+        try:
+            self._track_until_done()
+        finally:
+            self._end_events(time.time())
+            if self._snapshots is not None:
+                self._snapshots.close()
+
+    def _end_events(self, t: float) -> None:
+        for msg in self._events.end_all(t):
+            self._publish(msg)
+        self._encode(self._events.snapshots_due(t))
+
+    def _encode(self, due: list[SnapshotDue]) -> None:
+        if self._snapshots is not None:
+            for d in due:
+                self._snapshots.offer(d)
+
+    def _track_until_done(self) -> None:
         tracker = Tracker(self._config)
         stall_s = self.timing.read_timeout_s + 1.0
         while not self._stop.is_set():
@@ -336,6 +363,7 @@ class Worker:
             if frame is None:
                 if self._reader_done.is_set():
                     # The source finished (end of file, failure): nothing more to track.
+                    self._end_events(time.time())  # the objects end before the stream
                     if self._end_state is not None:
                         self._set_state(*self._end_state)
                     break
@@ -347,7 +375,7 @@ class Worker:
                 pending, self._pending_config = self._pending_config, None
             if pending is not None:
                 tracker = Tracker(pending)
-                self._prev_tracks = {}
+                self._end_events(frame.t)  # new ids from here: the objects start again
             t0 = time.perf_counter()
             try:
                 result = tracker.step(*_tracker_input(frame, tracker.config))
@@ -355,6 +383,7 @@ class Worker:
                 self.errors += 1
                 log.exception("stream %s: tracker failed on frame %d", self.spec.id, frame.index)
                 tracker = Tracker(self._config)
+                self._end_events(frame.t)
                 continue
             track_ms = (time.perf_counter() - t0) * 1000.0
             self.track_ms = running_mean(self.track_ms, track_ms, first=self.frames_processed == 0)
@@ -369,15 +398,21 @@ class Worker:
     def _emit(self, frame: Frame, result: FrameResult) -> None:
         analytics = self._analytics
         tracks = analytics.visible(result.tracks, result.width, result.height)
-        current = {t.id: t for t in tracks}
-        for kind, these, other in (
-            ("new", current, self._prev_tracks),
-            ("end", self._prev_tracks, current),
-        ):
-            for tid, t in these.items():
-                if tid not in other:
-                    self._publish({"type": "event", "kind": kind, "track": t.as_dict()})
-        self._prev_tracks = current
+        per_track: dict[int, dict[str, Any]] = {}
+        where: dict[str, Any] = {}
+        if analytics.active:
+            per_track, where = analytics.update(tracks, result.width, result.height, frame.t)
+        events = self._events.step(
+            tracks,
+            per_track,
+            frame.t,
+            result.width,
+            result.height,
+            frame if self._snapshots is not None else None,
+        )
+        for event in events:
+            self._publish(event)
+        self._encode(self._events.snapshots_due(frame.t))
         gm = result.global_motion
         msg: dict[str, Any] = {
             "type": "frame",
@@ -387,7 +422,7 @@ class Worker:
             "ts": frame.t,
             "width": result.width,
             "height": result.height,
-            "tracks": [t.as_dict() for t in tracks],
+            "tracks": [{**t.as_dict(), **per_track.get(t.id, {})} for t in tracks],
             "global_motion": {
                 "dx": round(gm.dx, 3),
                 "dy": round(gm.dy, 3),
@@ -397,13 +432,61 @@ class Worker:
             },
             "flags": list(result.flags),
             "latency_ms": None,
+            **where,
         }
-        if analytics.active:
-            per_track, where = analytics.update(tracks, result.width, result.height, frame.t)
-            for t in msg["tracks"]:
-                t.update(per_track[t["id"]])
-            msg.update(where)
         if self._wants_points():
             msg["points"] = _points_json(result)
         self._seq += 1
         self._publish(msg)
+
+
+class SnapshotEncoder:
+    """Encodes event snapshots on its own thread (a 1080p JPEG takes tens of ms on a Pi: not
+    on the tracking thread) and hands them to ``keep(event_id, jpeg)``. A bounded queue: a
+    picture offered while ``QUEUE`` wait is skipped and counted in :attr:`skipped`."""
+
+    QUEUE = 8
+    MAX_SIDE_PX = 1280  # larger frames are reduced: a snapshot is for a person to look at
+
+    def __init__(self, keep: Callable[[str, bytes], None], quality: int) -> None:
+        self.keep, self.quality = keep, quality
+        self.skipped = 0
+        self._queue: queue.Queue[SnapshotDue | None] = queue.Queue(self.QUEUE)
+        self._thread = threading.Thread(target=self._run, name="snapshots", daemon=True)
+        self._thread.start()
+
+    def offer(self, due: SnapshotDue) -> None:
+        try:
+            self._queue.put_nowait(due)
+        except queue.Full:
+            self.skipped += 1
+
+    def close(self) -> None:
+        """Encode what waits, then stop (the thread is a daemon: never waited for)."""
+        with contextlib.suppress(queue.Full):  # stuck in an encoding: ends with the process
+            self._queue.put(None, timeout=1.0)
+
+    def _run(self) -> None:
+        while (due := self._queue.get()) is not None:
+            try:
+                jpeg = encode_snapshot(due, self.quality, self.MAX_SIDE_PX)
+            except Exception:  # a bad frame must not end the snapshots of the stream
+                log.exception("event %s: snapshot not encoded", due.event_id)
+                continue
+            self.keep(due.event_id, jpeg)
+
+
+def encode_snapshot(due: SnapshotDue, quality: int, max_side_px: int) -> bytes:
+    """The frame in colour with the event's box drawn, reduced to ``max_side_px``, as JPEG."""
+    image = due.frame.bgr().copy()
+    h, w = image.shape[:2]
+    x1, y1, x2, y2 = (int(round(v)) for v in due.box)
+    thickness = max(2, round(max(w, h) / 400))
+    cv2.rectangle(image, (x1, y1), (x2, y2), (0, 200, 0), thickness)
+    f = min(1.0, max_side_px / max(w, h))
+    if f < 1.0:
+        image = cv2.resize(image, (round(w * f), round(h * f)), interpolation=cv2.INTER_AREA)
+    ok, buf = cv2.imencode(".jpg", image, [cv2.IMWRITE_JPEG_QUALITY, quality])
+    if not ok:
+        raise ValueError("JPEG encoding failed")
+    return bytes(buf)

@@ -164,8 +164,9 @@ class Analytics:
     ) -> tuple[dict[int, dict[str, Any]], dict[str, Any]]:
         """Per track (by id): ``zones`` (names it is in), ``loitering`` (names),
         ``direction`` (``angle_deg``, 0 = right, 90 = down, and ``speed_px_s``; None until
-        it has moved for two frames); and for the frame: per zone its occupancy and tracks,
-        per line its cumulative ``in`` / ``out``."""
+        it has moved for two frames), ``crossed`` (the crossings it made in this frame:
+        ``{"line", "direction": "in" | "out"}``); and for the frame: per zone its
+        occupancy and tracks, per line its cumulative ``in`` / ``out``."""
         seen = {tr.id for tr in tracks}
         for tid in list(self._tracks):
             if tid not in seen:
@@ -185,9 +186,12 @@ class Analytics:
                     and t - st.zones[z.name].since >= z.loiter_s
                 ],
                 "direction": _direction(st.history, width, height),
+                "crossed": [
+                    {"line": ln.name, "direction": way}
+                    for ln in self.lines
+                    if (way := self._line_step(st, ln, p)) is not None
+                ],
             }
-            for ln in self.lines:
-                self._line_step(st, ln, p)
         zones = {
             z.name: {
                 "occupancy": sum(z.name in d["zones"] for d in per_track.values()),
@@ -210,7 +214,8 @@ class Analytics:
                 m.member = False
         return m.member
 
-    def _line_step(self, st: _TrackState, ln: Line, p: Point) -> None:
+    def _line_step(self, st: _TrackState, ln: Line, p: Point) -> str | None:
+        """Follow the track's side of ``ln``; the direction of a crossing counted now."""
         s = st.lines.setdefault(ln.name, _LineState())
         side = _side(p, ln.a, ln.b)
         if side == s.run_side:
@@ -220,14 +225,17 @@ class Analytics:
                 s.last_on_side = st.history[-2][1] if len(st.history) > 1 else p
             s.run_side, s.run = side, 1
         if s.run < ln.min_crossing:
-            return
+            return None
+        way = None
         if s.side is None:
             s.side = side
         elif side != s.side:
             start = s.last_on_side or p
             if _segments_cross(start, p, ln.a, ln.b):
-                self.counts[ln.name]["in" if side == ln.inbound else "out"] += 1
+                way = "in" if side == ln.inbound else "out"
+                self.counts[ln.name][way] += 1
             s.side = side
+        return way
 
 
 def _area(points: list[Point] | tuple[Point, ...]) -> float:

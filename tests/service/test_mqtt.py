@@ -4,6 +4,7 @@ publishes, a broker that goes away and comes back, two nodes on one broker, pass
 from __future__ import annotations
 
 import json
+import time
 from collections.abc import Callable
 from typing import Any
 
@@ -31,8 +32,22 @@ def test_a_node_publishes_states_zones_lines_and_events(
     gate = json.loads(sub.wait(f"{base}/lines/gate", lambda v: json.loads(v)["in"] >= 1))
     assert set(gate) == {"in", "out"}
     sub.wait(f"{base}/stop/occupancy", lambda v: v == "1")  # walker 1 standing in it
-    event = json.loads(sub.wait("flowsentry/node-a/events"))
-    assert event["stream_id"] == sid and event["kind"] in ("new", "end") and "box" in event["track"]
+    # Events: the lifecycle messages with the event's fields (docs/service.md).
+    entered = json.loads(
+        sub.wait(
+            "flowsentry/node-a/events",
+            lambda v: {"what": "entered", "zone": "stop"} in json.loads(v)["changes"],
+        )
+    )
+    ev = entered["event"]
+    assert entered["stream_id"] == sid and entered["kind"] == "update"
+    assert ev["stream_id"] == sid and ev["id"].startswith(sid) and ev["end_time"] is None
+    assert ev["current_zones"] == ["stop"] and "stop" in ev["entered_zones"]
+    assert ev["area"] > 0 and len(ev["box"]) == 4 and ev["positions"]
+    sub.wait(
+        "flowsentry/node-a/events",
+        lambda v: any(c["what"] == "crossed" for c in json.loads(v)["changes"]),
+    )
     stats = json.loads(sub.wait("flowsentry/node-a/stats", timeout_s=20))
     assert stats[sid]["state"] == "running" and stats[sid]["fps_out"] > 0
     assert server.http.get("/readyz").json()["mqtt"] == {"connected": True, "dropped": 0}
@@ -68,7 +83,9 @@ def test_the_broker_going_away_stalls_nothing_and_the_state_comes_back(
         frames = collect(ws, lambda m: m["type"] == "frame" and m["lines"]["gate"]["in"] >= 1, 60)
     assert server.stream(sid)["counters"]["frames_processed"] > before + 50  # tracking went on
     assert frames[-1]["lines"]["gate"]["in"] >= 1
+    down_until = time.time()
     again = mosquitto(port=broker.port)  # a restarted broker that remembers nothing
+    events = Subscriber(again, topic="flowsentry/node-a/events")  # before the node is back
     wait_until(lambda: server.http.get("/readyz").json()["mqtt"]["connected"], 60, "reconnected")
     sub = Subscriber(again)  # subscribes after the fact: the retained state is there
     base = f"flowsentry/node-a/{sid}"
@@ -76,6 +93,19 @@ def test_the_broker_going_away_stalls_nothing_and_the_state_comes_back(
     assert sub.wait(f"{base}/state") == "running"
     assert json.loads(sub.wait(f"{base}/lines/gate"))["in"] >= 1
     sub.close()
+    # The events of the outage were queued (QoS 1, within the limit) and arrive now.
+    queued = wait_until(
+        lambda: [
+            (e["event"]["id"], e["kind"])
+            for _, v in list(events.all)
+            if (e := json.loads(v))["event"]["last_seen"] < down_until
+        ],
+        30,
+        "the events queued during the outage",
+    )
+    assert "end" in {kind for _, kind in queued}
+    assert server.http.get("/readyz").json()["mqtt"]["dropped"] == 0
+    events.close()
 
 
 def test_two_nodes_one_broker_one_consumer(

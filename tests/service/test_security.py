@@ -22,7 +22,7 @@ from websockets.sync.client import connect
 from service.logs import redact_text
 from service.tickets import Tickets
 
-from .conftest import Proc, Server, collect
+from .conftest import Proc, Server, collect, wait_until
 
 KEY = "k3y-Zq8w"
 OPEN_PATHS = {"/healthz", "/readyz", "/metrics"}  # probes and scrapers: no key, by design
@@ -149,9 +149,15 @@ def test_no_secret_reaches_the_log(env: dict[str, str], closed_port: int) -> Non
         ticket = http.post("/v1/ws-ticket").json()["ticket"]
         with connect(f"ws://127.0.0.1:{p.port}/v1/streams/{demo['id']}/ws?ticket={ticket}") as ws:
             collect(ws, lambda m: m["type"] == "frame")
+        event = wait_until(
+            lambda: [e for e in http.get("/v1/events").json()["events"] if e["has_snapshot"]],
+            20,
+            "an event with its snapshot",
+        )[0]
         spec = http.get("/openapi.json").json()
         for method, path in sorted(_spec_operations(spec), key=lambda o: o[0] == "DELETE"):
             url = path.replace("{stream_id}", cam["id"] if method == "DELETE" else demo["id"])
+            url = url.replace("{event_id}", event["id"])
             if path.endswith("preview.mjpg"):
                 with http.stream("GET", url) as r:
                     assert r.status_code == 200 and next(r.iter_bytes())

@@ -1,0 +1,226 @@
+"""Object events with a lifecycle, from a stream's tracks, frame by frame (the worker runs
+:class:`Events`; the fields are :class:`service.model.Event`).
+
+- ``new``: the first frame a confirmed track is reported (outside every mask);
+- ``update``: something a site acts on changed (``changes`` says what, from
+  :data:`service.model.EVENT_CHANGES`): a zone ``entered`` or ``left``, a line ``crossed``,
+  the object became ``stationary`` (held still by the estimator for ``STILL_S``: it stopped,
+  or it is hidden) or ``moving`` again (moving for ``STILL_S``), ``loitering`` started;
+- ``end``: the track is no longer reported, or the tracker restarted (new configuration),
+  or the stream stopped.
+
+A held track keeps its box (the paper's estimator), so it keeps its zones and stays one
+event: a person who stops behind a pillar is not reported as gone and back.
+
+Snapshots: each event keeps the frame at which its object was seen best (the largest box,
+halved when the box touches the frame's edge, where the object is cut, and weighed 0.7 while
+the estimator holds it, when it may be hidden): :meth:`Events.snapshots_due` hands it out to
+be encoded when there is none yet, then when one at least ``SNAPSHOT_GAIN`` better has
+waited ``SNAPSHOT_EVERY_S``, and at the end when a better one is left. At most one frame is
+held per live event.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import asdict, dataclass, field
+from typing import Any
+
+from tracker import Track, boxes
+
+from .model import Event
+from .zones import place
+
+STILL_S = 1.0  # held (or moving) this long before "stationary" (or "moving")
+PATH_PERIOD_S = 0.5  # at most one place per half second in an event's positions
+PATH_POINTS = 20  # the latest places kept
+SNAPSHOT_EVERY_S = 2.0
+SNAPSHOT_GAIN = 1.1
+BORDER_PX = 2.0  # a box this close to the frame's edge is cut by it
+
+
+@dataclass(frozen=True)
+class SnapshotDue:
+    """A picture to encode for an event: ``frame`` (the caller's, e.g. a
+    :class:`service.sources.Frame`) with ``box`` drawn."""
+
+    event_id: str
+    frame: Any
+    box: tuple[float, float, float, float]
+
+
+@dataclass
+class _Live:
+    event: Event
+    track: dict[str, Any]
+    still_since: float | None = None
+    moving_since: float | None = None
+    best_score: float = 0.0
+    best: tuple[Any, tuple[float, float, float, float]] | None = None  # not yet encoded
+    snap_score: float = 0.0
+    snap_t: float = -math.inf
+    loitering: set[str] = field(default_factory=set)
+
+
+def view_score(
+    box: tuple[float, float, float, float], state: str, width: int, height: int
+) -> float:
+    """How well a box shows its object, for the choice of the snapshot (module docstring)."""
+    cut = boxes.touches_border(box, (width, height), BORDER_PX)
+    return boxes.area(box) * (0.5 if cut else 1.0) * (0.7 if state == "estimated" else 1.0)
+
+
+class Events:
+    """One stream's live events; :meth:`step` once per frame gives the messages to send."""
+
+    def __init__(self, stream_id: str) -> None:
+        self.stream_id = stream_id
+        self._live: dict[int, _Live] = {}
+        self._ended: list[_Live] = []  # ended with a better picture still to encode
+
+    def step(
+        self,
+        tracks: list[Track],
+        analytics: dict[int, dict[str, Any]],
+        t: float,
+        width: int,
+        height: int,
+        frame: Any = None,
+    ) -> list[dict[str, Any]]:
+        """The ``event`` messages of this frame. ``tracks``: the reported ones; ``analytics``:
+        :meth:`service.zones.Analytics.update`'s per-track dict (empty without zones or
+        lines); ``frame``: kept for the snapshot (None: no snapshots)."""
+        messages = []
+        seen = {tr.id for tr in tracks}
+        for tid in [i for i in self._live if i not in seen]:
+            messages.append(self._end(self._live.pop(tid), t))
+        for tr in tracks:
+            info = analytics.get(tr.id, {})
+            live = self._live.get(tr.id)
+            if live is None:
+                live = self._live[tr.id] = self._start(tr, t, width, height)
+                changes = self._advance(live, tr, info, t)
+                messages.append(_message("new", live, []))
+            else:
+                changes = self._advance(live, tr, info, t)
+                if changes:
+                    messages.append(_message("update", live, changes))
+            if frame is not None:
+                score = view_score(tr.box, tr.state, width, height)
+                if score > live.best_score:
+                    live.best_score, live.best = score, (frame, tr.box)
+        return messages
+
+    def end_all(self, t: float) -> list[dict[str, Any]]:
+        """``end`` for every live event (the tracker restarts or the stream stops)."""
+        messages = [self._end(live, t) for live in self._live.values()]
+        self._live.clear()
+        return messages
+
+    def snapshots_due(self, t: float) -> list[SnapshotDue]:
+        """The pictures to encode now (module docstring); each is handed out once."""
+        due = []
+        for live in self._live.values():
+            if live.best is None:
+                continue
+            first = live.snap_score == 0.0
+            better = live.best_score >= live.snap_score * SNAPSHOT_GAIN
+            if first or (better and t - live.snap_t >= SNAPSHOT_EVERY_S):
+                due.append(self._take(live, t))
+        due += [self._take(live, t) for live in self._ended if live.best is not None]
+        self._ended.clear()
+        return due
+
+    def _take(self, live: _Live, t: float) -> SnapshotDue:
+        assert live.best is not None
+        frame, box = live.best
+        live.best, live.snap_score, live.snap_t = None, live.best_score, t
+        live.event.has_snapshot = True
+        return SnapshotDue(live.event.id, frame, box)
+
+    def _start(self, tr: Track, t: float, width: int, height: int) -> _Live:
+        ev = Event(
+            id=f"{self.stream_id}-{int(t * 1000)}-{tr.id}",
+            stream_id=self.stream_id,
+            track_id=tr.id,
+            start_time=t,
+            end_time=None,
+            last_seen=t,
+            kind="new",
+            width=width,
+            height=height,
+            box=[],
+            area=0.0,
+            max_area=0.0,
+            state=tr.state,
+            stationary=False,
+        )
+        return _Live(ev, tr.as_dict())
+
+    def _advance(
+        self, live: _Live, tr: Track, info: dict[str, Any], t: float
+    ) -> list[dict[str, Any]]:
+        """Bring the event to this frame; what changed, as ``changes`` entries."""
+        ev = live.event
+        changes: list[dict[str, Any]] = []
+        ev.last_seen, ev.state, live.track = t, tr.state, tr.as_dict()
+        ev.box = [round(v, 1) for v in tr.box]
+        ev.area = round(boxes.area(tr.box), 1)
+        ev.max_area = max(ev.max_area, ev.area)
+        if not ev.positions or t - ev.positions[-1][0] >= PATH_PERIOD_S:
+            x, y = place(tr, ev.width, ev.height)
+            ev.positions = [*ev.positions, [round(t, 3), round(x, 4), round(y, 4)]][-PATH_POINTS:]
+        zones = list(info.get("zones", []))
+        for z in zones:
+            if z not in ev.current_zones:
+                changes.append({"what": "entered", "zone": z})
+                if z not in ev.entered_zones:
+                    ev.entered_zones.append(z)
+        changes += [{"what": "left", "zone": z} for z in ev.current_zones if z not in zones]
+        ev.current_zones = zones
+        for c in info.get("crossed", []):
+            ev.crossings.append({**c, "t": round(t, 3)})
+            changes.append({"what": "crossed", **c})
+        loitering = list(info.get("loitering", []))
+        changes += [{"what": "loitering", "zone": z} for z in loitering if z not in live.loitering]
+        live.loitering = set(loitering)
+        ev.loitering = loitering
+        changes += self._stillness(live, tr.state == "estimated", t)
+        return changes
+
+    def _stillness(self, live: _Live, held: bool, t: float) -> list[dict[str, Any]]:
+        ev = live.event
+        if held:
+            live.moving_since = None
+            live.still_since = t if live.still_since is None else live.still_since
+            if not ev.stationary and t - live.still_since >= STILL_S:
+                ev.stationary = True
+                return [{"what": "stationary"}]
+        else:
+            live.still_since = None
+            live.moving_since = t if live.moving_since is None else live.moving_since
+            if ev.stationary and t - live.moving_since >= STILL_S:
+                ev.stationary = False
+                return [{"what": "moving"}]
+        return []
+
+    def _end(self, live: _Live, t: float) -> dict[str, Any]:
+        ev = live.event
+        ev.kind, ev.end_time = "end", ev.last_seen if ev.last_seen <= t else t
+        ev.current_zones, ev.loitering = [], []
+        if live.best is not None:
+            self._ended.append(live)
+        return _message("end", live, [])
+
+
+def _message(kind: str, live: _Live, changes: list[dict[str, Any]]) -> dict[str, Any]:
+    """The ``event`` message (docs/service.md): the event as it is now, what changed, and
+    the track as the frame messages show it."""
+    live.event.kind = kind
+    return {
+        "type": "event",
+        "kind": kind,
+        "changes": changes,
+        "event": asdict(live.event),
+        "track": live.track,
+    }
