@@ -2,7 +2,7 @@
 // per-stream WebSocket; the video is the MJPEG preview, the boxes are drawn here.
 "use strict";
 
-const COLORS = { moving: "#00c800", estimated: "#ffa500" };
+const COLORS = { moving: "#00c800", estimated: "#ffa500", zone: "#3b82f6", line: "#e040fb" };
 const STALE_MS = 2000;      // no frame for this long: the picture is shown as not live
 const CHART_SPAN_MS = 60000;
 
@@ -18,9 +18,16 @@ const state = {
   lastFrame: null,
   lastFrameAt: 0,
   history: [],            // [t, tracks, latency_ms]
+  shapes: "",             // the selected stream's zones and lines as last rendered
+  drawing: null,          // {kind: "zone"|"line", points: [[x, y] relative]} while drawing
+  events: new Map(),      // event id -> {ended, url}: the pictures already fetched
 };
 // Read by the browser tests; also handy from the console.
-window.flowsentry = { overlay: { frame_index: -1, tracks: 0, drawn: 0 }, state };
+window.flowsentry = {
+  overlay: { frame_index: -1, tracks: 0, drawn: 0, labels: [] },
+  events: { listed: 0, pictures: 0 },
+  state,
+};
 
 function notice(text) {
   const n = $("notice");
@@ -74,6 +81,8 @@ async function refresh() {
   else if (!state.selected && ids.length) select(ids[0]);
   else if (state.selected && !ids.includes(state.selected)) select(ids[0] || null);
   const s = state.streams.find((x) => x.id === state.selected);
+  const shapes = JSON.stringify(s ? [s.id, s.zones, s.lines] : null);
+  if (shapes !== state.shapes) { state.shapes = shapes; renderShapes(); draw(); }
   if (s) {
     const c = s.counters;
     $("live-stats").textContent =
@@ -191,7 +200,10 @@ async function select(id, force = false) {
   state.lastFrame = null;
   state.lastFrameAt = 0;
   state.history = [];
-  window.flowsentry.overlay = { frame_index: -1, tracks: 0, drawn: 0 };
+  window.flowsentry.overlay = { frame_index: -1, tracks: 0, drawn: 0, labels: [] };
+  stopDrawing();
+  renderShapes();
+  refreshEvents();
   if (state.ws) { state.ws.onclose = null; state.ws.close(); state.ws = null; }
   const s = state.streams.find((x) => x.id === id);
   $("live-title").textContent = s ? s.name : "No stream selected";
@@ -261,7 +273,9 @@ function draw() {
   if (canvas.width !== w || canvas.height !== h) { canvas.width = w; canvas.height = h; }
   const ctx = canvas.getContext("2d");
   ctx.clearRect(0, 0, w, h);
-  if (!m || !w || !h) return;
+  if (!w || !h) return;
+  const labels = drawShapes(ctx, w, h, m);
+  if (!m) { window.flowsentry.overlay.labels = labels; return; }
   const sx = w / m.width, sy = h / m.height;
   if (m.points && $("show-points").checked) {
     const p = m.points;
@@ -283,7 +297,250 @@ function draw() {
     ctx.fillText(label, x1 * sx + 2, Math.max(12, y1 * sy - 3));
     drawn++;
   }
-  window.flowsentry.overlay = { frame_index: m.frame_index, tracks: m.tracks.length, drawn };
+  window.flowsentry.overlay = { frame_index: m.frame_index, tracks: m.tracks.length, drawn, labels };
+}
+
+// --- zones and lines ----------------------------------------------------------------
+// Drawn over the live view in relative coordinates (0-1, as the API takes them), with each
+// zone's occupancy and each line's counts from the latest frame message; a line's arrow
+// points to its inbound side. New ones are drawn with the mouse and saved with PATCH.
+
+function selectedStream() {
+  return state.streams.find((x) => x.id === state.selected) || null;
+}
+
+function label(ctx, text, x, y, color) {
+  ctx.font = "bold 12px system-ui, sans-serif";
+  const tw = ctx.measureText(text).width;
+  ctx.fillStyle = "rgba(0, 0, 0, .6)";
+  ctx.fillRect(x - 2, y - 12, tw + 4, 15);
+  ctx.fillStyle = color;
+  ctx.fillText(text, x, y);
+}
+
+function drawShapes(ctx, w, h, m) {
+  const s = selectedStream();
+  const labels = [];
+  ctx.lineWidth = 2;
+  for (const z of (s && s.zones) || []) {
+    const mask = z.kind === "mask";
+    ctx.beginPath();
+    z.points.forEach(([x, y], i) => (i ? ctx.lineTo(x * w, y * h) : ctx.moveTo(x * w, y * h)));
+    ctx.closePath();
+    ctx.fillStyle = mask ? "rgba(0, 0, 0, .45)" : "rgba(59, 130, 246, .18)";
+    ctx.fill();
+    ctx.strokeStyle = mask ? "#888" : COLORS.zone;
+    ctx.stroke();
+    const occ = m && m.zones && m.zones[z.name] ? m.zones[z.name].occupancy : null;
+    const text = mask ? `${z.name} (mask)` : `${z.name}: ${occ === null ? "–" : occ}`;
+    const [lx, ly] = z.points.reduce((a, p) => (p[1] < a[1] ? p : a));
+    label(ctx, text, lx * w + 3, Math.max(14, ly * h - 4), mask ? "#ddd" : "#9cc3ff");
+    labels.push(text);
+  }
+  for (const ln of (s && s.lines) || []) {
+    const ax = ln.a[0] * w, ay = ln.a[1] * h, bx = ln.b[0] * w, by = ln.b[1] * h;
+    ctx.strokeStyle = COLORS.line;
+    ctx.lineWidth = 3;
+    ctx.beginPath(); ctx.moveTo(ax, ay); ctx.lineTo(bx, by); ctx.stroke();
+    // The inbound side: left of a->b in the picture (y down) is along (dy, -dx).
+    const dx = bx - ax, dy = by - ay, len = Math.hypot(dx, dy) || 1;
+    const sign = ln.inbound === "right" ? -1 : 1;
+    const nx = (sign * dy) / len, ny = (-sign * dx) / len;
+    const mx = (ax + bx) / 2, my = (ay + by) / 2;
+    ctx.lineWidth = 2;
+    ctx.beginPath();
+    ctx.moveTo(mx - nx * 14, my - ny * 14); ctx.lineTo(mx + nx * 14, my + ny * 14);
+    ctx.lineTo(mx + nx * 8 - ny * 5, my + ny * 8 + nx * 5);
+    ctx.moveTo(mx + nx * 14, my + ny * 14); ctx.lineTo(mx + nx * 8 + ny * 5, my + ny * 8 - nx * 5);
+    ctx.stroke();
+    const c = m && m.lines && m.lines[ln.name];
+    const text = c ? `${ln.name}: in ${c.in} / out ${c.out}` : `${ln.name}: –`;
+    label(ctx, text, Math.min(mx + 6, w - 120), Math.max(14, my - 6), "#f5b4ff");
+    labels.push(text);
+  }
+  const d = state.drawing;
+  if (d && d.points.length) {
+    ctx.strokeStyle = "#fff";
+    ctx.setLineDash([5, 4]);
+    ctx.beginPath();
+    d.points.forEach(([x, y], i) => (i ? ctx.lineTo(x * w, y * h) : ctx.moveTo(x * w, y * h)));
+    if (d.kind === "zone" && d.points.length > 2) ctx.closePath();
+    ctx.stroke();
+    ctx.setLineDash([]);
+    ctx.fillStyle = "#fff";
+    for (const [x, y] of d.points) ctx.fillRect(x * w - 3, y * h - 3, 6, 6);
+  }
+  return labels;
+}
+
+function renderShapes() {
+  const list = $("shapes");
+  list.replaceChildren();
+  const s = selectedStream();
+  $("shape-tools").hidden = !s;
+  if (!s) return;
+  const items = [
+    ...s.zones.map((z) => ["zones", z, `zone ${z.name}` + (z.kind === "mask" ? " (mask)" : "") +
+      (z.loiter_s ? `, loitering after ${z.loiter_s} s` : "")]),
+    ...s.lines.map((ln) => ["lines", ln, `line ${ln.name}, in = ${ln.inbound} of a→b`]),
+  ];
+  for (const [field, shape, text] of items) {
+    const li = document.createElement("li");
+    li.dataset.shape = shape.name;
+    const span = document.createElement("span");
+    span.textContent = text;
+    const del = document.createElement("button");
+    del.textContent = "✕";
+    del.title = `Remove ${shape.name}`;
+    del.className = "delete";
+    del.onclick = () => saveShapes(field, s[field].filter((x) => x.name !== shape.name));
+    li.append(span, del);
+    list.append(li);
+  }
+}
+
+function startDrawing(kind) {
+  state.drawing = { kind, points: [] };
+  $("draw-form").hidden = false;
+  $("inbound-label").hidden = kind !== "line";
+  $("mask-label").hidden = kind !== "zone";
+  $("shape-save").disabled = true;
+  $("viewer").classList.add("drawing");
+  hint();
+  draw();
+}
+
+function stopDrawing() {
+  state.drawing = null;
+  $("draw-form").hidden = true;
+  $("draw-hint").hidden = true;
+  $("shape-error").hidden = true;
+  $("viewer").classList.remove("drawing");
+}
+
+function hint() {
+  const d = state.drawing;
+  const n = d.points.length;
+  $("draw-hint").hidden = false;
+  $("draw-hint").textContent = d.kind === "zone"
+    ? `Click the zone's corners on the picture (${n} so far; 3 or more), name it, then Save.`
+    : `Click the line's two ends on the picture, a then b (${n} of 2), name it, then Save.`;
+  $("shape-save").disabled = (d.kind === "zone" ? n < 3 : n < 2) || !$("shape-name").value.trim();
+}
+
+$("overlay").addEventListener("click", (ev) => {
+  const d = state.drawing;
+  if (!d) return;
+  const r = ev.target.getBoundingClientRect();
+  const x = Math.min(1, Math.max(0, (ev.clientX - r.left) / r.width));
+  const y = Math.min(1, Math.max(0, (ev.clientY - r.top) / r.height));
+  if (d.kind === "line" && d.points.length === 2) d.points = [];
+  d.points.push([Math.round(x * 1e4) / 1e4, Math.round(y * 1e4) / 1e4]);
+  hint();
+  draw();
+});
+
+async function saveShapes(field, shapes) {
+  const s = selectedStream();
+  if (!s) return false;
+  const err = $("shape-error");
+  let r;
+  try {
+    r = await api(`/v1/streams/${s.id}`, {
+      method: "PATCH", headers: { "Content-Type": "application/json" },
+      body: JSON.stringify({ [field]: shapes }),
+    });
+  } catch (e) {
+    return false;
+  }
+  if (!r.ok) {
+    err.hidden = false;
+    err.textContent = errorText(await r.json().catch(() => null));
+    return false;
+  }
+  err.hidden = true;
+  Object.assign(s, await r.json());
+  renderShapes();
+  draw();
+  return true;
+}
+
+$("draw-zone").addEventListener("click", () => startDrawing("zone"));
+$("draw-line").addEventListener("click", () => startDrawing("line"));
+$("shape-cancel").addEventListener("click", () => { stopDrawing(); draw(); });
+$("shape-name").addEventListener("input", () => { if (state.drawing) hint(); });
+$("shape-save").addEventListener("click", async () => {
+  const d = state.drawing, s = selectedStream();
+  if (!d || !s) return;
+  const name = $("shape-name").value.trim();
+  const shape = d.kind === "zone"
+    ? { name, points: d.points, kind: $("shape-mask").checked ? "mask" : "zone" }
+    : { name, a: d.points[0], b: d.points[1], inbound: $("shape-inbound").value };
+  const field = d.kind === "zone" ? "zones" : "lines";
+  if (await saveShapes(field, [...s[field].filter((x) => x.name !== name), shape])) {
+    stopDrawing();
+    $("shape-name").value = "";
+    draw();
+  }
+});
+
+// --- events -------------------------------------------------------------------------
+// The selected stream's latest events (GET /v1/events), each with its snapshot, fetched
+// with the API key (an <img> cannot send it) once, and again when the event has ended
+// (its final, best picture).
+
+const EVENTS_SHOWN = 12;
+
+function eventText(e) {
+  const start = new Date(e.start_time * 1000).toLocaleTimeString();
+  const secs = ((e.end_time || e.last_seen) - e.start_time).toFixed(1);
+  const parts = [`#${e.track_id} at ${start}, ${secs} s`];
+  if (e.entered_zones.length) parts.push(`zones: ${e.entered_zones.join(", ")}`);
+  for (const c of e.crossings) parts.push(`crossed ${c.line} ${c.direction}`);
+  if (e.loitering.length) parts.push(`loitering in ${e.loitering.join(", ")}`);
+  if (e.stationary) parts.push("stationary");
+  return parts.join(" · ");
+}
+
+async function picture(e, img) {
+  const known = state.events.get(e.id);
+  const ended = e.end_time !== null;
+  if (known && (known.ended || !ended)) { img.src = known.url; return; }
+  let r;
+  try { r = await api(`/v1/events/${e.id}/snapshot.jpg`); } catch (err) { return; }
+  if (!r.ok) return;
+  const url = URL.createObjectURL(await r.blob());
+  if (known) URL.revokeObjectURL(known.url);
+  state.events.set(e.id, { ended, url });
+  img.src = url;
+  window.flowsentry.events.pictures = state.events.size;
+}
+
+async function refreshEvents() {
+  const id = state.selected;
+  const list = $("event-list");
+  if (!id) { list.replaceChildren(); $("no-events").hidden = false; return; }
+  let r;
+  try { r = await api(`/v1/events?stream=${id}&limit=${EVENTS_SHOWN}`); } catch (e) { return; }
+  if (!r.ok || state.selected !== id) return;
+  const events = (await r.json()).events;
+  list.replaceChildren();
+  for (const e of events) {
+    const li = document.createElement("li");
+    li.dataset.event = e.id;
+    const img = document.createElement("img");
+    img.alt = `snapshot of object ${e.track_id}`;
+    if (e.has_snapshot) picture(e, img);
+    const p = document.createElement("div");
+    const live = document.createElement("span");
+    live.className = e.end_time === null ? "live" : "muted";
+    live.textContent = e.end_time === null ? "live " : "ended ";
+    p.append(live, document.createTextNode(eventText(e)));
+    li.append(img, p);
+    list.append(li);
+  }
+  $("no-events").hidden = events.length > 0;
+  window.flowsentry.events.listed = events.length;
 }
 
 function drawChart() {
@@ -342,3 +599,4 @@ refresh();
 setInterval(refresh, 1000);
 setInterval(updateStale, 250);
 setInterval(drawChart, 1000);
+setInterval(refreshEvents, 2000);

@@ -5,6 +5,7 @@ from __future__ import annotations
 from collections.abc import Callable
 from pathlib import Path
 
+import pytest
 from playwright.sync_api import Browser, Page, expect
 
 from tests.service.conftest import Server
@@ -148,7 +149,8 @@ def test_phone_screen(
 
 
 def test_readme_shows_a_screenshot() -> None:
-    """docs/dashboard.png is a copy of the artifact saved by the first test above."""
+    """docs/dashboard.png is a copy of the artifact dashboard-events.png saved by
+    test_the_events_list_shows_each_event_with_its_snapshot (below)."""
     shot = REPO / "docs" / "dashboard.png"
     assert shot.exists() and "docs/dashboard.png" in (REPO / "README.md").read_text()
 
@@ -180,3 +182,124 @@ def test_points_are_drawn_on_request(make_server: Callable[..., Server], page: P
         "window.flowsentry.state.lastFrame.points.xy.length > 0",
         timeout=20000,
     )
+
+
+# Pixels of the overlay in the zone and line colours (#3b82f6, #e040fb), at full alpha.
+COUNT_SHAPE_PIXELS = """() => {
+  const c = document.getElementById('overlay');
+  const d = c.getContext('2d').getImageData(0, 0, c.width, c.height).data;
+  let zone = 0, line = 0;
+  for (let i = 0; i < d.length; i += 4) {
+    if (d[i + 3] < 250) continue;
+    if (Math.abs(d[i] - 59) < 12 && Math.abs(d[i + 1] - 130) < 12 && d[i + 2] > 230) zone++;
+    else if (d[i] > 210 && d[i + 1] < 80 && d[i + 2] > 235) line++;
+  }
+  return {zone, line};
+}"""
+STOP = {"name": "stop", "points": [[0.40, 0.70], [0.55, 0.70], [0.55, 0.95], [0.40, 0.95]]}
+GATE = {"name": "gate", "a": [0.6, 0.6], "b": [0.6, 1.0], "inbound": "left"}
+
+
+def test_zones_and_lines_are_drawn_with_occupancy_and_counts(
+    make_server: Callable[..., Server], page: Page, artifacts: Path
+) -> None:
+    server = make_server()
+    body = {"url": "synthetic://demo?fps=50", "loop": True, "zones": [STOP], "lines": [GATE]}
+    server.http.post("/v1/streams", json=body)
+    page.goto(server.base + "/")
+    # Walker 1 stands in the zone, then crosses the gate: both show on the picture.
+    page.wait_for_function("window.flowsentry.overlay.labels.includes('stop: 1')", timeout=30000)
+    page.wait_for_function(
+        "window.flowsentry.overlay.labels.some(l => /^gate: in [1-9]/.test(l))", timeout=30000
+    )
+    pixels = page.evaluate(COUNT_SHAPE_PIXELS)
+    assert pixels["zone"] > 100 and pixels["line"] > 50, pixels
+    expect(page.locator("#shapes li")).to_have_count(2)
+    page.screenshot(path=str(artifacts / "dashboard-zones.png"))
+
+
+def _click(page: Page, x: float, y: float) -> None:
+    """A click on the live view at (x, y), relative to the picture."""
+    page.locator("#overlay").scroll_into_view_if_needed()
+    box = page.locator("#overlay").bounding_box()
+    assert box is not None
+    page.mouse.click(box["x"] + x * box["width"], box["y"] + y * box["height"])
+
+
+def test_draw_a_zone_and_a_line_with_the_mouse(
+    make_server: Callable[..., Server], page: Page
+) -> None:
+    server = make_server()
+    sid = server.http.post("/v1/streams", json={"url": "synthetic://demo", "loop": True}).json()[
+        "id"
+    ]
+    page.goto(server.base + "/")
+    page.wait_for_function("window.flowsentry.overlay.drawn > 0", timeout=20000)
+    # A bow tie is refused by the service, and the page says why.
+    page.click("#draw-zone")
+    for x, y in ((0.1, 0.1), (0.5, 0.5), (0.5, 0.1), (0.1, 0.5)):
+        _click(page, x, y)
+    page.fill("#shape-name", "bay")
+    page.click("#shape-save")
+    expect(page.locator("#shape-error")).to_contain_text("intersects itself")
+    page.click("#shape-cancel")
+    # A zone.
+    page.click("#draw-zone")
+    corners = ((0.2, 0.6), (0.6, 0.6), (0.6, 0.9), (0.2, 0.9))
+    for x, y in corners:
+        _click(page, x, y)
+    page.fill("#shape-name", "bay")
+    page.click("#shape-save")
+    expect(page.locator('#shapes li[data-shape="bay"]')).to_be_visible()
+    zones = server.stream(sid)["zones"]
+    assert [z["name"] for z in zones] == ["bay"] and zones[0]["kind"] == "zone"
+    for got, want in zip(zones[0]["points"], corners, strict=True):
+        assert got == pytest.approx(want, abs=0.01)
+    # A line, inbound on its right.
+    page.click("#draw-line")
+    _click(page, 0.7, 0.2)
+    _click(page, 0.7, 0.8)
+    page.fill("#shape-name", "door")
+    page.select_option("#shape-inbound", "right")
+    page.click("#shape-save")
+    expect(page.locator('#shapes li[data-shape="door"]')).to_be_visible()
+    (line,) = server.stream(sid)["lines"]
+    assert line["name"] == "door" and line["inbound"] == "right"
+    assert line["a"] == pytest.approx([0.7, 0.2], abs=0.01)
+    assert line["b"] == pytest.approx([0.7, 0.8], abs=0.01)
+    page.wait_for_function(
+        "window.flowsentry.overlay.labels.some(l => l.startsWith('door: in'))", timeout=20000
+    )
+    # Removed from the list.
+    page.locator('#shapes li[data-shape="bay"] button').click()
+    expect(page.locator('#shapes li[data-shape="bay"]')).to_have_count(0)
+    assert server.stream(sid)["zones"] == [] and len(server.stream(sid)["lines"]) == 1
+
+
+def test_the_events_list_shows_each_event_with_its_snapshot(
+    make_server: Callable[..., Server], page: Page, artifacts: Path
+) -> None:
+    server = make_server(api_key="s3cret")  # the pictures are fetched with the key
+    body = {"url": "synthetic://demo?fps=50", "loop": True, "zones": [STOP], "lines": [GATE]}
+    auth = {"Authorization": "Bearer s3cret"}
+    sid = server.http.post("/v1/streams", json=body, headers=auth).json()["id"]
+    page.goto(server.base + "/")
+    page.fill("#api-key", "s3cret")
+    page.click('#key-form button[type="submit"]')
+    page.wait_for_function("window.flowsentry.events.pictures > 0", timeout=30000)
+    page.wait_for_function(
+        "[...document.querySelectorAll('#event-list img')].some(i => i.naturalWidth === 320)",
+        timeout=20000,
+    )
+    stored = server.http.get("/v1/events", params={"stream": sid}, headers=auth).json()["events"]
+    shown = page.locator("#event-list li")
+    expect(shown.first).to_contain_text("#")
+    ids = page.eval_on_selector_all("#event-list li", "els => els.map(e => e.dataset.event)")
+    assert set(ids) <= {e["id"] for e in stored} | set(ids[:2])  # newer ones may have come
+    page.wait_for_function(
+        "[...document.querySelectorAll('#event-list li')].some(li => "
+        "/crossed gate in/.test(li.textContent))",
+        timeout=30000,
+    )
+    expect(page.locator("#no-events")).to_be_hidden()
+    page.screenshot(path=str(artifacts / "dashboard-events.png"), full_page=True)
