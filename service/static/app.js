@@ -92,6 +92,18 @@ async function refresh() {
   }
 }
 
+// The MQTT bridge's state (GET /readyz, which needs no key), shown only when it is on.
+async function refreshMqtt() {
+  let body;
+  try { body = await (await fetch("/readyz")).json(); } catch (e) { return; }
+  const b = $("mqtt"), m = body.mqtt;
+  b.hidden = !m;
+  if (!m) return;
+  b.className = "badge " + (m.connected ? "running" : "reconnecting");
+  b.textContent = m.connected ? "MQTT connected" : "MQTT disconnected, reconnecting";
+  if (m.dropped) b.textContent += ` · ${m.dropped} dropped`;
+}
+
 function cell(text, cls) {
   const td = document.createElement("td");
   td.textContent = text;
@@ -600,3 +612,5 @@ setInterval(refresh, 1000);
 setInterval(updateStale, 250);
 setInterval(drawChart, 1000);
 setInterval(refreshEvents, 2000);
+refreshMqtt();
+setInterval(refreshMqtt, 2000);

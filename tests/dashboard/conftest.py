@@ -15,6 +15,7 @@ from tests.service.conftest import (  # noqa: F401  (fixtures shared with the se
     demo_video_master,
     make_server,
     media_dir,
+    mosquitto,
 )
 
 CHROMIUM = Path("/usr/bin/chromium")

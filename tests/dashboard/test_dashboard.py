@@ -8,7 +8,7 @@ from pathlib import Path
 import pytest
 from playwright.sync_api import Browser, Page, expect
 
-from tests.service.conftest import Server
+from tests.service.conftest import Broker, Server
 
 REPO = Path(__file__).resolve().parents[2]
 
@@ -303,3 +303,17 @@ def test_the_events_list_shows_each_event_with_its_snapshot(
     )
     expect(page.locator("#no-events")).to_be_hidden()
     page.screenshot(path=str(artifacts / "dashboard-events.png"), full_page=True)
+
+
+def test_the_mqtt_state_is_shown(
+    make_server: Callable[..., Server], mosquitto: Callable[..., Broker], page: Page
+) -> None:
+    page.goto(make_server().base + "/")
+    expect(page.locator("#live-title")).to_be_visible()
+    expect(page.locator("#mqtt")).to_be_hidden()  # MQTT off
+    broker = mosquitto()
+    server = make_server(mqtt_url=broker.url, node_id="node-a")
+    page.goto(server.base + "/")
+    expect(page.locator("#mqtt")).to_have_text("MQTT connected", timeout=20000)
+    broker.kill()
+    expect(page.locator("#mqtt")).to_contain_text("MQTT disconnected", timeout=30000)
