@@ -15,9 +15,9 @@ event: a person who stops behind a pillar is not reported as gone and back.
 Snapshots: each event keeps the frame at which its object was seen best (the largest box,
 halved when the box touches the frame's edge, where the object is cut, and weighed 0.7 while
 the estimator holds it, when it may be hidden): :meth:`Events.snapshots_due` hands it out to
-be encoded when there is none yet, then when one at least ``SNAPSHOT_GAIN`` better has
-waited ``SNAPSHOT_EVERY_S``, and at the end when a better one is left. At most one frame is
-held per live event.
+be encoded when there is none yet, then a better one at most every ``SNAPSHOT_EVERY_S``,
+and at the end when a better one is left. At most one frame is held per live event, for at
+most ``SNAPSHOT_EVERY_S`` (a decoder's buffers are not held for long).
 """
 
 from __future__ import annotations
@@ -35,7 +35,6 @@ STILL_S = 1.0  # held (or moving) this long before "stationary" (or "moving")
 PATH_PERIOD_S = 0.5  # at most one place per half second in an event's positions
 PATH_POINTS = 20  # the latest places kept
 SNAPSHOT_EVERY_S = 2.0
-SNAPSHOT_GAIN = 1.1
 BORDER_PX = 2.0  # a box this close to the frame's edge is cut by it
 
 
@@ -123,10 +122,8 @@ class Events:
         for live in self._live.values():
             if live.best is None:
                 continue
-            first = live.snap_score == 0.0
-            better = live.best_score >= live.snap_score * SNAPSHOT_GAIN
-            if first or (better and t - live.snap_t >= SNAPSHOT_EVERY_S):
-                due.append(self._take(live, t))
+            if live.snap_score == 0.0 or t - live.snap_t >= SNAPSHOT_EVERY_S:
+                due.append(self._take(live, t))  # held: it is better than the last
         due += [self._take(live, t) for live in self._ended if live.best is not None]
         self._ended.clear()
         return due

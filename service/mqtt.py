@@ -14,11 +14,13 @@ Topics (``P`` = ``FLOWSENTRY_MQTT_PREFIX``, ``N`` = ``FLOWSENTRY_NODE_ID``; docs
   sensor per stream state, zone occupancy and line direction, grouped as the node's
   device (retained), so they show up in Home Assistant with no custom integration.
 
-The broker going away never stalls tracking: publishing only queues (paho's queue,
-bounded by ``queue_limit``; what does not fit is counted in :attr:`MqttBridge.dropped`),
-paho reconnects with a capped backoff, and the retained values are published again on
-each connection, so a consumer that subscribes late, or a broker that restarted, gets the
-current state.
+The broker going away never stalls tracking: publishing only queues (at most
+``queue_limit`` events not yet acknowledged by the broker; an event beyond that is dropped
+and counted in :attr:`MqttBridge.dropped`), paho reconnects with a capped backoff, and the
+retained values are published again on each connection, so a consumer that subscribes
+late, or a broker that restarted, gets the current state. While the broker is away only
+events are queued: a state, occupancy or count is kept as its latest value (sent on
+reconnection) and stats are skipped (the next ones supersede them).
 """
 
 from __future__ import annotations
@@ -26,6 +28,7 @@ from __future__ import annotations
 import json
 import logging
 import threading
+from collections import deque
 from typing import Any
 from urllib.parse import unquote, urlsplit
 
@@ -72,9 +75,16 @@ class MqttBridge:
             c.username_pw_set(user, password)
         if tls:
             c.tls_set()
-        c.max_queued_messages_set(queue_limit)
+        self.queue_limit = queue_limit
+        # The events sent and not yet acknowledged, and the latest acknowledgements (one
+        # can come before publish() returns its message id). Their own lock: paho calls
+        # on_publish holding its own locks, never take it around a publish().
+        self._unacked: set[int] = set()
+        self._acked: deque[int] = deque(maxlen=1000)
+        self._acks = threading.Lock()
         c.reconnect_delay_set(min_delay=1, max_delay=30)
         c.on_connect = self._on_connect
+        c.on_publish = self._on_publish
         c.on_disconnect = self._on_disconnect
         self.client = c
 
@@ -118,10 +128,11 @@ class MqttBridge:
                     )
                 self._retain(topic, json.dumps(counts, sort_keys=True))
         elif kind == "event":
-            self._send(f"{self.base}/events", json.dumps({"stream_id": stream_id, **message}), 1)
+            self._event(json.dumps({"stream_id": stream_id, **message}))
 
     def stats(self, streams: dict[str, dict[str, Any]]) -> None:
-        self._send(f"{self.base}/stats", json.dumps(streams, sort_keys=True), 0)
+        if self.connected:  # else skipped: the next ones supersede them
+            self._send(f"{self.base}/stats", json.dumps(streams, sort_keys=True), 0)
 
     def _sensor(self, key: str, name: str, state_topic: str, template: str | None = None) -> None:
         """Home Assistant MQTT discovery: the value at ``state_topic`` as a sensor of this
@@ -143,16 +154,37 @@ class MqttBridge:
         self._retain(f"{HA_PREFIX}/sensor/{unique}/config", json.dumps(config, sort_keys=True))
 
     def _retain(self, topic: str, payload: str) -> None:
+        """Kept as the topic's latest value; sent now if connected, else on connection
+        (:meth:`_on_connect` sends every kept value)."""
         with self._lock:
             if self._retained.get(topic) == payload:
                 return
             self._retained[topic] = payload
-        self._send(topic, payload, 1, retain=True)
+        if self.connected:
+            self._send(topic, payload, 1, retain=True)
+
+    def _event(self, payload: str) -> None:
+        """QoS 1, kept by paho until the broker acknowledges it (resent on reconnection),
+        up to ``queue_limit`` of them."""
+        with self._acks:
+            full = len(self._unacked) >= self.queue_limit
+        if full:
+            self.dropped += 1
+            return
+        info = self.client.publish(f"{self.base}/events", payload, qos=1)
+        with self._acks:
+            if info.mid not in self._acked:
+                self._unacked.add(info.mid)
+
+    def _on_publish(
+        self, client: mqtt.Client, userdata: Any, mid: int, reason: Any, props: Any
+    ) -> None:
+        with self._acks:
+            self._unacked.discard(mid)
+            self._acked.append(mid)
 
     def _send(self, topic: str, payload: str, qos: int, retain: bool = False) -> None:
-        info = self.client.publish(topic, payload, qos=qos, retain=retain)
-        if info.rc == mqtt.MQTT_ERR_QUEUE_SIZE:
-            self.dropped += 1
+        self.client.publish(topic, payload, qos=qos, retain=retain)
 
     def _on_connect(
         self, client: mqtt.Client, userdata: Any, flags: Any, reason: Any, props: Any

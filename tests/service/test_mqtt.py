@@ -108,6 +108,31 @@ def test_the_broker_going_away_stalls_nothing_and_the_state_comes_back(
     events.close()
 
 
+def test_a_full_queue_drops_events_beyond_its_limit_and_counts_them(
+    make_server: Callable[..., Server], mosquitto: Callable[..., Broker]
+) -> None:
+    broker = mosquitto()
+    server = _node(make_server, broker, "node-a", mqtt_queue=3)
+    server.http.post("/v1/streams", json=DEMO)
+    wait_until(lambda: server.http.get("/readyz").json()["mqtt"]["connected"], 30, "connected")
+    broker.kill()
+    dropped = wait_until(
+        lambda: server.http.get("/readyz").json()["mqtt"]["dropped"], 60, "events dropped"
+    )
+    assert f"flowsentry_mqtt_dropped_total {float(dropped)}" in server.http.get("/metrics").text
+    down_until = time.time()
+    again = mosquitto(port=broker.port)
+    events = Subscriber(again, topic="flowsentry/node-a/events")
+    state = Subscriber(again)
+    # The states came back (kept as values, not queued), then the queued events only.
+    state.wait("flowsentry/node-a/available", lambda v: v == "online", timeout_s=60)
+    time.sleep(1.0)
+    queued = [v for _, v in list(events.all) if json.loads(v)["event"]["last_seen"] < down_until]
+    assert 1 <= len(queued) <= 3, len(queued)
+    events.close()
+    state.close()
+
+
 def test_two_nodes_one_broker_one_consumer(
     make_server: Callable[..., Server], mosquitto: Callable[..., Broker], tmp_path: Any
 ) -> None:
