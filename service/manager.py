@@ -57,6 +57,7 @@ class Manager:
                 settings.mqtt_prefix,
                 settings.node_id,
                 settings.mqtt_queue,
+                settings.mqtt_ca_file,
             )
         timing = WorkerTiming(
             open_timeout_s=settings.open_timeout_s,

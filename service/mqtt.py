@@ -29,6 +29,7 @@ import json
 import logging
 import threading
 from collections import deque
+from pathlib import Path
 from typing import Any
 from urllib.parse import unquote, urlsplit
 
@@ -60,7 +61,16 @@ class MqttBridge:
     """Publishes what the node's workers report (:meth:`publish`, called on the event loop)
     to the broker at ``url``."""
 
-    def __init__(self, url: str, prefix: str, node: str, queue_limit: int = 1000) -> None:
+    def __init__(
+        self,
+        url: str,
+        prefix: str,
+        node: str,
+        queue_limit: int = 1000,
+        ca_file: Path | None = None,
+    ) -> None:
+        """``ca_file``: for ``mqtts://``, the CA certificate (PEM) that signed the broker's,
+        instead of the system's CAs (a site's own CA)."""
         host, port, tls, user, password = parse_url(url)
         self.host, self.port = host, port
         self.node = node
@@ -74,7 +84,7 @@ class MqttBridge:
         if user is not None:
             c.username_pw_set(user, password)
         if tls:
-            c.tls_set()
+            c.tls_set(ca_certs=None if ca_file is None else str(ca_file))
         self.queue_limit = queue_limit
         # The events sent and not yet acknowledged, and the latest acknowledgements (one
         # can come before publish() returns its message id). Their own lock: paho calls

@@ -80,6 +80,7 @@ class Settings(BaseSettings):
         pattern=r"^[A-Za-z0-9_.-]+$",
     )
     mqtt_queue: int = Field(default=1000, ge=1, le=1_000_000)
+    mqtt_ca_file: Path | None = None  # mqtts://: the broker's CA (PEM), else the system's
 
     # Object events (service/events.py): kept in the store, with their snapshots under
     # snapshot_dir, up to this many and this old (the oldest go first).
@@ -126,6 +127,13 @@ class Settings(BaseSettings):
         from .mqtt import parse_url
 
         parse_url(v.get_secret_value())  # ValueError with the expected form
+        return v
+
+    @field_validator("mqtt_ca_file")
+    @classmethod
+    def _ca_readable(cls, v: Path | None) -> Path | None:
+        if v is not None and not v.is_file():
+            raise ValueError(f"no such file: {v}")
         return v
 
     @field_validator("api_key")

@@ -448,22 +448,46 @@ class Broker:
     port: int
     proc: subprocess.Popen[bytes]
     url: str
+    ca: Path | None = None  # with TLS: the CA certificate that signed the broker's
 
     def kill(self) -> None:
         self.proc.kill()
         self.proc.wait(10)
 
 
-def start_mosquitto(folder: Path, port: int = 0, user: str | None = None, tries: int = 5) -> Broker:
+def make_certificates(folder: Path) -> tuple[Path, Path, Path]:
+    """A test CA and a server certificate it signed for 127.0.0.1 (openssl): (ca, cert,
+    key)."""
+    ca, ca_key = folder / "ca.crt", folder / "ca.key"
+    cert, key, csr, ext = (folder / n for n in ("server.crt", "server.key", "s.csr", "s.ext"))
+    ext.write_text("subjectAltName=IP:127.0.0.1\n")
+    for cmd in (
+        f"req -x509 -newkey rsa:2048 -nodes -days 2 -subj /CN=test-ca -keyout {ca_key} -out {ca}",
+        f"req -newkey rsa:2048 -nodes -subj /CN=127.0.0.1 -keyout {key} -out {csr}",
+        f"x509 -req -in {csr} -CA {ca} -CAkey {ca_key} -CAcreateserial -days 2 -extfile {ext}"
+        f" -out {cert}",
+    ):
+        subprocess.run(["openssl", *cmd.split()], check=True, capture_output=True)
+    return ca, cert, key
+
+
+def start_mosquitto(
+    folder: Path, port: int = 0, user: str | None = None, tls: bool = False, tries: int = 5
+) -> Broker:
     """A broker on a free loopback port (``port`` restarts one there); with ``user`` it
-    needs that user and the password "secret". Mosquitto takes a port number, not a socket:
+    needs that user and the password "secret"; with ``tls`` it speaks TLS only, with a
+    certificate of a test CA (``Broker.ca``). Mosquitto takes a port number, not a socket:
     a port is picked, and picked again if mosquitto could not listen on it."""
     if shutil.which("mosquitto") is None:
         pytest.fail("mosquitto is missing (scripts/test installs it)")
+    ca = None
     for _ in range(tries):
         p = port or _free_port_number()
         conf = folder / f"mosquitto-{p}.conf"
         lines = [f"listener {p} 127.0.0.1", "persistence false"]
+        if tls:
+            ca, cert, key = make_certificates(folder)
+            lines += [f"cafile {ca}", f"certfile {cert}", f"keyfile {key}"]
         if os.geteuid() == 0:  # as root, mosquitto would switch to a user who cannot read tmp
             lines.append("user root")
         if user:
@@ -482,17 +506,19 @@ def start_mosquitto(folder: Path, port: int = 0, user: str | None = None, tries:
         wait_until(up, 10, "mosquitto to listen")
         if proc.poll() is None:
             auth = f"{user}:secret@" if user else ""
-            return Broker(p, proc, f"mqtt://{auth}127.0.0.1:{p}")
+            scheme = "mqtts" if tls else "mqtt"
+            return Broker(p, proc, f"{scheme}://{auth}127.0.0.1:{p}", ca)
     pytest.fail(f"mosquitto could not listen after {tries} tries")
 
 
 @pytest.fixture
 def mosquitto(tmp_path: Path) -> Iterator[Callable[..., Broker]]:
-    """Factory: ``mosquitto()``, ``mosquitto(user="u")``, ``mosquitto(port=p)`` (restart)."""
+    """Factory: ``mosquitto()``, ``mosquitto(user="u")``, ``mosquitto(tls=True)``,
+    ``mosquitto(port=p)`` (restart)."""
     started: list[Broker] = []
 
-    def make(port: int = 0, user: str | None = None) -> Broker:
-        b = start_mosquitto(tmp_path, port, user)
+    def make(port: int = 0, user: str | None = None, tls: bool = False) -> Broker:
+        b = start_mosquitto(tmp_path, port, user, tls)
         started.append(b)
         return b
 
@@ -507,6 +533,7 @@ class Subscriber:
     in ``last``, all of them in ``all``)."""
 
     def __init__(self, broker: Broker, topic: str = "flowsentry/#", user: str | None = None):
+        """Over TLS when the broker speaks it, trusting its test CA."""
         import paho.mqtt.client as mqtt
         from paho.mqtt.enums import CallbackAPIVersion
 
@@ -516,6 +543,8 @@ class Subscriber:
         self.client = mqtt.Client(CallbackAPIVersion.VERSION2)
         if user:
             self.client.username_pw_set(user, "secret")
+        if broker.ca is not None:
+            self.client.tls_set(ca_certs=str(broker.ca))
         self.client.on_message = self._on_message
         self.client.on_connect = lambda c, *a: c.subscribe(topic, qos=1)
         self.client.connect("127.0.0.1", broker.port)

@@ -164,3 +164,22 @@ def test_a_broker_with_a_password(
     bad.wait_state(sid, "running")
     assert sub.get("flowsentry/node-b/available") is None
     sub.close()
+
+
+def test_a_broker_over_tls_with_the_sites_ca(
+    make_server: Callable[..., Server], mosquitto: Callable[..., Broker]
+) -> None:
+    broker = mosquitto(tls=True)
+    assert broker.url.startswith("mqtts://") and broker.ca is not None
+    sub = Subscriber(broker)
+    server = _node(make_server, broker, "node-a", mqtt_ca_file=broker.ca)
+    sid = server.http.post("/v1/streams", json=DEMO).json()["id"]
+    assert sub.wait(f"flowsentry/node-a/{sid}/state", lambda v: v == "running") == "running"
+    sub.close()
+    server.stop()
+    # Without the CA the broker's certificate is not trusted: no connection, tracking goes on.
+    untrusting = _node(make_server, broker, "node-b")
+    sid = untrusting.http.post("/v1/streams", json=DEMO).json()["id"]
+    untrusting.wait_state(sid, "running")
+    wait_until(lambda: untrusting.stream(sid)["counters"]["frames_processed"] > 50, 20, "frames")
+    assert untrusting.http.get("/readyz").json()["mqtt"]["connected"] is False

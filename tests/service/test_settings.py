@@ -40,6 +40,8 @@ def test_defaults(monkeypatch: pytest.MonkeyPatch, tmp_path: Path) -> None:
     s = Settings()
     assert (s.host, s.port, s.demo, s.api_key) == ("127.0.0.1", 8000, True, None)
     assert s.db == tmp_path / "flowsentry" / "streams.db" == default_data_dir() / "streams.db"
+    assert s.snapshot_dir == tmp_path / "flowsentry" / "snapshots"  # beside the store
+    assert (s.events_max, s.events_max_age_days) == (10_000, 10.0)
     monkeypatch.setenv("FLOWSENTRY_API_KEY", "")
     assert Settings().api_key is None  # blank means no key, not an empty key
 
@@ -53,6 +55,9 @@ def test_defaults(monkeypatch: pytest.MonkeyPatch, tmp_path: Path) -> None:
         ("max_streams", 0),
         ("streams", [{"name": "no url"}]),
         ("read_timeout_s", 0),
+        ("mqtt_ca_file", "/no/such/ca.pem"),
+        ("events_max", 0),
+        ("events_max_age_days", 0),
     ],
 )
 def test_invalid_values(field: str, value: object) -> None:
