@@ -50,6 +50,7 @@ class Manager:
         # Held across a stored record's read, write and replacement (update, delete, the
         # counts' saving), so that none of them writes back a record another just changed.
         self._specs = asyncio.Lock()
+        self._tasks: set[asyncio.Task[None]] = set()
         self.mqtt: MqttBridge | None = None
         if settings.mqtt_url is not None:
             self.mqtt = MqttBridge(
@@ -80,7 +81,7 @@ class Manager:
             settings.events_max_age_days * 86400.0,
         )
         self.pool = WorkerPool(
-            settings.worker_processes, timing, self._publish, self._keep_snapshot
+            settings.worker_processes, timing, self._publish, self._keep_snapshot, self._lost
         )
 
     def check(self, url: str) -> ParsedUrl:
@@ -271,6 +272,20 @@ class Manager:
             self.hub.publish(stream_id, message)
             if self.mqtt is not None:
                 self.mqtt.publish(stream_id, message)
+
+    def _lost(self, stream_id: str) -> None:
+        """Called from the pool's reader threads: the stream's process died; its events
+        end when they were last seen (the restarted tracker starts new ones)."""
+        loop = self._loop
+        if loop is None or loop.is_closed():
+            return
+        with contextlib.suppress(RuntimeError):
+            loop.call_soon_threadsafe(self._end_events_of, stream_id)
+
+    def _end_events_of(self, stream_id: str) -> None:
+        task = asyncio.create_task(self.recorder.end_stream(stream_id))
+        self._tasks.add(task)  # kept until done (the loop holds tasks weakly)
+        task.add_done_callback(self._tasks.discard)
 
     def _keep_snapshot(self, stream_id: str, event_id: str, jpeg: bytes) -> None:
         """Called from the pool's reader threads."""

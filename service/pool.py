@@ -233,11 +233,16 @@ class WorkerPool:
         timing: WorkerTiming,
         deliver: Callable[[str, dict[str, Any]], None],
         keep_snapshot: Callable[[str, str, bytes], None] | None = None,
+        lost: Callable[[str], None] | None = None,
     ) -> None:
+        """``keep_snapshot(stream_id, event_id, jpeg)``: an event's picture; ``lost(stream_id)``:
+        the stream's process died (its worker could not end its events). Both are called
+        from the reader threads, like ``deliver``."""
         self.n = max(1, processes or (os.cpu_count() or 1))
         self.timing = timing
         self.deliver = deliver
         self.keep_snapshot = keep_snapshot
+        self.lost = lost
         self.hosts: list[HostProcess] = []
         self.handles: dict[str, StreamHandle] = {}
         self._lock = threading.Lock()
@@ -389,6 +394,8 @@ class WorkerPool:
                 f"worker process exited (code {code}); restarting",
             )
             self.deliver(h.id, status_message(h.state, h.detail))
+            if self.lost is not None:
+                self.lost(h.id)
         time.sleep(delay)
         if self._closing:
             return

@@ -68,7 +68,8 @@ class EventRecorder:
             self._snapshots[event_id] = jpeg
 
     async def end_stream(self, stream_id: str) -> None:
-        """A deleted stream's events end when they were last seen."""
+        """The open events of a stream that was deleted, or whose process died, end when
+        they were last seen."""
         await self.flush()
         try:
             await asyncio.to_thread(self._end_dangling, stream_id)

@@ -196,6 +196,8 @@ def test_readyz_follows_the_worker_process(make_server: Callable[..., Server]) -
     (pid,) = wait_until(worker_pids, what="the worker process")
     with server.ws(f"/v1/streams/{sid}/ws") as ws:
         collect(ws, lambda m: m["type"] == "frame")
+        wait_until(lambda: server.http.get("/v1/events").json()["events"], 10, "an event")
+        t = time.time()
         os.kill(pid, signal.SIGKILL)
         collect(ws, lambda m: m["type"] == "status" and "worker process exited" in m["detail"])
         # The pool waits 0.5 s before it restarts the process: not ready meanwhile.
@@ -204,6 +206,14 @@ def test_readyz_follows_the_worker_process(make_server: Callable[..., Server]) -
         collect(ws, lambda m: m["type"] == "status" and m["state"] == "running", 30)
     r = server.http.get("/readyz")
     assert r.status_code == 200 and r.json()["workers"] == {sid: True}
+
+    # The events the dead process left open were ended when they were last seen.
+    def ended_before() -> list[dict[str, object]]:
+        events = server.http.get("/v1/events").json()["events"]
+        before = [e for e in events if e["start_time"] < t]
+        return before if all(e["end_time"] is not None for e in before) else []
+
+    wait_until(ended_before, 10, "the open events ended")
 
 
 # --- the store on a full or read-only disk ---------------------------------------------
