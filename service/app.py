@@ -55,6 +55,7 @@ def create_app(settings: Settings | None = None) -> FastAPI:
         hub = Hub(on_latency=on_latency)
         manager = Manager(settings, store, hub, metrics)
         metrics.bind(lambda: manager.streams, hub.count)
+        metrics.bind_events(lambda: manager.recorder.dropped)
         if manager.mqtt is not None:
             metrics.bind_mqtt(manager.mqtt.status)
         settings.media_dir.mkdir(parents=True, exist_ok=True)

@@ -85,6 +85,19 @@ class _MqttCollector(Collector):
         yield dropped
 
 
+class _EventsCollector(Collector):
+    def __init__(self, dropped: Callable[[], int]) -> None:
+        self.dropped = dropped
+
+    def collect(self) -> Iterable[Metric]:
+        dropped = CounterMetricFamily(
+            "flowsentry_events_dropped",
+            "Event states not stored: the store could not be written and too many waited",
+        )
+        dropped.add_metric([], self.dropped())
+        yield dropped
+
+
 class Metrics:
     def __init__(self) -> None:
         self.registry = CollectorRegistry()
@@ -104,6 +117,10 @@ class Metrics:
     def bind_mqtt(self, status: Callable[[], dict[str, Any]]) -> None:
         """The MQTT connection's state and drops (with ``FLOWSENTRY_MQTT_URL``)."""
         self.registry.register(_MqttCollector(status))
+
+    def bind_events(self, dropped: Callable[[], int]) -> None:
+        """The event states the recorder had to drop (service/recorder.py)."""
+        self.registry.register(_EventsCollector(dropped))
 
     def observe_latency(self, stream_id: str, ms: float) -> None:
         self.latency.labels(stream_id).observe(ms)

@@ -167,6 +167,7 @@ def test_events_are_stored_and_served_filtered_and_paged(server: Server, demo_vi
         r = server.http.get("/v1/events", params=bad)
         assert r.status_code == 422, (bad, r.text)
     assert server.http.get("/v1/events/nope").status_code == 404
+    assert "flowsentry_events_dropped_total 0.0" in server.http.get("/metrics").text
 
 
 def test_each_event_has_a_snapshot_of_its_object(server: Server, demo_video: Path) -> None:
