@@ -32,6 +32,11 @@ COUNTS_SAVE_S = 5.0  # how often changed line counts are stored
 log = logging.getLogger("flowsentry.manager")
 
 DEMO_URL = "synthetic://demo"
+# The demo's zone and line, where its walkers go: walker 1 stands in "stop" for a while,
+# then crosses "gate" and comes back (tracker/synth.py), so that a new user sees
+# occupancy, counts and events at once.
+DEMO_ZONES = [{"name": "stop", "points": [[0.4, 0.7], [0.55, 0.7], [0.55, 0.95], [0.4, 0.95]]}]
+DEMO_LINES = [{"name": "gate", "a": [0.6, 0.6], "b": [0.6, 1.0], "inbound": "left"}]
 
 
 class LimitError(RuntimeError):
@@ -106,7 +111,10 @@ class Manager:
                 except (UrlError, LimitError, ValueError) as e:
                     log.error("FLOWSENTRY_STREAMS: %s not created: %s", redact(req.url), e)
         elif not specs and self.settings.demo:
-            await self.create(StreamCreate(url=DEMO_URL, name="demo", loop=True))
+            demo = {"url": DEMO_URL, "name": "demo", "loop": True}
+            await self.create(
+                StreamCreate.model_validate({**demo, "zones": DEMO_ZONES, "lines": DEMO_LINES})
+            )
         log.info("%d stream(s); up to %d worker process(es)", len(self.streams), self.pool.n)
         self._saver = asyncio.create_task(self._every(COUNTS_SAVE_S))
 

@@ -25,9 +25,13 @@ def test_demo_with_no_configuration(env: dict[str, str]) -> None:
             ("demo", "synthetic://demo", True)
         ]
         sid = streams[0]["id"]
+        assert [z["name"] for z in streams[0]["zones"]] == ["stop"]  # to show zones at once
+        assert [ln["name"] for ln in streams[0]["lines"]] == ["gate"]
         with connect(f"ws://127.0.0.1:{p.port}/v1/streams/{sid}/ws") as ws:
             m = collect(ws, lambda m: m["type"] == "frame" and len(m["tracks"]) > 0, 30)[-1]
-        assert m["tracks"][0]["state"] in ("moving", "estimated")
+            assert m["tracks"][0]["state"] in ("moving", "estimated")
+            collect(ws, lambda m: m["type"] == "frame" and m["zones"]["stop"]["occupancy"], 30)
+            collect(ws, lambda m: m["type"] == "event" and m["kind"] == "update", 30)
     finally:
         out = p.stop()
     # A clean exit, not uvicorn's re-raised signal (which hangs a container's PID 1 under qemu).
