@@ -238,8 +238,11 @@ class Store:
 
 
 def _event(row: tuple[Any, ...]) -> Event:
-    """A stored event: its JSON with the columns that change after it was written."""
+    """A stored event: its JSON with the columns that change after it was written (an event
+    ended by :meth:`Store.end_dangling` is in no zone any more)."""
     data, end_time, kind, has_snapshot = row[:4]
     known = set(Event.__dataclass_fields__)
     d = {k: v for k, v in json.loads(data).items() if k in known}
+    if end_time is not None:
+        d.update(current_zones=[], loitering=[])
     return Event(**{**d, "end_time": end_time, "kind": kind, "has_snapshot": bool(has_snapshot)})

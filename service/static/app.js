@@ -525,7 +525,7 @@ async function picture(e, img) {
   if (known) URL.revokeObjectURL(known.url);
   state.events.set(e.id, { ended, url });
   img.src = url;
-  window.flowsentry.events.pictures = state.events.size;
+  window.flowsentry.events.pictures += 1;
 }
 
 async function refreshEvents() {
@@ -553,6 +553,10 @@ async function refreshEvents() {
   }
   $("no-events").hidden = events.length > 0;
   window.flowsentry.events.listed = events.length;
+  const shown = new Set(events.map((e) => e.id));
+  for (const [eid, known] of state.events) {  // pictures of events no longer listed
+    if (!shown.has(eid)) { URL.revokeObjectURL(known.url); state.events.delete(eid); }
+  }
 }
 
 function drawChart() {

@@ -228,6 +228,7 @@ def test_events_outlive_a_restart_and_a_deleted_stream_ends_its_events(
     again = make_server()
     old = [e for e in _events(again, stream=sid)["events"] if e["id"] == live[0]["id"]]
     assert old and old[0]["end_time"] is not None and old[0]["kind"] == "end"
+    assert old[0]["end_time"] == old[0]["last_seen"] and old[0]["current_zones"] == []
     wait_until(
         lambda: any(e["end_time"] is None for e in _events(again, stream=sid)["events"]),
         20,

@@ -5,6 +5,7 @@ from __future__ import annotations
 
 import json
 import time
+from collections import Counter
 from collections.abc import Callable
 from typing import Any
 
@@ -104,6 +105,9 @@ def test_the_broker_going_away_stalls_nothing_and_the_state_comes_back(
         "the events queued during the outage",
     )
     assert "end" in {kind for _, kind in queued}
+    # QoS 1 may deliver a message twice across one reconnection, never more.
+    copies = Counter(v for _, v in list(events.all))
+    assert max(copies.values()) <= 2, copies.most_common(1)
     assert server.http.get("/readyz").json()["mqtt"]["dropped"] == 0
     events.close()
 
