@@ -4,9 +4,10 @@ On PETS09's first ``--frames`` frames (768x576, up to ~10 people): the tracker's
 are computed once; then, per frame, ``Tracker.step`` (timed on the first pass),
 ``Events.step`` alone (a stream without zones or lines), ``Analytics.update`` +
 ``Events.step`` with 4 zones and 2 lines across the picture, and the snapshot choice
-(``Events.snapshots_due``). Separately, ``encode_snapshot`` (colour conversion aside: the
-frame is already BGR) at 768x576 and at 1920x1080 (PETS09 resized), which runs on the
-worker's snapshot thread, not on the tracking thread. Each row is the median over
+(``Events.snapshots_due``). Separately, a snapshot's grab (``Frame.bgr`` reduced to
+640 px, the default ``FLOWSENTRY_SNAPSHOT_MAX_PX``, from a BGR frame: the OpenCV path; PyAV converts from YUV) and its encoding, at
+768x576 and at 1920x1080 (PETS09 resized): the grab runs on the tracking thread (when a
+view is 10 % better than the picture kept), the encoding on the snapshot thread. Each row is the median over
 ``--repeats`` rounds, with its ratio to the tracker in the same round.
 
 Usage: python benchmarks/events.py [--frames 300] [--repeats 5]
@@ -26,7 +27,9 @@ import numpy as np
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 from service.events import Events, SnapshotDue  # noqa: E402
-from service.worker import SnapshotEncoder, encode_snapshot  # noqa: E402
+from service.sources import Frame  # noqa: E402
+from service.model import WorkerTiming  # noqa: E402
+from service.worker import encode_snapshot  # noqa: E402
 from service.zones import Analytics, Line, Zone  # noqa: E402
 from tracker import Track, Tracker, TrackerConfig  # noqa: E402
 from tracker.eval.paths import pets_paths  # noqa: E402
@@ -36,14 +39,6 @@ ZONES = [
     for i, x in enumerate((0.0, 0.25, 0.5, 0.75))
 ]
 LINES = [Line("h", (0.05, 0.6), (0.95, 0.6)), Line("v", (0.5, 0.1), (0.5, 0.95))]
-
-
-class _Frame:
-    def __init__(self, bgr: np.ndarray) -> None:
-        self._bgr = bgr
-
-    def bgr(self) -> np.ndarray:
-        return self._bgr
 
 
 def _frames(n: int) -> list[np.ndarray]:
@@ -78,20 +73,28 @@ def _round(frames: list[np.ndarray]) -> dict[str, float]:
             per: dict[int, dict[str, Any]] = {}
             if a.active:
                 per, _ = a.update(list(tracks), w, h, t)
-            ev.step(list(tracks), per, t, w, h, frame=i)
+            ev.step(list(tracks), per, t, w, h, grab=lambda i=i: i)
             ev.snapshots_due(t)
         ms[name] = (time.perf_counter() - t0) * 1000 / len(frames)
     return ms
 
 
-def _encode_ms(frame: np.ndarray, repeats: int) -> float:
-    due = SnapshotDue("bench", _Frame(frame), (100.0, 100.0, 200.0, 300.0))
-    times = []
+def _snapshot_ms(image: np.ndarray, repeats: int) -> tuple[float, float, int]:
+    """The grab (a reduced colour copy, on the tracking thread) and the encoding (on the
+    snapshot thread) of one snapshot of a BGR frame, ms (medians), and its size, bytes."""
+    frame = Frame(0, 0.0, image)
+    h, w = image.shape[:2]
+    grabs, encodes = [], []
     for _ in range(repeats):
         t0 = time.perf_counter()
-        encode_snapshot(due, 80, SnapshotEncoder.MAX_SIDE_PX)
-        times.append((time.perf_counter() - t0) * 1000)
-    return statistics.median(times)
+        picture = frame.bgr(WorkerTiming().snapshot_max_px)
+        t1 = time.perf_counter()
+        jpeg = encode_snapshot(
+            SnapshotDue("bench", picture, (100.0, 100.0, 200.0, 300.0), w, h), 80
+        )
+        grabs.append((t1 - t0) * 1000)
+        encodes.append((time.perf_counter() - t1) * 1000)
+    return statistics.median(grabs), statistics.median(encodes), len(jpeg)
 
 
 def main() -> None:
@@ -109,8 +112,9 @@ def main() -> None:
         ratio = statistics.median(r[key] / r["tracker"] for r in rounds)
         print(f"{key:<26} {statistics.median(r[key] for r in rounds):8.3f} {ratio:10.3f}")
     hd = cv2.resize(frames[0], (1920, 1080), interpolation=cv2.INTER_LINEAR)
-    for label, f in (("768x576", frames[0]), ("1920x1080 -> 1280x720", hd)):
-        print(f"snapshot encode {label:<22} {_encode_ms(f, 20):8.2f} ms (snapshot thread)")
+    for label, f in (("768x576 -> 640x480", frames[0]), ("1920x1080 -> 640x360", hd)):
+        grab, encode, size = _snapshot_ms(f, 20)
+        print(f"snapshot {label}: grab {grab:.2f} ms, encode {encode:.2f} ms, {size / 1e3:.0f} kB")
 
 
 if __name__ == "__main__":

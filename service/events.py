@@ -12,17 +12,22 @@
 A held track keeps its box (the paper's estimator), so it keeps its zones and stays one
 event: a person who stops behind a pillar is not reported as gone and back.
 
-Snapshots: each event keeps the frame at which its object was seen best (the largest box,
-halved when the box touches the frame's edge, where the object is cut, and weighed 0.7 while
-the estimator holds it, when it may be hidden): :meth:`Events.snapshots_due` hands it out to
-be encoded when there is none yet, then a better one at most every ``SNAPSHOT_EVERY_S``,
-and at the end when a better one is left. At most one frame is held per live event, for at
-most ``SNAPSHOT_EVERY_S`` (a decoder's buffers are not held for long).
+Snapshots: each event keeps a picture of the frame at which its object was seen best (the
+largest box, halved when the box touches the frame's edge, where the object is cut, and
+weighed 0.7 while the estimator holds it, when it may be hidden): the caller's ``grab``
+makes the picture (the worker: a reduced colour copy, so that no decoded frame is held), at
+the event's first frame and then whenever the view is ``SNAPSHOT_GAIN`` better than the
+picture kept. :meth:`Events.snapshots_due` hands the picture out to be encoded at once,
+then a better one at most every ``SNAPSHOT_EVERY_S``, and at the end when a better one is
+left. At most ``MAX_KEPT`` pictures are kept per stream, however many objects there are (a
+better view of an object that has its picture waits for a free place; its first is always
+taken, and handed out at once).
 """
 
 from __future__ import annotations
 
 import math
+from collections.abc import Callable
 from dataclasses import asdict, dataclass, field
 from typing import Any
 
@@ -35,17 +40,21 @@ STILL_S = 1.0  # held (or moving) this long before "stationary" (or "moving")
 PATH_PERIOD_S = 0.5  # at most one place per half second in an event's positions
 PATH_POINTS = 20  # the latest places kept
 SNAPSHOT_EVERY_S = 2.0
+SNAPSHOT_GAIN = 1.1  # a view this much better replaces the picture kept
+MAX_KEPT = 3  # distinct pictures kept per stream
 BORDER_PX = 2.0  # a box this close to the frame's edge is cut by it
 
 
 @dataclass(frozen=True)
 class SnapshotDue:
-    """A picture to encode for an event: ``frame`` (the caller's, e.g. a
-    :class:`service.sources.Frame`) with ``box`` drawn."""
+    """A picture to encode for an event: ``picture`` (what the caller's ``grab`` made) with
+    ``box`` drawn (pixels of a ``width`` x ``height`` frame)."""
 
     event_id: str
-    frame: Any
+    picture: Any
     box: tuple[float, float, float, float]
+    width: int
+    height: int
 
 
 @dataclass
@@ -54,9 +63,9 @@ class _Live:
     track: dict[str, Any]
     still_since: float | None = None
     moving_since: float | None = None
-    best_score: float = 0.0
+    best_score: float = 0.0  # of the picture kept (or, none kept, of the last encoded)
     best: tuple[Any, tuple[float, float, float, float]] | None = None  # not yet encoded
-    snap_score: float = 0.0
+    snapped: bool = False
     snap_t: float = -math.inf
     loitering: set[str] = field(default_factory=set)
 
@@ -84,12 +93,15 @@ class Events:
         t: float,
         width: int,
         height: int,
-        frame: Any = None,
+        grab: Callable[[], Any] | None = None,
     ) -> list[dict[str, Any]]:
         """The ``event`` messages of this frame. ``tracks``: the reported ones; ``analytics``:
         :meth:`service.zones.Analytics.update`'s per-track dict (empty without zones or
-        lines); ``frame``: kept for the snapshot (None: no snapshots)."""
+        lines); ``grab()``: this frame's picture for the snapshots, called at most once,
+        only when an event needs it (None: no snapshots)."""
         messages = []
+        picture: list[Any] = []  # grabbed once, shared by the events that keep it
+        kept = {id(lv.best[0]) for lv in (*self._live.values(), *self._ended) if lv.best}
         seen = {tr.id for tr in tracks}
         for tid in [i for i in self._live if i not in seen]:
             messages.append(self._end(self._live.pop(tid), t))
@@ -104,10 +116,14 @@ class Events:
                 changes = self._advance(live, tr, info, t)
                 if changes:
                     messages.append(_message("update", live, changes))
-            if frame is not None:
+            if grab is not None:
                 score = view_score(tr.box, tr.state, width, height)
-                if score > live.best_score:
-                    live.best_score, live.best = score, (frame, tr.box)
+                first = not live.snapped and live.best is None
+                room = bool(picture) or len(kept) < MAX_KEPT or first
+                if score > 0 and score >= live.best_score * SNAPSHOT_GAIN and room:
+                    picture = picture or [grab()]
+                    kept.add(id(picture[0]))
+                    live.best_score, live.best = score, (picture[0], tr.box)
         return messages
 
     def end_all(self, t: float) -> list[dict[str, Any]]:
@@ -122,18 +138,19 @@ class Events:
         for live in self._live.values():
             if live.best is None:
                 continue
-            if live.snap_score == 0.0 or t - live.snap_t >= SNAPSHOT_EVERY_S:
-                due.append(self._take(live, t))  # held: it is better than the last
+            if not live.snapped or t - live.snap_t >= SNAPSHOT_EVERY_S:
+                due.append(self._take(live, t))  # kept: it is better than the last
         due += [self._take(live, t) for live in self._ended if live.best is not None]
         self._ended.clear()
         return due
 
     def _take(self, live: _Live, t: float) -> SnapshotDue:
         assert live.best is not None
-        frame, box = live.best
-        live.best, live.snap_score, live.snap_t = None, live.best_score, t
-        live.event.has_snapshot = True
-        return SnapshotDue(live.event.id, frame, box)
+        picture, box = live.best
+        live.best, live.snapped, live.snap_t = None, True, t
+        ev = live.event
+        ev.has_snapshot = True
+        return SnapshotDue(ev.id, picture, box, ev.width, ev.height)
 
     def _start(self, tr: Track, t: float, width: int, height: int) -> _Live:
         ev = Event(

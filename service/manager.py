@@ -78,6 +78,7 @@ class Manager:
                 settings.decode_fast,
             ),
             snapshot_quality=settings.jpeg_quality,
+            snapshot_max_px=settings.snapshot_max_px,
         )
         self.recorder = EventRecorder(
             store,

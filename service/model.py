@@ -57,8 +57,8 @@ class Decoding:
 
 @dataclass(frozen=True)
 class WorkerTiming:
-    """Source timeouts and reconnect backoff, seconds, how sources are decoded, and the JPEG
-    quality of the event snapshots."""
+    """Source timeouts and reconnect backoff, seconds, how sources are decoded, and the event
+    snapshots' JPEG quality and largest side (px)."""
 
     open_timeout_s: float = 10.0
     read_timeout_s: float = 5.0
@@ -66,6 +66,7 @@ class WorkerTiming:
     reconnect_max_s: float = 30.0
     decoding: Decoding = Decoding()
     snapshot_quality: int = 80
+    snapshot_max_px: int = 640
 
 
 # A stream's counters as its worker reports them (``Worker.counters``), with their types and

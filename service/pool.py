@@ -42,7 +42,7 @@ from .model import (
     zero_counters,
 )
 from .urls import ParsedUrl
-from .worker import Worker
+from .worker import SnapshotEncoder, Worker
 
 log = logging.getLogger("flowsentry.pool")
 
@@ -440,6 +440,7 @@ class _Host:
         self.workers: dict[str, Worker] = {}
         self.points: dict[str, bool] = {}
         self.done = threading.Event()
+        self.snapshots: SnapshotEncoder | None = None
 
     def send(self, report: Report) -> None:
         try:
@@ -498,10 +499,18 @@ class _Host:
             cmd.timing,
             publish=publish,
             wants_points=lambda: self.points.get(sid, False),
-            keep_snapshot=lambda event_id, jpeg: self.send(EventSnapshot(sid, event_id, jpeg)),
+            snapshots=self._snapshot_encoder(cmd.timing.snapshot_quality),
         )
         self.workers[sid] = w
         w.start()
+
+    def _snapshot_encoder(self, quality: int) -> SnapshotEncoder:
+        """The process's one encoder of event snapshots, started with its first stream."""
+        if self.snapshots is None:
+            self.snapshots = SnapshotEncoder(
+                lambda sid, event_id, jpeg: self.send(EventSnapshot(sid, event_id, jpeg)), quality
+            )
+        return self.snapshots
 
     def _snapshot(self, cmd: SnapshotRequest) -> None:
         w = self.workers.get(cmd.stream_id)
@@ -523,6 +532,8 @@ class _Host:
         deadline = time.monotonic() + 0.5
         for w in self.workers.values():
             w.join(max(0.0, deadline - time.monotonic()))
+        if self.snapshots is not None:
+            self.snapshots.close()
 
 
 def _encode(w: Worker, overlay: bool, quality: int) -> tuple[bytes | None, str]:

@@ -86,6 +86,8 @@ class Settings(BaseSettings):
     # snapshot_dir, up to this many and this old (the oldest go first).
     events_max: int = Field(default=10_000, ge=1, le=10_000_000)
     events_max_age_days: float = Field(default=10.0, gt=0, le=3650)
+    # An event snapshot's largest side: the worker keeps up to 3 such pictures per stream.
+    snapshot_max_px: int = Field(default=640, ge=160, le=4096)
 
     # Streams run in this many worker processes (0 = one per CPU); see service/pool.py.
     worker_processes: int = Field(default=0, ge=0, le=256)

@@ -47,14 +47,27 @@ class Frame:
     full_size: tuple[int, int] | None = None
     picture: Any = None
 
-    def bgr(self) -> npt.NDArray[np.uint8]:
-        """The frame in colour at its full size, (H, W, 3) uint8 BGR (a gray source gives
-        gray in three channels)."""
+    def bgr(self, max_side_px: int | None = None) -> npt.NDArray[np.uint8]:
+        """The frame in colour, (H, W, 3) uint8 BGR (a gray source gives gray in three
+        channels): at its full size, or reduced so that no side exceeds ``max_side_px``
+        (converted at that size: a reduced copy costs a fraction of a full one)."""
         if self.picture is not None:
+            w, h = int(self.picture.width), int(self.picture.height)
+            f = 1.0 if max_side_px is None else min(1.0, max_side_px / max(w, h))
+            if f < 1.0:
+                small = self.picture.reformat(
+                    round(w * f), round(h * f), "bgr24", interpolation="AREA"
+                )
+                return np.asarray(small.to_ndarray(), np.uint8)
             return np.asarray(self.picture.to_ndarray(format="bgr24"), np.uint8)
-        if self.image.ndim == 2:
-            return np.asarray(cv2.cvtColor(self.image, cv2.COLOR_GRAY2BGR), np.uint8)
-        return self.image
+        image = self.image
+        h, w = image.shape[:2]
+        f = 1.0 if max_side_px is None else min(1.0, max_side_px / max(w, h))
+        if f < 1.0:
+            image = cv2.resize(image, (round(w * f), round(h * f)), interpolation=cv2.INTER_AREA)
+        if image.ndim == 2:
+            return np.asarray(cv2.cvtColor(image, cv2.COLOR_GRAY2BGR), np.uint8)
+        return np.asarray(image, np.uint8)
 
 
 class SourceError(Exception):

@@ -120,7 +120,7 @@ class Worker:
         timing: WorkerTiming,
         publish: Callable[[dict[str, Any]], None],
         wants_points: Callable[[], bool] = lambda: False,
-        keep_snapshot: Callable[[str, bytes], None] | None = None,
+        snapshots: SnapshotEncoder | None = None,
     ) -> None:
         self.spec = spec
         self.parsed = parsed
@@ -139,11 +139,7 @@ class Worker:
         self._seq = 0
         self._analytics = Analytics.of(spec.zones, spec.lines, spec.line_counts)
         self._events = Events(spec.id)
-        self._snapshots = (
-            None
-            if keep_snapshot is None
-            else SnapshotEncoder(keep_snapshot, timing.snapshot_quality)
-        )
+        self._snapshots = snapshots  # shared by the process's streams (None: no snapshots)
         # Counters (written by the worker threads, read by the API).
         self.frames_in = 0
         self.frames_processed = 0
@@ -336,8 +332,6 @@ class Worker:
             self._track_until_done()
         finally:
             self._end_events(time.time())
-            if self._snapshots is not None:
-                self._snapshots.close()
 
     def _end_events(self, t: float) -> None:
         for msg in self._events.end_all(t):
@@ -347,7 +341,7 @@ class Worker:
     def _encode(self, due: list[SnapshotDue]) -> None:
         if self._snapshots is not None:
             for d in due:
-                self._snapshots.offer(d)
+                self._snapshots.offer(self.spec.id, d)
 
     def _track_until_done(self) -> None:
         tracker = Tracker(self._config)
@@ -408,7 +402,7 @@ class Worker:
             frame.t,
             result.width,
             result.height,
-            frame if self._snapshots is not None else None,
+            None if self._snapshots is None else lambda: frame.bgr(self.timing.snapshot_max_px),
         )
         for event in events:
             self._publish(event)
@@ -441,23 +435,24 @@ class Worker:
 
 
 class SnapshotEncoder:
-    """Encodes event snapshots on its own thread (a 1080p JPEG takes tens of ms on a Pi: not
-    on the tracking thread) and hands them to ``keep(event_id, jpeg)``. A bounded queue: a
-    picture offered while ``QUEUE`` wait is skipped and counted in :attr:`skipped`."""
+    """Encodes the event snapshots of a worker process's streams on one thread of its own
+    (a JPEG takes milliseconds to tens of ms on a Pi: not on a tracking thread) and hands
+    them to ``keep(stream_id, event_id, jpeg)``. A bounded queue: a picture offered while
+    ``QUEUE`` wait is skipped and counted in :attr:`skipped` (with at most 3 kept per
+    stream, service/events.py, that bounds the pictures in memory)."""
 
     QUEUE = 8
-    MAX_SIDE_PX = 1280  # larger frames are reduced: a snapshot is for a person to look at
 
-    def __init__(self, keep: Callable[[str, bytes], None], quality: int) -> None:
+    def __init__(self, keep: Callable[[str, str, bytes], None], quality: int) -> None:
         self.keep, self.quality = keep, quality
         self.skipped = 0
-        self._queue: queue.Queue[SnapshotDue | None] = queue.Queue(self.QUEUE)
+        self._queue: queue.Queue[tuple[str, SnapshotDue] | None] = queue.Queue(self.QUEUE)
         self._thread = threading.Thread(target=self._run, name="snapshots", daemon=True)
         self._thread.start()
 
-    def offer(self, due: SnapshotDue) -> None:
+    def offer(self, stream_id: str, due: SnapshotDue) -> None:
         try:
-            self._queue.put_nowait(due)
+            self._queue.put_nowait((stream_id, due))
         except queue.Full:
             self.skipped += 1
 
@@ -467,25 +462,24 @@ class SnapshotEncoder:
             self._queue.put(None, timeout=1.0)
 
     def _run(self) -> None:
-        while (due := self._queue.get()) is not None:
+        while (item := self._queue.get()) is not None:
+            stream_id, due = item
             try:
-                jpeg = encode_snapshot(due, self.quality, self.MAX_SIDE_PX)
-            except Exception:  # a bad frame must not end the snapshots of the stream
+                jpeg = encode_snapshot(due, self.quality)
+            except Exception:  # a bad picture must not end the snapshots
                 log.exception("event %s: snapshot not encoded", due.event_id)
                 continue
-            self.keep(due.event_id, jpeg)
+            self.keep(stream_id, due.event_id, jpeg)
 
 
-def encode_snapshot(due: SnapshotDue, quality: int, max_side_px: int) -> bytes:
-    """The frame in colour with the event's box drawn, reduced to ``max_side_px``, as JPEG."""
-    image = due.frame.bgr().copy()
+def encode_snapshot(due: SnapshotDue, quality: int) -> bytes:
+    """The event's picture (BGR) with its box drawn, as JPEG."""
+    image = np.array(due.picture, np.uint8)  # a copy: the picture may be shared
     h, w = image.shape[:2]
-    x1, y1, x2, y2 = (int(round(v)) for v in due.box)
-    thickness = max(2, round(max(w, h) / 400))
-    cv2.rectangle(image, (x1, y1), (x2, y2), (0, 200, 0), thickness)
-    f = min(1.0, max_side_px / max(w, h))
-    if f < 1.0:
-        image = cv2.resize(image, (round(w * f), round(h * f)), interpolation=cv2.INTER_AREA)
+    fx, fy = w / due.width, h / due.height
+    x1, y1, x2, y2 = due.box
+    corners = (round(x1 * fx), round(y1 * fy)), (round(x2 * fx), round(y2 * fy))
+    cv2.rectangle(image, *corners, (0, 200, 0), max(2, round(max(w, h) / 400)))
     ok, buf = cv2.imencode(".jpg", image, [cv2.IMWRITE_JPEG_QUALITY, quality])
     if not ok:
         raise ValueError("JPEG encoding failed")

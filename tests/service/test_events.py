@@ -5,6 +5,7 @@ filtered and paged with their snapshots, and keeps them within the retention."""
 from __future__ import annotations
 
 import time
+from collections import Counter
 from collections.abc import Callable
 from pathlib import Path
 from typing import Any
@@ -12,7 +13,14 @@ from typing import Any
 import cv2
 import numpy as np
 
-from service.events import SNAPSHOT_EVERY_S, STILL_S, Events, view_score
+from service.events import (
+    MAX_KEPT,
+    SNAPSHOT_EVERY_S,
+    SNAPSHOT_GAIN,
+    STILL_S,
+    Events,
+    view_score,
+)
 from service.zones import Analytics
 from tracker import Track, demo_scene
 
@@ -86,23 +94,57 @@ def test_a_held_walker_becomes_stationary_then_moving_and_stays_one_event() -> N
 
 def test_the_snapshot_is_the_best_view_taken_at_a_bounded_rate() -> None:
     """An object walking towards the camera grows 2 % a frame for 4 s: a picture at once,
-    a better one at most every SNAPSHOT_EVERY_S, and the largest view at the end; a larger
-    box cut by the frame's edge loses to a smaller one seen whole."""
-    ev, taken = Events("s1"), []
+    a better one at most every SNAPSHOT_EVERY_S, and the largest view (within
+    SNAPSHOT_GAIN) at the end, each grabbed only when the view is that much better; a
+    larger box cut by the frame's edge loses to a smaller one seen whole."""
+    ev, taken, grabs = Events("s1"), [], []
     for i in range(100):
         t, half = i / FPS, 20 * 1.02**i
         box = (300 - half / 2, 200 - half, 300 + half / 2, 200 + half)
-        ev.step([Track(1, box, "moving", 0, 9, i)], {}, t, 640, 480, frame=i)
-        taken += [(t, d.frame) for d in ev.snapshots_due(t)]
+        ev.step(
+            [Track(1, box, "moving", 0, 9, i)],
+            {},
+            t,
+            640,
+            480,
+            grab=lambda i=i: grabs.append(i) or i,
+        )
+        taken += [(t, d.picture) for d in ev.snapshots_due(t)]
     ev.end_all(100 / FPS)
-    taken += [(100 / FPS, d.frame) for d in ev.snapshots_due(100 / FPS)]
-    assert taken[0] == (0.0, 0) and taken[-1][1] == 99  # the first view, then the largest
+    taken += [(100 / FPS, d.picture) for d in ev.snapshots_due(100 / FPS)]
+    area = [(2 * 20 * 1.02**i) ** 2 / 2 for i in range(100)]
+    assert taken[0] == (0.0, 0) and area[taken[-1][1]] * SNAPSHOT_GAIN >= area[99]
+    assert all(area[b] >= area[a] * SNAPSHOT_GAIN for a, b in zip(grabs, grabs[1:], strict=False))
+    assert len(grabs) == 34  # frames 0, 3, ..., 99: the area grows 4 % a frame, 10 % a grab
     gaps = [b[0] - a[0] for a, b in zip(taken, taken[1:-1], strict=False)]
     assert gaps and all(g >= SNAPSHOT_EVERY_S - 1e-9 for g in gaps)
     assert len(taken) <= 100 / FPS / SNAPSHOT_EVERY_S + 2
     whole, cut = (100, 100, 200, 300), (0, 100, 130, 360)  # cut: 1.7 x larger, at the edge
     assert view_score(whole, "moving", 640, 480) > view_score(cut, "moving", 640, 480)
     assert view_score(whole, "moving", 640, 480) > view_score(whole, "estimated", 640, 480)
+
+
+def test_a_crowd_keeps_at_most_max_kept_pictures_and_every_object_gets_one() -> None:
+    """Twelve objects growing 2 % a frame (each wants a new picture every few frames): at
+    most MAX_KEPT pictures are kept between frames, and each object has its first picture
+    at once and more later."""
+    ev, per_object = Events("s1"), Counter[str]()
+    for i in range(100):
+        tracks = []
+        for k in range(12):
+            half = 5 * 1.02**i
+            x = 30 + 50 * k
+            tracks.append(
+                Track(k + 1, (x - half / 2, 400 - 2 * half, x + half / 2, 400), "moving", 0, 9, i)
+            )
+        ev.step(tracks, {}, i / FPS, 640, 480, grab=lambda i=i: [i])  # a new object per frame
+        due = ev.snapshots_due(i / FPS)
+        per_object.update(d.event_id for d in due)
+        if i == 0:
+            assert len(due) == 12  # every first picture at once
+        kept = {id(lv.best[0]) for lv in ev._live.values() if lv.best}
+        assert len(kept) <= MAX_KEPT, i
+    assert len(per_object) == 12 and min(per_object.values()) >= 2
 
 
 def _post(server: Server, **extra: Any) -> str:
