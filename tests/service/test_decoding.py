@@ -13,7 +13,7 @@ import numpy as np
 import pytest
 
 from service.av_source import AvSource
-from service.sources import SourceError
+from service.sources import Frame, SourceError
 from tracker import TrackerConfig, demo_scene
 
 from .conftest import Server, wait_until
@@ -51,6 +51,11 @@ def test_the_tracker_gets_the_reduced_luma_that_opencvs_path_would_give(video_72
         colour = frame.bgr()
         assert colour.shape == (720, 1280, 3)
         assert float(np.mean(np.abs(colour.astype(int) - bgr))) < 3.0
+        # Reduced (an event snapshot's picture): converted at the smaller size.
+        small = frame.bgr(640)
+        assert small.shape == (360, 640, 3)
+        want = cv2.resize(bgr, (640, 360), interpolation=cv2.INTER_AREA)
+        assert float(np.mean(np.abs(small.astype(int) - want))) < 3.0
         n += 1
     assert n == 30
     src.close()
@@ -105,3 +110,12 @@ def test_the_stream_runs_and_its_counters_name_the_decoder(
     assert snap.status_code == 200
     image = cv2.imdecode(np.frombuffer(snap.content, np.uint8), cv2.IMREAD_COLOR)
     assert image.shape == (240, 320, 3)
+
+
+def test_a_reduced_colour_copy_of_a_frame_opencv_decoded() -> None:
+    bgr = np.zeros((720, 1280, 3), np.uint8)
+    bgr[:, 640:] = (10, 20, 30)
+    small = Frame(0, 0.0, bgr).bgr(640)
+    assert small.shape == (360, 640, 3) and tuple(small[0, -1]) == (10, 20, 30)
+    assert Frame(0, 0.0, bgr[:, :, 0]).bgr(320).shape == (180, 320, 3)  # gray: three channels
+    assert Frame(0, 0.0, bgr).bgr(4000).shape == (720, 1280, 3)  # never enlarged
