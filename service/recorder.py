@@ -6,7 +6,9 @@ snapshots on the pool's reader threads (:meth:`EventRecorder.add_snapshot`). Bot
 memory, only the latest per event (an event's row holds its latest state), and are written
 every ``FLUSH_S`` in one transaction, from a thread; at shutdown what waits is written.
 A store that cannot be written keeps them waiting (up to ``MAX_PENDING`` events: what goes
-beyond is counted in :attr:`EventRecorder.dropped`).
+beyond is counted in :attr:`EventRecorder.dropped`). The retention is applied at each write
+and, when nothing is written, every ``PRUNE_S`` (or a quarter of the age limit, if shorter),
+so that an idle node lets its old events go too.
 """
 
 from __future__ import annotations
@@ -26,6 +28,7 @@ log = logging.getLogger("flowsentry.events")
 
 FLUSH_S = 1.0
 MAX_PENDING = 10_000
+PRUNE_S = 60.0
 
 
 class EventRecorder:
@@ -39,6 +42,7 @@ class EventRecorder:
         self._lock = threading.Lock()
         self._flushing = asyncio.Lock()
         self._task: asyncio.Task[None] | None = None
+        self._pruned_at = 0.0  # time.monotonic() of the last retention
 
     def snapshot_path(self, event_id: str) -> Path:
         return self.snapshot_dir / f"{event_id}.jpg"
@@ -82,6 +86,9 @@ class EventRecorder:
                 events, self._events = self._events, {}
                 snapshots, self._snapshots = self._snapshots, {}
             if not events and not snapshots:
+                if time.monotonic() - self._pruned_at >= min(PRUNE_S, self.max_age_s / 4):
+                    with contextlib.suppress(StoreError, OSError):  # tried again later
+                        await asyncio.to_thread(self._prune)
                 return
             try:
                 await asyncio.to_thread(self._write, list(events.values()), snapshots)
@@ -115,5 +122,12 @@ class EventRecorder:
             os.replace(tmp, path)  # a reader never sees half a picture
             written.append(event_id)
         self.store.mark_snapshots(written)
+        self._prune()
+
+    def _prune(self) -> None:
+        """In a thread: the retention, the events and their snapshots."""
+        if self.store.read_only:
+            return
+        self._pruned_at = time.monotonic()
         for event_id in self.store.prune_events(self.max_events, time.time() - self.max_age_s):
             self.snapshot_path(event_id).unlink(missing_ok=True)

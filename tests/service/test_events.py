@@ -255,6 +255,17 @@ def test_retention_keeps_the_newest_events_and_their_pictures_only(
     assert pictures == sorted(e["id"] for e in events)
 
 
+def test_old_events_go_even_when_nothing_new_is_written(
+    make_server: Callable[..., Server], demo_video: Path
+) -> None:
+    server = make_server(events_max_age_days=5 / 86400)  # 5 s
+    sid = _post(server)
+    server.wait_state(sid, "stopped", timeout_s=60)  # no event after this
+    wait_until(lambda: _events(server)["events"], 10, "the events stored")
+    wait_until(lambda: not _events(server)["events"], 15, "the old events removed")
+    assert list(server.settings.snapshot_dir.glob("*.jpg")) == []
+
+
 def test_events_outlive_a_restart_and_a_deleted_stream_ends_its_events(
     make_server: Callable[..., Server],
 ) -> None:
