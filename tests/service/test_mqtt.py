@@ -4,6 +4,7 @@ publishes, a broker that goes away and comes back, two nodes on one broker, pass
 from __future__ import annotations
 
 import json
+import re
 import time
 from collections import Counter
 from collections.abc import Callable
@@ -123,7 +124,10 @@ def test_a_full_queue_drops_events_beyond_its_limit_and_counts_them(
     dropped = wait_until(
         lambda: server.http.get("/readyz").json()["mqtt"]["dropped"], 60, "events dropped"
     )
-    assert f"flowsentry_mqtt_dropped_total {float(dropped)}" in server.http.get("/metrics").text
+    counted = re.search(
+        r"^flowsentry_mqtt_dropped_total (\S+)$", server.http.get("/metrics").text, re.M
+    )
+    assert counted and float(counted.group(1)) >= dropped  # more may drop meanwhile
     down_until = time.time()
     again = mosquitto(port=broker.port)
     events = Subscriber(again, topic="flowsentry/node-a/events")
