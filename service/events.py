@@ -28,7 +28,7 @@ from __future__ import annotations
 
 import math
 from collections.abc import Callable
-from dataclasses import asdict, dataclass, field
+from dataclasses import asdict, dataclass
 from typing import Any
 
 from tracker import Track, boxes
@@ -60,14 +60,13 @@ class SnapshotDue:
 @dataclass
 class _Live:
     event: Event
-    track: dict[str, Any]
+    track: Track  # the latest (its JSON is made only for a message)
     still_since: float | None = None
     moving_since: float | None = None
     best_score: float = 0.0  # of the picture kept (or, none kept, of the last encoded)
     best: tuple[Any, tuple[float, float, float, float]] | None = None  # not yet encoded
     snapped: bool = False
     snap_t: float = -math.inf
-    loitering: set[str] = field(default_factory=set)
 
 
 def view_score(
@@ -101,7 +100,9 @@ class Events:
         only when an event needs it (None: no snapshots)."""
         messages = []
         picture: list[Any] = []  # grabbed once, shared by the events that keep it
-        kept = {id(lv.best[0]) for lv in (*self._live.values(), *self._ended) if lv.best}
+        kept = set()
+        if grab is not None:
+            kept = {id(lv.best[0]) for lv in (*self._live.values(), *self._ended) if lv.best}
         seen = {tr.id for tr in tracks}
         for tid in [i for i in self._live if i not in seen]:
             messages.append(self._end(self._live.pop(tid), t))
@@ -169,7 +170,7 @@ class Events:
             state=tr.state,
             stationary=False,
         )
-        return _Live(ev, tr.as_dict())
+        return _Live(ev, tr)
 
     def _advance(
         self, live: _Live, tr: Track, info: dict[str, Any], t: float
@@ -177,7 +178,7 @@ class Events:
         """Bring the event to this frame; what changed, as ``changes`` entries."""
         ev = live.event
         changes: list[dict[str, Any]] = []
-        ev.last_seen, ev.state, live.track = t, tr.state, tr.as_dict()
+        ev.last_seen, ev.state, live.track = t, tr.state, tr
         ev.box = [round(v, 1) for v in tr.box]
         ev.area = round(boxes.area(tr.box), 1)
         ev.max_area = max(ev.max_area, ev.area)
@@ -196,8 +197,7 @@ class Events:
             ev.crossings.append({**c, "t": round(t, 3)})
             changes.append({"what": "crossed", **c})
         loitering = list(info.get("loitering", []))
-        changes += [{"what": "loitering", "zone": z} for z in loitering if z not in live.loitering]
-        live.loitering = set(loitering)
+        changes += [{"what": "loitering", "zone": z} for z in loitering if z not in ev.loitering]
         ev.loitering = loitering
         changes += self._stillness(live, tr.state == "estimated", t)
         return changes
@@ -220,7 +220,7 @@ class Events:
 
     def _end(self, live: _Live, t: float) -> dict[str, Any]:
         ev = live.event
-        ev.kind, ev.end_time = "end", ev.last_seen if ev.last_seen <= t else t
+        ev.kind, ev.end_time = "end", min(ev.last_seen, t)
         ev.current_zones, ev.loitering = [], []
         if live.best is not None:
             self._ended.append(live)
@@ -236,5 +236,5 @@ def _message(kind: str, live: _Live, changes: list[dict[str, Any]]) -> dict[str,
         "kind": kind,
         "changes": changes,
         "event": asdict(live.event),
-        "track": live.track,
+        "track": live.track.as_dict(),
     }
