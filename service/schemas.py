@@ -11,6 +11,7 @@ from typing import TYPE_CHECKING, Annotated, Any, Literal
 from pydantic import BaseModel, ConfigDict, Field, create_model, model_validator
 
 from tracker import TrackerConfig
+from tracker.counting import DEFAULT_BAND
 
 from .model import COUNTERS, Event, State
 from .zones import MAX_POINTS, line_problem, polygon_problem
@@ -92,6 +93,13 @@ class LineIn(BaseModel):
         description="The side a track enters by (seen standing at a, looking at b)",
     )
     min_crossing: int = Field(default=2, ge=1, le=1000, description="frames on each side")
+    band: float = Field(
+        default=DEFAULT_BAND,
+        ge=0.0,
+        le=1.0,
+        description="dead band along the line, as a fraction of the track's box height: a "
+        "place that close to the line is on neither side (box jitter is not a crossing)",
+    )
 
     @model_validator(mode="after")
     def _long_enough(self) -> LineIn:

@@ -9,11 +9,9 @@ change of the camera's resolution. A track's *place* is the bottom centre of its
   at the edge). A track the estimator holds (stopped or hidden) keeps its box, so it stays
   in its zone. ``loiter_s`` > 0: the track is *loitering* once it has been in the zone that
   long. A ``mask`` zone hides what is in it: a track whose place is inside is not reported.
-- A **line** goes from ``a`` to ``b``; ``inbound`` is the side ("left" or "right", as seen
-  standing at ``a`` looking at ``b`` in the picture) a track enters by crossing it. A
-  crossing counts once the track has been ``min_crossing`` frames on one side and then
-  ``min_crossing`` frames on the other, and its path crossed the segment itself (not the
-  line's extension).
+- A **line** counts the tracks whose place crosses it, by direction: the rule, its
+  ``inbound`` side, ``min_crossing`` frames each side and its dead ``band``, is the
+  library's (:mod:`tracker.counting`), which the evaluation scores with too.
 
 No web framework here: the schemas validate requests with :func:`polygon_problem` and
 :func:`line_problem`, the worker runs :class:`Analytics`.
@@ -27,10 +25,12 @@ from dataclasses import dataclass, field
 from typing import Any
 
 from tracker import Track
+from tracker.counting import Line, LineState, Point, line_problem, segments_cross, step
+from tracker.counting import place as box_place
 
-Point = tuple[float, float]
+__all__ = ["Analytics", "Line", "Zone", "line_problem", "place", "polygon_problem"]
+
 MAX_POINTS = 100  # per polygon
-MIN_LINE_LENGTH = 1e-3  # relative to the frame
 HISTORY = 10  # places kept per track, for the direction of travel
 
 
@@ -41,15 +41,6 @@ class Zone:
     kind: str = "zone"  # or "mask"
     inertia: int = 3
     loiter_s: float = 0.0
-
-
-@dataclass(frozen=True)
-class Line:
-    name: str
-    a: Point
-    b: Point
-    inbound: str = "left"
-    min_crossing: int = 2
 
 
 def polygon_problem(points: list[Point]) -> str | None:
@@ -64,26 +55,16 @@ def polygon_problem(points: list[Point]) -> str | None:
         for j in range(i + 1, n):
             if j == i + 1 or (i == 0 and j == n - 1):
                 continue  # neighbours share a corner
-            if _segments_cross(*edges[i], *edges[j]):
+            if segments_cross(*edges[i], *edges[j]):
                 return f"the polygon intersects itself (edges {i} and {j})"
     if abs(_area(points)) < 1e-6:
         return "the polygon has no area"
     return None
 
 
-def line_problem(a: Point, b: Point) -> str | None:
-    """Why ``a``-``b`` is not a usable line (None: it is)."""
-    if any(not (0.0 <= v <= 1.0) for v in (*a, *b)):
-        return "points are relative to the frame: every coordinate in [0, 1]"
-    if math.dist(a, b) < MIN_LINE_LENGTH:
-        return "the line has (almost) no length"
-    return None
-
-
 def place(track: Track, width: int, height: int) -> Point:
     """The track's place: its box's bottom centre, relative to the frame."""
-    x1, _, x2, y2 = track.box
-    return ((x1 + x2) / 2.0 / width, y2 / height)
+    return box_place(track.box, width, height)
 
 
 @dataclass
@@ -95,18 +76,10 @@ class _Membership:
 
 
 @dataclass
-class _LineState:
-    side: str | None = None  # confirmed side
-    run_side: str | None = None
-    run: int = 0
-    last_on_side: Point | None = None  # the place on the confirmed side before the run
-
-
-@dataclass
 class _TrackState:
     history: deque[tuple[float, Point]] = field(default_factory=lambda: deque(maxlen=HISTORY))
     zones: dict[str, _Membership] = field(default_factory=dict)
-    lines: dict[str, _LineState] = field(default_factory=dict)
+    lines: dict[str, LineState] = field(default_factory=dict)
 
 
 class Analytics:
@@ -189,7 +162,7 @@ class Analytics:
                 "crossed": [
                     {"line": ln.name, "direction": way}
                     for ln in self.lines
-                    if (way := self._line_step(st, ln, p)) is not None
+                    if (way := self._line_step(st, ln, p, tr, width, height)) is not None
                 ],
             }
         zones = {
@@ -214,27 +187,14 @@ class Analytics:
                 m.member = False
         return m.member
 
-    def _line_step(self, st: _TrackState, ln: Line, p: Point) -> str | None:
+    def _line_step(
+        self, st: _TrackState, ln: Line, p: Point, tr: Track, width: int, height: int
+    ) -> str | None:
         """Follow the track's side of ``ln``; the direction of a crossing counted now."""
-        s = st.lines.setdefault(ln.name, _LineState())
-        side = _side(p, ln.a, ln.b)
-        if side == s.run_side:
-            s.run += 1
-        else:
-            if s.side is not None and side != s.side and s.run_side == s.side:
-                s.last_on_side = st.history[-2][1] if len(st.history) > 1 else p
-            s.run_side, s.run = side, 1
-        if s.run < ln.min_crossing:
-            return None
-        way = None
-        if s.side is None:
-            s.side = side
-        elif side != s.side:
-            start = s.last_on_side or p
-            if _segments_cross(start, p, ln.a, ln.b):
-                way = "in" if side == ln.inbound else "out"
-                self.counts[ln.name][way] += 1
-            s.side = side
+        state = st.lines.setdefault(ln.name, LineState())
+        way = step(state, ln, p, tr.box[3] - tr.box[1], width, height)
+        if way is not None:
+            self.counts[ln.name][way] += 1
         return way
 
 
@@ -256,31 +216,6 @@ def _inside(p: Point, poly: tuple[Point, ...]) -> bool:
         if (y1 > y) != (y2 > y) and x < x1 + (y - y1) * (x2 - x1) / (y2 - y1):
             inside = not inside
     return inside
-
-
-def _cross(o: Point, a: Point, b: Point) -> float:
-    return (a[0] - o[0]) * (b[1] - o[1]) - (a[1] - o[1]) * (b[0] - o[0])
-
-
-def _side(p: Point, a: Point, b: Point) -> str:
-    """ "left" or "right" of a->b, seen in the picture (y down): left is where the cross
-    product (b - a) x (p - a) is negative."""
-    return "left" if _cross(a, b, p) < 0 else "right"
-
-
-def _segments_cross(p1: Point, p2: Point, q1: Point, q2: Point) -> bool:
-    """Whether segments p1-p2 and q1-q2 share a point (touching counts)."""
-    d1, d2 = _cross(q1, q2, p1), _cross(q1, q2, p2)
-    d3, d4 = _cross(p1, p2, q1), _cross(p1, p2, q2)
-    if d1 * d2 < 0 and d3 * d4 < 0:
-        return True
-    ends = ((d1, q1, q2, p1), (d2, q1, q2, p2), (d3, p1, p2, q1), (d4, p1, p2, q2))
-    return any(d == 0 and _within(a, b, c) for d, a, b, c in ends)
-
-
-def _within(a: Point, b: Point, c: Point) -> bool:
-    """Whether ``c``, on the line a-b, lies between a and b."""
-    return min(a[0], b[0]) <= c[0] <= max(a[0], b[0]) and min(a[1], b[1]) <= c[1] <= max(a[1], b[1])
 
 
 def _direction(

@@ -4,21 +4,27 @@ The method of Choi, Kang & Kim, "Moving Object Tracking Based on Sparse Optical 
 Moving Window and Target Estimator", Sensors 2022, 22, 2878 (doi:10.3390/s22082878), plus
 objects with stable ids (foreground blobs from a camera-aligned background model, confirmed
 by the moving points), camera-motion compensation and a whole-frame change guard. Pure:
-stdlib, numpy and OpenCV only. ``demo_scene`` and ``street_scene`` render synthetic scenes
-with their ground truth (the service's demo stream plays the first); ``boxes`` is the box
-geometry (IoU, containment, centres) the evaluation and the baselines build on.
+stdlib, numpy and OpenCV only. ``demo_scene``, ``street_scene``, ``nuisance_scene`` and
+``random_scene`` render synthetic scenes with their ground truth (the service's demo stream
+plays the first); ``boxes`` is the box geometry (IoU, containment, centres) the evaluation
+and the baselines build on; ``counting`` the counting lines' rule (the service's and the
+evaluation's).
 """
 
-from . import boxes
+from . import boxes, counting
 from .config import CORNER_GENERATORS, TrackerConfig
 from .draw import draw_result
+from .nuisance_fx import NUISANCE_KINDS, Nuisance
 from .pipeline import Tracker, as_gray, processing_factor, reduced_size
-from .synth import Scene, demo_scene, street_scene
+from .synth import Scene, demo_scene, nuisance_scene, random_scene, street_scene
 from .types import Box, FrameResult, GlobalMotion, PointSet, Track
 
 __all__ = [
     "CORNER_GENERATORS",
+    "NUISANCE_KINDS",
+    "Nuisance",
     "boxes",
+    "counting",
     "Box",
     "FrameResult",
     "GlobalMotion",
@@ -30,7 +36,9 @@ __all__ = [
     "as_gray",
     "demo_scene",
     "draw_result",
+    "nuisance_scene",
     "processing_factor",
+    "random_scene",
     "reduced_size",
     "street_scene",
 ]

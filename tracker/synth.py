@@ -17,6 +17,7 @@ import numpy as np
 import numpy.typing as npt
 
 from . import boxes
+from .nuisance_fx import Nuisance, NuisanceKind
 from .types import Box
 
 
@@ -35,8 +36,15 @@ class SceneObject:
     size: tuple[int, int]
     path: tuple[tuple[int, float, float], ...]
     walker: bool = False
+    # On a ground plane: ``(slope, horizon)``, the path's keys are then ``(frame, x of the
+    # centre, bottom row)`` and the object is ``slope * (bottom - horizon)`` pixels tall
+    # (``size`` gives its width to height ratio), so it grows as it walks towards the camera.
+    ground: tuple[float, float] | None = None
+    # A walker's head, torso and legs brightness offsets (clothes that match the
+    # background in places: an offset near 0).
+    tones: tuple[float, float, float] = (-55.0, 45.0, -20.0)
 
-    def position(self, frame: int) -> tuple[float, float]:
+    def _key(self, frame: int) -> tuple[float, float]:
         keys = self.path
         if frame <= keys[0][0]:
             return keys[0][1], keys[0][2]
@@ -46,12 +54,30 @@ class SceneObject:
                 return x0 + a * (x1 - x0), y0 + a * (y1 - y0)
         return keys[-1][1], keys[-1][2]
 
+    def position(self, frame: int) -> tuple[float, float]:
+        """The top-left corner at ``frame``."""
+        if self.ground is None:
+            return self._key(frame)
+        b = self.box(frame)
+        return b[0], b[1]
+
+    def extent(self, frame: int) -> tuple[float, float]:
+        """``(w, h)`` at ``frame``, pixels."""
+        if self.ground is None:
+            return float(self.size[0]), float(self.size[1])
+        _, bottom = self._key(frame)
+        h = max(self.ground[0] * (bottom - self.ground[1]), 2.0)
+        return h * self.size[0] / self.size[1], h
+
     def box(self, frame: int) -> Box:
-        x, y = self.position(frame)
-        return (x, y, x + self.size[0], y + self.size[1])
+        x, y = self._key(frame)
+        w, h = self.extent(frame)
+        if self.ground is not None:
+            return (x - w / 2, y - h, x + w / 2, y)
+        return (x, y, x + w, y + h)
 
     def walked(self, frame: int) -> float:
-        """Distance travelled along the path up to ``frame``, pixels."""
+        """Distance travelled along the path up to ``frame``, pixels (of its keys)."""
         out = 0.0
         for (f0, x0, y0), (f1, x1, y1) in zip(self.path, self.path[1:], strict=False):
             if frame <= f0:
@@ -85,6 +111,10 @@ class Scene:
     jitter_px: float = 0.0
     noise_sigma: float = 0.0
     lighting_steps: tuple[tuple[int, float], ...] = ()
+    # Nuisance motion drawn over the picture (:mod:`tracker.nuisance_fx`), in order.
+    nuisance: tuple[Nuisance, ...] = ()
+    # JPEG quality each frame is encoded with and decoded again (0: none).
+    jpeg_quality: int = 0
     # Textures by everything they are made from, so that a copy made with
     # ``dataclasses.replace`` (which shares this dict) never gets one of the wrong size.
     _cache: dict[tuple[str, int, int, int, float], npt.NDArray[np.uint8]] = field(
@@ -119,7 +149,7 @@ class Scene:
             if area <= 0:
                 continue
             hidden = sum(boxes.intersection_area(b, oc) for oc in self.occluders)
-            p0, p1 = o.position(max(index - 1, 0)), o.position(index)
+            p0, p1 = o.box(max(index - 1, 0)), o.box(index)
             out.append(GtObject(o.id, b, max(0.0, 1.0 - hidden / area), p0 != p1))
         return out
 
@@ -135,6 +165,9 @@ class Scene:
             r = int(np.floor(self.jitter_px))
             dx, dy = (int(v) for v in rng.integers(-r, r + 1, size=2))
         img = bg[pad + dy : pad + dy + self.height, pad + dx : pad + dx + self.width].copy()
+        for layer in self.nuisance:
+            if layer.behind:
+                layer.draw(img, index, self.frames)
         for o in self.objects:
             x, y = o.position(index)
             w, h = o.size
@@ -142,16 +175,27 @@ class Scene:
             mask = None
             if o.walker:
                 tex, mask = self._figure(o, index, tex)
+            if o.ground is not None:
+                ew, eh = (max(int(round(v)), 1) for v in o.extent(index))
+                tex = cv2.resize(tex, (ew, eh), interpolation=cv2.INTER_AREA)
+                if mask is not None:
+                    mask = cv2.resize(mask, (ew, eh), interpolation=cv2.INTER_LINEAR)
             self._paste(img, tex, x + dx, y + dy, mask)
         for oc in self.occluders:
             x1, y1, x2, y2 = (int(round(v)) for v in oc)
             img[max(y1 + dy, 0) : max(y2 + dy, 0), max(x1 + dx, 0) : max(x2 + dx, 0)] = 90
+        for layer in self.nuisance:
+            if not layer.behind:
+                layer.draw(img, index, self.frames)
         level = sum(d for f, d in self.lighting_steps if index >= f)
         if level or self.noise_sigma > 0:
             f32 = img.astype(np.float32) + level
             if self.noise_sigma > 0:
                 f32 += rng.normal(0.0, self.noise_sigma, img.shape).astype(np.float32)
             img = np.clip(f32, 0, 255).astype(np.uint8)
+        if self.jpeg_quality:
+            _, buf = cv2.imencode(".jpg", img, (cv2.IMWRITE_JPEG_QUALITY, self.jpeg_quality))
+            img = np.asarray(cv2.imdecode(buf, cv2.IMREAD_GRAYSCALE), np.uint8)
         return img
 
     def _figure(
@@ -165,11 +209,12 @@ class Scene:
         mask = np.zeros((h, w), np.uint8)
         # Each part: its (x1, y1, x2, y2) in sprite pixels, and its brightness offset.
         leg = 0.11 * w
+        head, torso, legs = o.tones
         parts = (
-            ((0.5 * w - 0.17 * w, 0.0, 0.5 * w + 0.17 * w, 0.15 * h), -55.0),
-            ((0.12 * w, 0.16 * h, 0.88 * w, 0.55 * h), 45.0),
-            ((0.5 * w + swing - leg, 0.56 * h, 0.5 * w + swing + leg, float(h)), -20.0),
-            ((0.5 * w - swing - leg, 0.56 * h, 0.5 * w - swing + leg, float(h)), -20.0),
+            ((0.5 * w - 0.17 * w, 0.0, 0.5 * w + 0.17 * w, 0.15 * h), head),
+            ((0.12 * w, 0.16 * h, 0.88 * w, 0.55 * h), torso),
+            ((0.5 * w + swing - leg, 0.56 * h, 0.5 * w + swing + leg, float(h)), legs),
+            ((0.5 * w - swing - leg, 0.56 * h, 0.5 * w - swing + leg, float(h)), legs),
         )
         for (x1, y1, x2, y2), offset in parts:
             r1, r2 = int(round(y1)), int(round(y2))
@@ -190,14 +235,22 @@ class Scene:
         """Paste ``tex`` (where ``mask``, 0-255, is set; everywhere if None) at sub-pixel
         (x, y) (bilinear), clipped to the image."""
         h, w = tex.shape
-        m = np.array([[1.0, 0.0, x], [0.0, 1.0, y]])
         H, W = img.shape
-        warped = cv2.warpAffine(tex, m, (W, H), flags=cv2.INTER_LINEAR, borderValue=0)
+        # Only the pixels the texture can reach (the same values as a warp of the whole
+        # frame: the same sub-pixel offset, relative to a whole-pixel origin).
+        x0, y0 = max(int(np.floor(x)) - 1, 0), max(int(np.floor(y)) - 1, 0)
+        x1, y1 = min(int(np.ceil(x + w)) + 1, W), min(int(np.ceil(y + h)) + 1, H)
+        if x1 <= x0 or y1 <= y0:
+            return
+        m = np.array([[1.0, 0.0, x - x0], [0.0, 1.0, y - y0]])
+        size = (x1 - x0, y1 - y0)
+        warped = cv2.warpAffine(tex, m, size, flags=cv2.INTER_LINEAR, borderValue=0)
         if mask is None:
             mask = np.full((h, w), 255, np.uint8)
-        mask = cv2.warpAffine(mask, m, (W, H), flags=cv2.INTER_LINEAR)
+        mask = cv2.warpAffine(mask, m, size, flags=cv2.INTER_LINEAR)
         a = mask.astype(np.float32) / 255.0
-        img[:] = np.clip(a * warped + (1 - a) * img, 0, 255).astype(np.uint8)
+        roi = img[y0:y1, x0:x1]
+        roi[:] = np.clip(a * warped + (1 - a) * roi, 0, 255).astype(np.uint8)
 
     def __iter__(self) -> Iterator[npt.NDArray[np.uint8]]:
         for i in range(self.frames):
@@ -269,3 +322,226 @@ def street_scene(width: int = 640, height: int = 480, frames: int = 240, seed: i
         walker(6, 0.45 * H, ((0, 0.3 * W), (n, 0.6 * W))),  # far and small
     )
     return Scene(width, height, frames, seed, objects)
+
+
+def _walker(
+    oid: int,
+    keys: tuple[tuple[int, float, float], ...],
+    ground: tuple[float, float],
+    aspect: float = 0.4,
+    tones: tuple[float, float, float] = (-55.0, 45.0, -20.0),
+) -> SceneObject:
+    """A walker on the ground plane ``ground`` (slope, horizon) whose feet follow ``keys``
+    (frame, x, bottom row); its sprite is drawn at its largest size on the path."""
+    h = max(max(ground[0] * (b - ground[1]) for _, _, b in keys), 8.0)
+    size = (max(int(round(aspect * h)), 3), int(round(h)))
+    return SceneObject(oid, size, keys, walker=True, ground=ground, tones=tones)
+
+
+def nuisance_scene(
+    kind: str,
+    walkers: bool = False,
+    width: int = 320,
+    height: int = 240,
+    seconds: float = 60.0,
+    fps: float = 25.0,
+    seed: int = 0,
+    amplitude_px: float | None = None,
+    freq_hz: float | None = None,
+) -> Scene:
+    """A static camera on a scene with one kind of nuisance motion (:data:`NUISANCE_KINDS`),
+    ``seconds`` long; without ``walkers`` nothing in it is an object (every track is a false
+    alarm), with them six people cross it one after the other (one in view from the first
+    frame, one passing behind the nuisance where it is in front, one stopping for 3 s).
+    Branches sway by ``amplitude_px`` at ``freq_hz`` (default: drawn from the seed in
+    2-15 px and 0.2-2 Hz)."""
+    from .nuisance_fx import NUISANCE_KINDS
+
+    if kind not in NUISANCE_KINDS:
+        raise ValueError(f"kind: expected one of {NUISANCE_KINDS}, got {kind!r}")
+    rng = np.random.default_rng((seed, NUISANCE_KINDS.index(kind)))
+    W, H, n = width, height, int(round(seconds * fps))
+    amp = float(rng.uniform(2, 15)) if amplitude_px is None else amplitude_px
+    freq = float(rng.uniform(0.2, 2.0)) if freq_hz is None else freq_hz
+    whole: Box = (0.0, 0.0, float(W), float(H))
+    layers: list[Nuisance] = []
+
+    def layer(
+        k: NuisanceKind,
+        region: Box,
+        amp: float = 6.0,
+        freq: float = 0.5,
+        at: float = 0.0,
+        frames: int = 0,
+    ) -> None:
+        layers.append(Nuisance(k, region, amp, freq, int(at * n), frames, fps, seed))
+
+    if kind == "branches":
+        layer("branches", (0.3 * W, 0, 0.75 * W, 0.62 * H), amp, freq)
+    elif kind == "water":
+        layer("water", (0, 0.6 * H, 0.5 * W, H), 3.0, 0.8)
+    elif kind == "flag":
+        layer("flag", (0.68 * W, 0.08 * H, 0.92 * W, 0.3 * H), 5.0, 1.0)
+    elif kind == "rain":
+        layer("rain", whole)
+    elif kind == "snow":
+        layer("snow", whole)
+    elif kind == "flicker":
+        layer("flicker", whole, freq=3.0)
+    elif kind == "ir_switch":
+        layer("ir_switch", whole, at=0.4)
+    elif kind == "headlight":
+        for k in range(3):
+            layer("headlight", whole, at=0.2 + 0.3 * k, frames=int(2 * fps))
+    elif kind == "cloud":
+        layer("cloud", whole, at=0.1, frames=int(0.6 * n))
+    elif kind == "insect":
+        layer("insect", whole, 0.1 * H, at=0.3, frames=int(10 * fps))
+    objects: tuple[SceneObject, ...] = ()
+    if walkers:
+        ground = (0.55, 0.15 * H)
+        rows = (0.62 * H, 0.9 * H, 0.75 * H, 0.68 * H, 0.95 * H, 0.8 * H)
+        objs = []
+        gap = n // 7
+        for k, row in enumerate(rows):
+            h = ground[0] * (row - ground[1])
+            t0, t1 = k * gap, k * gap + int(6 * fps * (1 + 0.2 * (k % 3)))
+            left = k % 2 == 0
+            x0, x1 = (-0.6 * h, W + 0.6 * h) if left else (W + 0.6 * h, -0.6 * h)
+            if k == 0:
+                x0 = 0.3 * W  # in view from the first frame
+            keys: tuple[tuple[int, float, float], ...] = ((t0, x0, row), (t1, x1, row))
+            if k == 3:  # stops for 3 s half way
+                mid, half = (x0 + x1) / 2, (t0 + t1) // 2
+                keys = (
+                    (t0, x0, row),
+                    (half, mid, row),
+                    (half + int(3 * fps), mid, row),
+                    (t1 + int(3 * fps), x1, row),
+                )
+            objs.append(_walker(k + 1, keys, ground))
+        objects = tuple(objs)
+    return Scene(W, H, n, seed, objects, nuisance=tuple(layers))
+
+
+def random_scene(seed: int, frames: int = 300, fps: float = 25.0) -> Scene:
+    """A seeded street scene drawn at random, for choosing defaults on many cameras: frame
+    size, camera height and tilt (a person's height grows with the row of their feet, from
+    a few tens of pixels near the horizon to most of the frame at the bottom), three to eight
+    walkers whose clothes may match the background, walking across or in depth, at every
+    edge, some in view from the first frame, some stopping, some in groups that walk
+    together and split, crossing behind each other; a pillar, sensor noise, a camera that
+    shakes a little, JPEG compression and a nuisance layer, each by chance."""
+    rng = np.random.default_rng((seed, 29))
+    W, H = ((320, 240), (384, 288), (640, 480), (768, 576))[int(rng.integers(4))]
+    horizon = float(rng.uniform(-0.3, 0.3)) * H
+    slope = float(rng.uniform(0.2, 0.8)) * H / (H - horizon)
+    ground = (slope, horizon)
+    row_min = max(horizon + 24.0 / slope, 0.3 * H)
+
+    def height_at(row: float) -> float:
+        return slope * (row - horizon)
+
+    objects: list[SceneObject] = []
+
+    def tones() -> tuple[float, float, float]:
+        return (
+            float(rng.uniform(-60, -15)),
+            float(rng.choice([rng.uniform(-12, 12), rng.uniform(25, 60)])),
+            float(rng.uniform(-30, 10)),
+        )
+
+    def across(
+        row: float, t0: int, speed: float, from_left: bool, in_view: bool
+    ) -> list[tuple[int, float, float]]:
+        h = height_at(row)
+        x0 = (
+            float(rng.uniform(0.1, 0.9)) * W
+            if in_view
+            else (-0.5 * h if from_left else W + 0.5 * h)
+        )
+        x1 = W + 0.6 * h if from_left else -0.6 * h
+        drift = float(rng.uniform(-0.08, 0.08)) * H
+        t1 = t0 + max(int(abs(x1 - x0) / max(speed * h / fps, 0.2)), 2)
+        return [(t0, x0, row), (t1, x1, min(max(row + drift, row_min), H))]
+
+    for _ in range(int(rng.integers(3, 9))):
+        if len(objects) >= 8:
+            break
+        mode = str(rng.choice(["across", "across", "depth", "group", "stop"]))
+        row = float(rng.uniform(row_min, 0.97 * H))
+        speed = float(rng.uniform(0.45, 0.9))  # body heights per second
+        in_view = bool(rng.random() < 0.25)
+        t0 = 0 if in_view else int(rng.integers(0, int(0.6 * frames)))
+        from_left = bool(rng.random() < 0.5)
+        if mode == "depth":
+            towards = bool(rng.random() < 0.5)
+            r0, r1 = (row_min, H + 0.3 * height_at(H)) if towards else (H * 1.0, row_min)
+            x = float(rng.uniform(0.15, 0.85)) * W
+            dist = abs(r1 - r0)
+            t1 = t0 + max(int(dist / max(0.5 * speed * height_at((r0 + r1) / 2) / fps, 0.2)), 2)
+            keys = [(t0, x, r0), (t1, x + float(rng.uniform(-0.2, 0.2)) * W, r1)]
+        else:
+            keys = across(row, t0, speed, from_left, in_view)
+        if mode == "stop":
+            (ta, xa, ra), (tb, xb, rb) = keys
+            a = float(rng.uniform(0.3, 0.7))
+            tm, pause = ta + int(a * (tb - ta)), int(rng.uniform(1, 3) * fps)
+            xm, rm = xa + a * (xb - xa), ra + a * (rb - ra)
+            keys = [(ta, xa, ra), (tm, xm, rm), (tm + pause, xm, rm), (tb + pause, xb, rb)]
+        objects.append(
+            _walker(len(objects) + 1, tuple(keys), ground, float(rng.uniform(0.33, 0.45)), tones())
+        )
+        if mode == "group":
+            (ta, xa, ra), (tb, xb, rb) = keys
+            for k in range(int(rng.integers(1, 3))):
+                if len(objects) >= 8:
+                    break
+                h = height_at(ra)
+                off = (0.45 + 0.1 * k) * h * float(rng.choice([-1, 1])) * (k + 1)
+                dr = float(rng.uniform(-0.05, 0.05)) * h
+                split = ta + int(float(rng.uniform(0.4, 0.8)) * (tb - ta))
+                a = (split - ta) / max(tb - ta, 1)
+                xs, rs = xa + off + a * (xb - xa), ra + dr + a * (rb - ra)
+                turn = float(rng.uniform(0.1, 0.3)) * H * float(rng.choice([-1, 1]))
+                end_r = min(max(rs + turn, row_min), 0.99 * H)
+                gkeys = ((ta, xa + off, ra + dr), (split, xs, rs), (tb, xb + off, end_r))
+                objects.append(
+                    _walker(
+                        len(objects) + 1, gkeys, ground, float(rng.uniform(0.33, 0.45)), tones()
+                    )
+                )
+    occluders: tuple[Box, ...] = ()
+    if rng.random() < 0.4:
+        x = float(rng.uniform(0.2, 0.8)) * W
+        occluders = ((x, float(rng.uniform(0.1, 0.4)) * H, x + 0.05 * W, 0.9 * H),)
+    layers: tuple[Nuisance, ...] = ()
+    if rng.random() < 0.3:
+        kind: NuisanceKind = rng.choice(["branches", "flicker", "rain", "cloud"]).item()
+        region: Box = (0.0, 0.0, float(W), float(H))
+        if kind == "branches":
+            x = float(rng.uniform(0.0, 0.6)) * W
+            region = (x, 0.0, x + 0.35 * W, 0.45 * H)
+        layers = (
+            Nuisance(
+                kind,
+                region,
+                float(rng.uniform(2, 12)),
+                float(rng.uniform(0.2, 2)),
+                frames=0 if kind != "cloud" else frames,
+                fps=fps,
+                seed=seed,
+            ),
+        )
+    return Scene(
+        W,
+        H,
+        frames,
+        seed,
+        tuple(objects),
+        occluders,
+        jitter_px=float(rng.choice([0.0, 0.0, 0.0, rng.uniform(0.5, 2.0)])),
+        noise_sigma=float(rng.uniform(0, 4)),
+        jpeg_quality=int(rng.choice([0, 40, 60, 85])),
+        nuisance=layers,
+    )

@@ -1,0 +1,53 @@
+"""Counting lines (tracker/counting.py): the one rule the service counts with and the
+evaluation scores with; known answers on boxes whose paths are known."""
+
+from __future__ import annotations
+
+import dataclasses
+
+from service.zones import Analytics
+from tracker import Track, demo_scene
+from tracker.counting import Line, count_tracks
+
+W, H = 320, 240
+GATE = Line("gate", (0.5, 0.0), (0.5, 1.0), inbound="left")  # left of a->b (down) = right
+
+
+def _box(x: float, bottom: float, h: float = 60.0) -> tuple[float, float, float, float]:
+    return (x - 10.0, bottom - h, x + 10.0, bottom)
+
+
+def test_a_walker_across_the_line_counts_once_each_way() -> None:
+    there = [(f, _box(20.0 + 10 * f, 200.0)) for f in range(28)]  # x 20 -> 290
+    back = [(28 + f, _box(290.0 - 10 * f, 200.0)) for f in range(28)]
+    c = count_tracks({1: there + back}, GATE, W, H)
+    assert (c.into, c.out) == (1, 1)
+    # x = 160 (frame 14) is on the line, inside the band; two frames beyond it: frame 16.
+    assert [e[2] for e in c.events] == ["in", "out"] and c.events[0][0] == 16
+
+
+def test_box_jitter_along_a_line_is_no_crossing_with_the_band() -> None:
+    floor = Line("floor", (0.0, 0.5), (1.0, 0.5))  # y = 120
+    # Walking along the line, the bottom edge jittering by 3 % of the box height across it
+    # (a foot in, then out of the mask), two frames each way.
+    path = [(f, _box(10.0 + 3 * f, 120.0 + (1.8 if (f // 2) % 2 else -1.8))) for f in range(90)]
+    exact = count_tracks({1: path}, dataclasses.replace(floor, band=0.0), W, H)
+    assert exact.into + exact.out > 20
+    assert count_tracks({1: path}, floor, W, H).as_dict() == {"in": 0, "out": 0}
+    # ... while a real crossing of the same line still counts with the band.
+    down = [(f, _box(100.0, 100.0 + 2 * f)) for f in range(20)]
+    assert count_tracks({2: down}, floor, W, H).as_dict() == {"in": 0, "out": 1}
+
+
+def test_the_service_counts_with_the_same_rule() -> None:
+    scene = demo_scene()
+    line = Line("gate", (0.6, 0.6), (0.6, 1.0))
+    a = Analytics([], [line])
+    tracks: dict[int, list[tuple[int, tuple[float, float, float, float]]]] = {}
+    for i in range(len(scene)):
+        now = [Track(g.id, g.box, "moving", 0, 10, i) for g in scene.ground_truth(i)]
+        a.update(now, scene.width, scene.height, i / 25.0)
+        for t in now:
+            tracks.setdefault(t.id, []).append((i, t.box))
+    c = count_tracks(tracks, line, scene.width, scene.height)
+    assert a.counts["gate"] == c.as_dict() == {"in": 1, "out": 1}
