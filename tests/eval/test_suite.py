@@ -13,7 +13,7 @@ import pytest
 from tests.eval.written import write_mot_clip
 from tracker.eval.loco import GRID, select
 from tracker.eval.metrics import first_reports
-from tracker.eval.suite import SCENES, discover
+from tracker.eval.suite import ALL_SCENES, SCENES, discover
 from tracker.synth import demo_scene
 
 
@@ -54,7 +54,12 @@ def test_discover_finds_clips_with_seqinfo_video_and_gt(tmp_path: Path) -> None:
     assert set(real) == {"CAM-A", "CAM-B"}
     assert real["CAM-A"].fps == 12.0 and [g for g, _ in real["CAM-A"].gts] == ["all"]
     assert [g for g, _ in real["CAM-B"].gts] == ["vis>=0.25", "all"]  # headline first
-    assert [c.name for c in clips if c.scene] == list(SCENES)
+    assert [c.name for c in clips if c.scene] == list(ALL_SCENES)
+    assert [c.name for c in discover(tmp_path, "basic") if c.scene] == list(SCENES)
+    cdnet = tmp_path / "CDnet" / "tree"
+    (cdnet / "input").mkdir(parents=True)
+    (cdnet / "groundtruth").mkdir()
+    assert [c.name for c in discover(tmp_path) if c.cdnet] == ["CDnet tree"]
 
 
 def test_suite_command_scores_every_clip_beside_mog2(tmp_path: Path) -> None:
@@ -69,6 +74,8 @@ def test_suite_command_scores_every_clip_beside_mog2(tmp_path: Path) -> None:
             str(tmp_path / "data"),
             "--out",
             str(tmp_path / "out"),
+            "--scenes",
+            "basic",
         ],
         capture_output=True,
         text=True,
@@ -86,6 +93,7 @@ def test_suite_command_scores_every_clip_beside_mog2(tmp_path: Path) -> None:
     assert rows[("CAM-A", "all")]["fps"] == 12.0
     text = (tmp_path / "out" / "suite.md").read_text()
     assert "CAM-A" in text and "macro IoU-0.5 F" in text and "worst clip" in text
+    assert "Line counts" in text and rows[("synthetic demo", "exact")]["proposed"]["counting"]
     assert text.strip() in r.stdout
 
 

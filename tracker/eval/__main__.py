@@ -63,6 +63,12 @@ def main(argv: list[str] | None = None) -> int:
     u.add_argument("--data", type=Path, default=None, help="as for paper")
     u.add_argument("--out", type=Path, default=None, help="also write suite.md and suite.json")
     u.add_argument("--workers", type=int, default=os.cpu_count() or 1)
+    u.add_argument(
+        "--scenes",
+        choices=("all", "basic"),
+        default="all",
+        help="synthetic scenes: every one (nuisance and random scenes too) or demo and street",
+    )
     o = sub.add_parser(
         "loco",
         help="leave-one-clip-out check of the defaults (sweep, selection on the other clips)",
@@ -100,7 +106,7 @@ def main(argv: list[str] | None = None) -> int:
     if args.cmd == "suite":
         from .suite import main as suite_main
 
-        return suite_main(args.data or data_dir(), args.out, max(1, args.workers))
+        return suite_main(args.data or data_dir(), args.out, max(1, args.workers), args.scenes)
     if args.cmd == "loco":
         from .loco import main as loco_main
 

@@ -107,7 +107,7 @@ def _held_out(
 
 def run_loco(data: Path, workers: int) -> dict[str, Any]:
     cv2.setNumThreads(1)
-    found = discover(data)
+    found = [c for c in discover(data, "basic") if c.cdnet is None]
     clips = load(found, variants=())
     length = {c: len(_LOADED.clips[c][0].frames) for c in clips}
     defaults = TrackerConfig().to_dict()

@@ -18,6 +18,7 @@ beside them but kept out of the averages: they are the same people again.
 from __future__ import annotations
 
 import configparser
+import functools
 import json
 import sys
 import time
@@ -29,8 +30,18 @@ from typing import Any
 import cv2
 import numpy as np
 
-from tracker import Box, TrackerConfig, boxes, demo_scene, street_scene
+from tracker import (
+    NUISANCE_KINDS,
+    Box,
+    TrackerConfig,
+    boxes,
+    demo_scene,
+    nuisance_scene,
+    random_scene,
+    street_scene,
+)
 
+from . import counting, nuisance
 from .clip import Clip, prepare, scene_clip
 from .datasets import GtBox, load_video
 from .metrics import TrackedBox, evaluate, first_reports
@@ -52,6 +63,15 @@ class SuiteClip:
     video: Path | None = None
     gts: tuple[tuple[str, Path], ...] = ()
     scene: str | None = None
+    cdnet: Path | None = None  # a CDnet-layout folder (per-pixel truth, no boxes)
+
+    @property
+    def kind(self) -> str:
+        if self.cdnet is not None or self.scene in NUISANCE_SCENES:
+            return "nuisance"
+        if self.scene in RANDOM_SCENES:
+            return "random"
+        return "synthetic" if self.scene else "real"
 
 
 @dataclass(frozen=True)
@@ -70,6 +90,23 @@ SCENES: dict[str, Callable[[], Any]] = {
     "synthetic demo": demo_scene,
     "synthetic street": street_scene,
 }
+# The nuisance scenes (60 s each, with and without walkers); branches at three sways.
+_BRANCHES = {"slow, wide": (15.0, 0.2), "medium": (6.0, 0.6), "fast, small": (2.0, 2.0)}
+NUISANCE_SCENES: dict[str, Callable[[], Any]] = {
+    f"nuisance {kind}{label}{' + walkers' if walkers else ''}": functools.partial(
+        nuisance_scene, kind, walkers, amplitude_px=af[0], freq_hz=af[1]
+    )
+    for kind in NUISANCE_KINDS
+    for label, af in (
+        {f" ({k})": v for k, v in _BRANCHES.items()} if kind == "branches" else {"": (6.0, 0.6)}
+    ).items()
+    for walkers in (False, True)
+}
+RANDOM_SEEDS = 40
+RANDOM_SCENES: dict[str, Callable[[], Any]] = {
+    f"random {seed:02d}": functools.partial(random_scene, seed) for seed in range(RANDOM_SEEDS)
+}
+ALL_SCENES = {**SCENES, **NUISANCE_SCENES, **RANDOM_SCENES}
 VARIANTS = (
     Variant("MOT17-09 at 10 fps (every 3rd frame)", "MOT17-09", step=3),
     Variant("MOT17-09 at 640x360", "MOT17-09", size=(640, 360)),
@@ -77,7 +114,12 @@ VARIANTS = (
 )
 
 
-def discover(data: Path) -> list[SuiteClip]:
+SCENE_SETS = {"all": ALL_SCENES, "basic": SCENES}
+"""The synthetic scenes a run takes: every one (the suite), or the demo and street scenes
+(the leave-one-clip-out sweep, quick checks)."""
+
+
+def discover(data: Path, scenes: str = "all") -> list[SuiteClip]:
     """Every clip with ground truth under ``data`` (see the module docstring), then the
     synthetic scenes."""
     out: list[SuiteClip] = []
@@ -96,7 +138,10 @@ def discover(data: Path) -> list[SuiteClip]:
         out.append(SuiteClip(name, float(seq.get("frameRate", 25)), videos[0], tuple(gts)))
     for name, video, xml in caviar_clips(data):
         out.append(SuiteClip(name, 25.0, video, (("all", xml),)))
-    out += [SuiteClip(name, SYNTHETIC_FPS, scene=name) for name in SCENES]
+    for folder in sorted(data.rglob("groundtruth")) if data.is_dir() else []:
+        if (folder.parent / "input").is_dir():
+            out.append(SuiteClip(f"CDnet {folder.parent.name}", 25.0, cdnet=folder.parent))
+    out += [SuiteClip(name, SYNTHETIC_FPS, scene=name) for name in SCENE_SETS[scenes]]
     return out
 
 
@@ -105,6 +150,7 @@ class _Loaded:
     """Clips in memory (filled before the worker processes fork, so they share it)."""
 
     clips: dict[str, list[Clip]] = field(default_factory=dict)  # one Clip per gt file
+    labels: dict[str, list[nuisance.Labels]] = field(default_factory=dict)  # per-pixel truth
 
 
 _LOADED = _Loaded()
@@ -115,7 +161,13 @@ def load(clips: list[SuiteClip], variants: tuple[Variant, ...] = VARIANTS) -> li
     names = []
     for c in clips:
         if c.scene is not None:
-            _LOADED.clips[c.name] = [scene_clip(SCENES[c.scene](), c.name)]
+            if c.scene in SCENES:  # the rest are rendered in the workers (memory)
+                _LOADED.clips[c.name] = [scene_clip(SCENES[c.scene](), c.name)]
+        elif c.cdnet is not None:
+            print(f"reading {c.cdnet} ...", file=sys.stderr)
+            frames, labels = nuisance.read_cdnet(c.cdnet)
+            _LOADED.clips[c.name] = [Clip(c.name, frames, {}, {})]
+            _LOADED.labels[c.name] = labels
         else:
             print(f"decoding {c.video} ...", file=sys.stderr)
             assert c.video is not None
@@ -156,11 +208,21 @@ Job = tuple[str, str, tuple[tuple[str, Any], ...], int]
 that frame and runs to the end of the clip."""
 
 
+def row_clips(name: str) -> tuple[list[Clip], list[nuisance.Labels] | None]:
+    """The clip(s) of a row and its per-pixel truth (None: none)."""
+    if name in _LOADED.clips:
+        return _LOADED.clips[name], _LOADED.labels.get(name)
+    scene = ALL_SCENES[name]()
+    labels = nuisance.scene_labels(scene) if name in NUISANCE_SCENES else None
+    return [scene_clip(scene, name)], labels
+
+
 def _run(job: Job) -> dict[str, Any]:
-    """Run one method on one clip; score it against each of the clip's ground truths."""
+    """Run one method on one clip; score it against each of the clip's ground truths (and
+    its per-pixel truth, and its line counts where its ground truth has tracks)."""
     cv2.setNumThreads(1)
     name, method, params, start = job
-    clips = _LOADED.clips[name]
+    clips, labels = row_clips(name)
     m = make_method(method, dict(params))
     m.reset()
     pred: dict[int, list[TrackedBox]] = {}
@@ -170,8 +232,16 @@ def _run(job: Job) -> dict[str, Any]:
         pred[i] = [TrackedBox(t.box, t.id) for t in m.step(clips[0].frames[i]).tracks]
     ms = (time.perf_counter() - t0) * 1000.0 / len(frames)
     pred_boxes: dict[int, list[Box]] = {f: [p.box for p in v] for f, v in pred.items()}
+    by_id = {f: [(p.track_id, p.box) for p in v] for f, v in pred.items()}
+    extra: dict[str, Any] = {}
+    if labels is not None:
+        extra["nuisance"] = nuisance.score(labels, by_id, frames)
+    truth = counting.tracks_of(clips[-1].gt)  # the full ground truth: hidden people count
+    lines = counting.auto_lines(truth, *clips[0].size) if method == "proposed" else []
+    if lines:
+        extra["counting"] = counting.score(truth, counting.tracks_of(by_id), lines, *clips[0].size)
     scores = []
-    for clip in clips:
+    for clip in clips if clip_has_boxes(clips) else []:
         ev = evaluate(clip.gt, pred, frames, with_ids=method == "proposed")
         fr = first_reports(clip.gt, pred_boxes, frames)
         scores.append(
@@ -194,7 +264,16 @@ def _run(job: Job) -> dict[str, Any]:
         "start": start,
         "ms": ms,
         "scores": scores,
+        "frames": len(clips[0].frames),
+        "size": list(clips[0].size),
+        **extra,
     }
+
+
+def clip_has_boxes(clips: list[Clip]) -> bool:
+    """Whether a row has ground-truth boxes (a CDnet clip has per-pixel truth only; a
+    nuisance scene without walkers has none, and every box there is false)."""
+    return any(clip.gt.get(f) for clip in clips for f in clip.gt)
 
 
 def run_jobs(jobs: list[Job], workers: int, label: str) -> list[dict[str, Any]]:
@@ -202,12 +281,12 @@ def run_jobs(jobs: list[Job], workers: int, label: str) -> list[dict[str, Any]]:
     return pool_map(_run, jobs, workers, label)
 
 
-def run_suite(data: Path, workers: int) -> dict[str, Any]:
+def run_suite(data: Path, workers: int, scenes: str = "all") -> dict[str, Any]:
     """Every clip and variant, the tracker's defaults and the MOG2 baseline's."""
     # Single-threaded OpenCV before the workers fork: a child inherits the parent's thread
     # pool state without its threads, and its first parallel call would wait forever.
     cv2.setNumThreads(1)
-    clips = discover(data)
+    clips = discover(data, scenes)
     names = load(clips)
     jobs: list[Job] = [(n, m, (), 0) for n in names for m in METHODS]
     runs = run_jobs(jobs, workers, "suite")
@@ -217,19 +296,27 @@ def run_suite(data: Path, workers: int) -> dict[str, Any]:
         c = info.get(n) or info[next(v.clip for v in VARIANTS if v.label == n)]
         variant = next((v for v in VARIANTS if v.label == n), None)
         fps = c.fps / (variant.step if variant else 1)
-        labels = [g for g, _ in c.gts] or ["exact"]
         by_method = {r["method"]: r for r in runs if r["clip"] == n}
+        first = next(iter(by_method.values()))
+        n_scores = len(first["scores"])
+        labels = ([g for g, _ in c.gts] or ["exact"])[:n_scores] or ["none"]
         for k, gt_label in enumerate(labels):
+            per_method = {}
+            for m, r in by_method.items():
+                d = {"ms": r["ms"], **(r["scores"][k] if r["scores"] else {})}
+                if k == 0:
+                    d.update({key: r[key] for key in ("nuisance", "counting") if key in r})
+                per_method[m] = d
             rows.append(
                 {
                     "clip": n,
                     "gt": gt_label,
                     "headline": k == 0,
-                    "kind": "variant" if variant else ("synthetic" if c.scene else "real"),
+                    "kind": "variant" if variant else c.kind,
                     "fps": fps,
-                    "frames": len(_LOADED.clips[n][0].frames),
-                    "size": list(_LOADED.clips[n][0].size),
-                    **{m: {"ms": r["ms"], **r["scores"][k]} for m, r in by_method.items()},
+                    "frames": first["frames"],
+                    "size": first["size"],
+                    **per_method,
                 }
             )
     return {"rows": rows, "tracker_defaults": TrackerConfig().to_dict()}
@@ -248,15 +335,21 @@ def _first(row: dict[str, Any], method: str) -> str:
     return f"{med(f['delays'])}; at start {start}"
 
 
+def _boxed(rows: list[dict[str, Any]]) -> list[dict[str, Any]]:
+    return [r for r in rows if "iou50" in r["proposed"]]
+
+
 def markdown(doc: dict[str, Any]) -> list[str]:
-    """The suite's tables (per clip, then macro average and worst clip)."""
+    """The suite's tables (per clip, then line counts, nuisance motion, macro averages and
+    worst clips)."""
     rows = doc["rows"]
+    boxed = _boxed(rows)
     lines = [
         "| clip | gt | size, fps | hit F | IoU-0.5 F (P / R) | MOTA | IDF1 | HOTA | "
         "first report, median (in view at start: median, found / there) | ms/frame |",
         "|---|---|---|---|---|---|---|---|---|---|",
     ]
-    for r in rows:
+    for r in boxed:
         p = r["proposed"]
         lines.append(
             f"| {r['clip']} | {r['gt']} | {r['size'][0]}x{r['size'][1]}, {r['fps']:g} | "
@@ -272,7 +365,7 @@ def markdown(doc: dict[str, Any]) -> list[str]:
         "MOG2 first report | MOG2 ms/frame |",
         "|---|---|---|---|---|---|---|---|---|",
     ]
-    for r in rows:
+    for r in boxed:
         p, b = r["proposed"], r["mog2"]
         lines.append(
             f"| {r['clip']} | {r['gt']} | {p['hit']['f1']:.3f} | {b['hit']['f1']:.3f} | "
@@ -280,26 +373,110 @@ def markdown(doc: dict[str, Any]) -> list[str]:
             f"**{p['iou50']['f1'] - b['iou50']['f1']:+.3f}** | {_first(r, 'mog2')} | "
             f"{b['ms']:.2f} |"
         )
-    lines += ["", *summary_lines(rows)]
+    lines += ["", *counting_lines(rows), "", *nuisance_lines(rows), "", *summary_lines(rows)]
     return lines
 
 
+def counting_lines(rows: list[dict[str, Any]]) -> list[str]:
+    """Line counts per clip (:mod:`tracker.eval.counting`), with identity beside them."""
+    out = [
+        "Line counts (the lines the ground truth crosses most; truth = the same rule on the "
+        "ground-truth tracks, without the dead band):",
+        "",
+        "| clip | lines | crossings | truth in / out | tracker in / out | accuracy | IDF1 | "
+        "ID switches per crossing |",
+        "|---|---|---|---|---|---|---|---|",
+    ]
+    for r in rows:
+        c = r["proposed"].get("counting")
+        if not r["headline"] or not c or not c["crossings"]:
+            continue
+        names = ", ".join(x["line"] for x in c["lines"])
+        tin = "; ".join(f"{x['truth']['in']} / {x['truth']['out']}" for x in c["lines"])
+        pin = "; ".join(f"{x['tracker']['in']} / {x['tracker']['out']}" for x in c["lines"])
+        sw = r["proposed"].get("id_switches")
+        per = f"{sw / c['crossings']:.2f}" if sw is not None else "—"
+        idf1 = f"{r['proposed']['idf1']:.3f}" if "idf1" in r["proposed"] else "—"
+        out.append(
+            f"| {r['clip']} | {names} | {c['crossings']} | {tin} | {pin} | "
+            f"**{c['accuracy']:.2f}** | {idf1} | {per} |"
+        )
+    return out
+
+
+def nuisance_lines(rows: list[dict[str, Any]]) -> list[str]:
+    """Nuisance motion per clip (:mod:`tracker.eval.nuisance`), MOG2 beside the tracker."""
+    out = [
+        "Nuisance motion (false track: a box under 5 % truth-moving in most of its frames; "
+        "found: truth regions matched by a box at IoU >= 0.5):",
+        "",
+        "| clip | tracker false tracks / tracks | false boxes per 100 frames | regions found "
+        "(by one box) | MOG2 false tracks / tracks | MOG2 false boxes per 100 | MOG2 found |",
+        "|---|---|---|---|---|---|---|",
+    ]
+
+    def found(v: float | None) -> str:
+        return "—" if v is None else f"{v:.2f}"
+
+    for r in rows:
+        p, b = r["proposed"].get("nuisance"), r["mog2"].get("nuisance")
+        if not p or not b:
+            continue
+        out.append(
+            f"| {r['clip']} | **{p['false_tracks']}** / {p['tracks']} | "
+            f"{p['false_boxes_per_100']:.1f} | {found(p['found'])} ({found(p['found_once'])}) | "
+            f"{b['false_tracks']} / {b['tracks']} | {b['false_boxes_per_100']:.1f} | "
+            f"{found(b['found'])} |"
+        )
+    return out
+
+
 def summary_lines(rows: list[dict[str, Any]]) -> list[str]:
-    """Macro average and worst clip over the headline rows, real clips and synthetic
-    scenes apart."""
+    """Macro average and worst clip over the headline rows, by kind of clip; for the random
+    scenes also their worst tenth; the worst line counts."""
     out = []
-    for kind, title in (("real", "real clips"), ("synthetic", "synthetic scenes")):
-        sel = [r for r in rows if r["headline"] and r["kind"] == kind]
+    kinds = (
+        ("real", "real clips"),
+        ("synthetic", "synthetic scenes"),
+        ("random", "random scenes"),
+        ("nuisance", "nuisance scenes with walkers"),
+    )
+    for kind, title in kinds:
+        sel = [r for r in _boxed(rows) if r["headline"] and r["kind"] == kind]
         if not sel:
             continue
         for m, mname in (("proposed", "tracker"), ("mog2", "MOG2")):
-            iou = [r[m]["iou50"]["f1"] for r in sel]
+            iou = sorted(r[m]["iou50"]["f1"] for r in sel)
             hit = [r[m]["hit"]["f1"] for r in sel]
             worst = min(sel, key=lambda r: r[m]["iou50"]["f1"])
+            tenth = (
+                f"; worst tenth {np.mean(iou[: max(1, len(iou) // 10)]):.3f}"
+                if len(sel) >= 10
+                else ""
+            )
             out.append(
                 f"* {mname}, {title} ({len(sel)}): macro IoU-0.5 F **{np.mean(iou):.3f}**, hit F "
                 f"{np.mean(hit):.3f}; worst clip {worst['clip']} ({worst['gt']}): IoU-0.5 F "
-                f"**{worst[m]['iou50']['f1']:.3f}**, hit F {worst[m]['hit']['f1']:.3f}"
+                f"**{worst[m]['iou50']['f1']:.3f}**, hit F {worst[m]['hit']['f1']:.3f}{tenth}"
+            )
+    for kind, title in kinds[:3]:
+        acc = sorted(
+            (r["proposed"]["counting"]["accuracy"], r["clip"])
+            for r in rows
+            if r["headline"]
+            and r["kind"] == kind
+            and r["proposed"].get("counting", {}).get("crossings")
+        )
+        if acc:
+            tenth = (
+                f"; worst tenth {np.mean([a for a, _ in acc[: max(1, len(acc) // 10)]]):.2f}"
+                if len(acc) >= 10
+                else ""
+            )
+            mean = np.mean([a for a, _ in acc])
+            out.append(
+                f"* line counts, {title} ({len(acc)}): mean accuracy **{mean:.2f}**; "
+                f"worst {acc[0][1]} **{acc[0][0]:.2f}**{tenth}"
             )
     return out
 
@@ -322,15 +499,28 @@ def run_command(
     return doc
 
 
-def main(data: Path, out: Path | None, workers: int) -> int:
-    doc = run_command(data, run_suite, workers)
+def main(data: Path, out: Path | None, workers: int, scenes: str = "all") -> int:
+    """``python -m tracker.eval suite [--out DIR]``: where ``DIR/results.json`` exists (the
+    docs folder), its suite part is replaced and ``results.md`` rendered again; otherwise
+    ``suite.json`` and ``suite.md`` are written there."""
+    doc = run_command(data, functools.partial(run_suite, scenes=scenes), workers)
     if doc is None:
         return 2
     text = "\n".join(markdown(doc)) + "\n"
     print(text)
     if out is not None:
         out.mkdir(parents=True, exist_ok=True)
-        (out / "suite.json").write_text(json.dumps(doc, indent=1))
-        (out / "suite.md").write_text(text)
-        print(f"wrote {out / 'suite.md'} and suite.json", file=sys.stderr)
+        results = out / "results.json"
+        if results.is_file():
+            from .report import render_markdown
+
+            full = json.loads(results.read_text())
+            full["suite"] = doc
+            results.write_text(json.dumps(full, indent=1, default=str))
+            (out / "results.md").write_text(render_markdown(full))
+            print(f"wrote {results} and results.md", file=sys.stderr)
+        else:
+            (out / "suite.json").write_text(json.dumps(doc, indent=1))
+            (out / "suite.md").write_text(text)
+            print(f"wrote {out / 'suite.md'} and suite.json", file=sys.stderr)
     return 0

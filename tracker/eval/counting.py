@@ -1,0 +1,72 @@
+"""Line counts as a measure: what a site acts on (PAPER.md, "How we measure", Counting).
+
+The truth is the product's own rule (:mod:`tracker.counting`, without its dead band) applied
+to the ground-truth tracks (every box of the clip's full ground truth: people hidden while
+they cross still count); the tracker's crossings are the same rule, with the band the
+service uses, on its reported tracks. The lines are chosen from the truth: the vertical and
+the horizontal line (on a grid of 0.05 of the frame) that the ground truth crosses most.
+Accuracy = 1 - (|d in| + |d out|) / (truth in + truth out), summed over the lines.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+from collections.abc import Mapping, Sequence
+from typing import Any
+
+from tracker import Box
+from tracker.counting import Line, count_tracks
+
+GRID = tuple(round(0.1 + 0.05 * k, 2) for k in range(17))  # 0.10 .. 0.90
+
+Tracks = dict[int, list[tuple[int, Box]]]
+
+
+def tracks_of(per_frame: Mapping[int, Sequence[tuple[int, Box]]]) -> Tracks:
+    """``{frame: [(id, box), ...]}`` as ``{id: [(frame, box), ...]}``, frames in order."""
+    out: Tracks = {}
+    for f in sorted(per_frame):
+        for tid, box in per_frame[f]:
+            out.setdefault(tid, []).append((f, box))
+    return out
+
+
+def _exact(line: Line) -> Line:
+    return dataclasses.replace(line, band=0.0)
+
+
+def auto_lines(truth: Tracks, width: int, height: int) -> list[Line]:
+    """The vertical and the horizontal line the truth crosses most (ties: nearer the
+    middle); an orientation nobody crosses has none."""
+    out = []
+    for kind in ("v", "h"):
+        best: tuple[int, float, Line] | None = None
+        for v in GRID:
+            a, b = ((v, 0.0), (v, 1.0)) if kind == "v" else ((0.0, v), (1.0, v))
+            line = Line(f"{kind}{int(round(v * 100))}", a, b)
+            c = count_tracks(truth, _exact(line), width, height)
+            key = (c.into + c.out, -abs(v - 0.5))
+            if best is None or key > best[:2]:
+                best = (key[0], key[1], line)
+        if best is not None and best[0] > 0:
+            out.append(best[2])
+    return out
+
+
+def score(
+    truth: Tracks, pred: Tracks, lines: Sequence[Line], width: int, height: int
+) -> dict[str, Any]:
+    """Per line the true and the tracker's in / out counts, and the accuracy over all."""
+    per_line = []
+    err = total = 0
+    for line in lines:
+        t = count_tracks(truth, _exact(line), width, height)
+        p = count_tracks(pred, line, width, height)
+        err += abs(t.into - p.into) + abs(t.out - p.out)
+        total += t.into + t.out
+        per_line.append({"line": line.name, "truth": t.as_dict(), "tracker": p.as_dict()})
+    return {
+        "lines": per_line,
+        "crossings": total,
+        "accuracy": 1.0 - err / total if total else None,
+    }
