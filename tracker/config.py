@@ -95,8 +95,22 @@ class TrackerConfig:
     # Tracks (tracker/objects.py): a track without a blob is kept at most this many frames
     # (and while its estimator runs); 0 = estimation_frames.
     track_max_lost_frames: int = 0
-    # A track is reported once it has been seen moving in this many frames.
+    # A track is reported once it has been seen moving in this many frames, and once its
+    # box centre has travelled this fraction of its smaller side from where it was born:
+    # foliage, water or a flag sway in place and never get that far (0 = no such test).
     track_min_moving_frames: int = 3
+    track_min_travel_fraction: float = 0.0
+    # Nuisance map (tracker/nuisance.py): per cell of ``nuisance_cell_px``, the share of
+    # moving points that turn back within their window, decaying over
+    # ``nuisance_memory_frames`` and shrunk while a cell has seen fewer than
+    # ``nuisance_prior_points``. A track is confirmed only once it has also travelled
+    # ``nuisance_travel_fraction`` of its smaller side times its cells' level relative to
+    # ``nuisance_full_level`` (at most 1): swaying foliage, water and flags never do.
+    nuisance_cell_px: int = 16
+    nuisance_memory_frames: int = 750
+    nuisance_prior_points: float = 20.0
+    nuisance_travel_fraction: float = 0.0  # off: see docs/tracker.md, "Nuisance motion"
+    nuisance_full_level: float = 0.05
 
     # Whole-frame change guard.
     guard_lost_fraction: float = 0.5
@@ -120,6 +134,8 @@ class TrackerConfig:
             "track_min_moving_frames": (1, 100_000),
             "motion_seed_frames": (0, 100_000),
             "points_per_blob": (1, 1000),
+            "nuisance_cell_px": (2, 10_000),
+            "nuisance_memory_frames": (1, 10_000_000),
         }
         for name, (ilo, ihi) in ints.items():
             v = getattr(self, name)
@@ -144,6 +160,10 @@ class TrackerConfig:
             "foreground_close_fraction": (0.0, 1.0, True),
             "guard_brightness_step": (0.0, 255.0, False),
             "harris_k": (0.0, 1.0, False),
+            "track_min_travel_fraction": (0.0, 100.0, True),
+            "nuisance_prior_points": (0.0, 1e9, True),
+            "nuisance_travel_fraction": (0.0, 100.0, True),
+            "nuisance_full_level": (0.0, 1.0, False),
         }
         for name, (lo, hi, lo_incl) in floats.items():
             v = getattr(self, name)

@@ -59,6 +59,7 @@ import numpy.typing as npt
 from . import boxes
 from .detections import Detection, MaskOf, detect
 from .foreground import Blob
+from .nuisance import NuisanceMap
 from .scale import PersonScale
 from .types import Box, Track
 
@@ -127,6 +128,10 @@ class _Track:
     merged: bool = False
     merged_frames: int = 0  # consecutive frames inside another object's detection
     gone: bool = False  # joined into another track this frame (dropped by _forget)
+    # Where its box centre was when it was born (moved with the camera since), and the
+    # farthest it has been from there, pixels: how far the object has travelled.
+    origin: tuple[float, float] | None = None
+    travel: float = 0.0
 
 
 @dataclass(frozen=True)
@@ -147,6 +152,7 @@ class Observations:
     allow_new : False while the change guard is up (no track is born).
     frame_wh : frame size, pixels.
     alpha_px : the moving-window threshold for this frame size, pixels.
+    nuisance : where points sway rather than travel (None: nowhere known).
     """
 
     blobs: list[Blob]
@@ -161,6 +167,7 @@ class Observations:
     allow_new: bool
     frame_wh: tuple[int, int]
     alpha_px: float
+    nuisance: NuisanceMap | None = None
 
 
 @dataclass
@@ -298,6 +305,12 @@ class ObjectTracker:
     min_area_fraction : smallest detection that can be an object on its own, as a fraction
         of the frame area.
     frame_height : rows of the frames, pixels (for the person scale).
+    min_travel_fraction : how far a track must have travelled from where it was born
+        before it is confirmed, as a fraction of its smaller side (something that sways in
+        place, a branch, water, a flag, never gets that far from where it started).
+    nuisance_travel_fraction, nuisance_full_level : the further travel asked of a track
+        in the cells of the nuisance map: this fraction of its smaller side at a level of
+        ``nuisance_full_level`` or more, in proportion below it.
     """
 
     def __init__(
@@ -307,9 +320,15 @@ class ObjectTracker:
         max_lost: int,
         min_area_fraction: float,
         frame_height: int,
+        min_travel_fraction: float = 0.0,
+        nuisance_travel_fraction: float = 0.0,
+        nuisance_full_level: float = 1.0,
     ) -> None:
         self.tau = tau
         self.min_moving_frames = min_moving_frames
+        self.min_travel_fraction = min_travel_fraction
+        self.nuisance_travel_fraction = nuisance_travel_fraction
+        self.nuisance_full_level = nuisance_full_level
         self.max_lost = max_lost
         self.min_area_fraction = min_area_fraction
         self.scale = PersonScale(frame_height)
@@ -383,6 +402,10 @@ class ObjectTracker:
         for t, flow in zip(self.tracks, fr.flows, strict=True):
             dx, dy = flow if flow is not None else t.velocity
             fr.pred.append(boxes.shifted(boxes.warp_centre(t.box, cam), dx, dy))
+            if cam is not None and t.origin is not None:
+                (a, b, c), (d, e, f) = cam
+                x, y = t.origin
+                t.origin = (a * x + b * y + c, d * x + e * y + f)
 
     def _match(self, fr: _Frame) -> None:
         tracks, dets = self.tracks, fr.dets
@@ -484,6 +507,10 @@ class ObjectTracker:
             t.box = boxes.clip(t.box, fr.obs.frame_wh)
         n_points, n_moving = self._count_members(fr, by_det, by_own)
         for ti, t in enumerate(self.tracks):
+            c = boxes.centre(t.box)
+            if t.origin is None:
+                t.origin = c
+            t.travel = max(t.travel, math.hypot(c[0] - t.origin[0], c[1] - t.origin[1]))
             t.n_points = n_points[ti]
             t.moving = n_moving[ti] >= (1 if t.lost == 0 else _LOST_MIN_POINTS)
             t.moving_frames += int(t.moving and t.lost == 0)
@@ -493,9 +520,21 @@ class ObjectTracker:
                 # The countdown runs once the track is no longer seen standing: a person who
                 # stopped stays reported while the foreground still shows them.
                 t.frames_left = max(t.frames_left - 1, 0)
-            if not t.confirmed and t.moving_frames >= self.min_moving_frames:
+            if (
+                not t.confirmed
+                and t.moving_frames >= self.min_moving_frames
+                and t.travel >= self._travel_needed(t, fr.obs.nuisance) * min(t.size)
+            ):
                 t.confirmed = True
                 t.frames_left = self.tau
+
+    def _travel_needed(self, t: _Track, nuisance: NuisanceMap | None) -> float:
+        """How far (a fraction of its smaller side) ``t`` must travel to be confirmed."""
+        need = self.min_travel_fraction
+        if nuisance is not None and self.nuisance_travel_fraction > 0:
+            level = min(nuisance.level(t.box) / self.nuisance_full_level, 1.0)
+            need += self.nuisance_travel_fraction * level
+        return need
 
     def _count_members(
         self, fr: _Frame, by_det: npt.NDArray[np.intp], by_own: npt.NDArray[np.int8]

@@ -32,6 +32,7 @@ from .corners import away_from, capacity, generate, seed_corners
 from .estimator import update_estimator
 from .flow import track_points
 from .foreground import Blob, Foreground
+from .nuisance import NuisanceMap
 from .objects import ObjectTracker, Observations
 from .types import FrameFlag, FrameResult, GlobalMotion, PointSet, Track, frozen_array
 from .window import MovingWindow
@@ -124,9 +125,11 @@ class Tracker:
         self._ids = np.zeros(0, np.int32)
         self._estimator = np.zeros(0, np.int32)
         self._moving = np.zeros(0, bool)
+        self._heading = np.zeros((0, 2), np.float32)  # unit direction when last moving
         self._track_of = np.zeros(0, np.int32)
         self._window = MovingWindow(cfg.window_frames)
         self._objects: ObjectTracker | None = None  # made for the first frame's size
+        self._nuisance: NuisanceMap | None = None  # likewise
         self._fg = Foreground(cfg.foreground_width_px, cfg.foreground_close_fraction)
         self._next_point_id = 0
         self._since_reset = 0
@@ -216,6 +219,9 @@ class Tracker:
         self._moving = moving
         self._estimator = update_estimator(self._estimator, moving, cfg.estimation_frames)
         reported = moving | (self._estimator > 0)
+        assert self._nuisance is not None
+        if not flags and cfg.nuisance_travel_fraction > 0:
+            self._nuisance.update(self._xy, moving, self._turned(window_motion, moving))
 
         # 6. Foreground blobs, confirmed by the points, become tracks.
         blobs: list[Blob] = []
@@ -235,6 +241,7 @@ class Tracker:
             allow_new=not flags,
             frame_wh=(w, h),
             alpha_px=self._alpha_px,
+            nuisance=self._nuisance,
         )
         assert self._objects is not None
         self._track_of, tracks = self._objects.update(obs, self._xy)
@@ -278,6 +285,15 @@ class Tracker:
                 cfg.track_max_lost_frames or cfg.estimation_frames,
                 cfg.min_object_area_fraction,
                 ih // self._factor,
+                cfg.track_min_travel_fraction,
+                cfg.nuisance_travel_fraction,
+                cfg.nuisance_full_level,
+            )
+            self._nuisance = NuisanceMap(
+                (iw // self._factor, ih // self._factor),
+                cfg.nuisance_cell_px,
+                cfg.nuisance_memory_frames,
+                cfg.nuisance_prior_points,
             )
         elif (ih, iw) != self._shape:
             raise ValueError(
@@ -349,8 +365,21 @@ class Tracker:
             new = new[: max(self._capacity - len(self._xy), 0)]
         self._add_points(new)
 
+    def _turned(
+        self, window_motion: npt.NDArray[np.float32], moving: npt.NDArray[np.bool_]
+    ) -> npt.NDArray[np.bool_]:
+        """(N,) bool: the moving points whose window motion points back against the one
+        they had when they last moved (a sway slower than the window turns back between
+        two of them; a walker's points keep their way). Updates each point's heading."""
+        norm = np.sqrt((window_motion * window_motion).sum(axis=1, keepdims=True))
+        unit = window_motion / np.maximum(norm, 1e-6)
+        turned: npt.NDArray[np.bool_] = moving & ((unit * self._heading).sum(axis=1) < -0.5)
+        self._heading[moving] = unit[moving]
+        return turned
+
     def _keep(self, ok: npt.NDArray[np.bool_]) -> None:
         self._window.keep(ok)
+        self._heading = self._heading[ok]
         self._ids = self._ids[ok]
         self._estimator = self._estimator[ok]
         self._moving = self._moving[ok]
@@ -372,6 +401,7 @@ class Tracker:
         self._next_point_id += m
         self._estimator = np.concatenate([self._estimator, np.zeros(m, np.int32)])
         self._moving = np.concatenate([self._moving, np.zeros(m, bool)])
+        self._heading = np.concatenate([self._heading, np.zeros((m, 2), np.float32)])
         self._track_of = np.concatenate([self._track_of, np.full(m, -1, np.int32)])
 
     def _result(

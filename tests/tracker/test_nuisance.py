@@ -1,0 +1,78 @@
+"""Nuisance scenes (tracker/synth.py, tracker/nuisance_fx.py), the nuisance map rule
+(tracker/nuisance.py) and the seeded random scenes: deterministic, with the truth they
+claim, and the rule measured on a swaying tree with and without a walker behind it."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from tracker import Tracker, TrackerConfig
+from tracker.nuisance_fx import NUISANCE_KINDS, Nuisance
+from tracker.synth import nuisance_scene, random_scene
+
+
+@pytest.mark.parametrize("kind", NUISANCE_KINDS)
+def test_every_nuisance_scene_is_deterministic_and_moves_without_objects(kind: str) -> None:
+    a, b = nuisance_scene(kind, seconds=4.0), nuisance_scene(kind, seconds=4.0)
+    assert len(a) == 100 and all(a.ground_truth(i) == [] for i in range(0, 100, 10))
+    frames = [a.frame(i) for i in range(0, 100, 9)]
+    assert all(np.array_equal(f, b.frame(i)) for f, i in zip(frames, range(0, 100, 9), strict=True))
+    if kind not in ("ir_switch", "headlight", "cloud", "insect"):  # these come later
+        assert any(not np.array_equal(frames[0], f) for f in frames[1:])
+
+
+def test_walkers_cross_the_nuisance_scene_one_after_the_other() -> None:
+    s = nuisance_scene("branches", walkers=True)
+    assert len(s) == 1500 and len(s.objects) == 6
+    assert [g.id for g in s.ground_truth(0)] == [1]  # in view from the first frame
+    # On the ground plane: taller the lower they stand.
+    rows = sorted((o.box(o.path[0][0])[3], o.extent(o.path[0][0])[1]) for o in s.objects)
+    assert all(h1 < h2 for (_, h1), (_, h2) in zip(rows, rows[1:], strict=False))
+
+
+def test_random_scenes_are_seeded_and_vary() -> None:
+    a, b = random_scene(3), random_scene(3)
+    assert np.array_equal(a.frame(50), b.frame(50)) and a.ground_truth(50) == b.ground_truth(50)
+    sizes = {(random_scene(s).width, random_scene(s).height) for s in range(12)}
+    counts = {len(random_scene(s).objects) for s in range(12)}
+    assert len(sizes) >= 3 and min(counts) >= 3 and max(counts) <= 8
+    for o in a.objects:  # height = slope * (bottom - horizon)
+        assert o.ground is not None
+        f = o.path[0][0]
+        slope, horizon = o.ground
+        assert o.extent(f)[1] == pytest.approx(max(slope * (o.box(f)[3] - horizon), 2.0))
+
+
+def test_a_bad_nuisance_kind_is_refused() -> None:
+    with pytest.raises(ValueError, match="kind"):
+        Nuisance("fog", (0, 0, 10, 10))  # type: ignore[arg-type]
+    with pytest.raises(ValueError, match="kind"):
+        nuisance_scene("fog")
+
+
+def _false_frames(scene_walkers: bool, config: TrackerConfig) -> tuple[int, int]:
+    """Frames with a box on the tree (no walker there) and frames with a box on a walker,
+    over the medium-sway tree scene."""
+    s = nuisance_scene("branches", walkers=scene_walkers, amplitude_px=6.0, freq_hz=0.6)
+    tr = Tracker(config)
+    false = found = 0
+    for i in range(len(s)):
+        boxes = [t.box for t in tr.step(s.frame(i)).tracks]
+        gt = [g.box for g in s.ground_truth(i)]
+        for b in boxes:
+            cx, cy = (b[0] + b[2]) / 2, (b[1] + b[3]) / 2
+            on = any(g[0] <= cx <= g[2] and g[1] <= cy <= g[3] for g in gt)
+            false += int(not on)
+            found += int(on)
+    return false, found
+
+
+def test_the_nuisance_rule_quiets_a_swaying_tree_and_keeps_a_walker_behind_it() -> None:
+    on = TrackerConfig(nuisance_travel_fraction=1.0)
+    off_false, _ = _false_frames(False, TrackerConfig())
+    on_false, _ = _false_frames(False, on)
+    assert off_false > 0 and on_false < off_false / 2
+    _, off_found = _false_frames(True, TrackerConfig())
+    _, on_found = _false_frames(True, on)
+    assert on_found > 0.9 * off_found  # the walkers, one of them behind the tree, are kept
