@@ -14,6 +14,7 @@ evaluation's).
 from . import boxes, counting
 from .config import CORNER_GENERATORS, TrackerConfig
 from .draw import draw_result
+from .nuisance import NuisancePicture
 from .nuisance_fx import NUISANCE_KINDS, Nuisance
 from .pipeline import Tracker, as_gray, processing_factor, reduced_size
 from .synth import Scene, demo_scene, nuisance_scene, random_scene, street_scene
@@ -23,6 +24,7 @@ __all__ = [
     "CORNER_GENERATORS",
     "NUISANCE_KINDS",
     "Nuisance",
+    "NuisancePicture",
     "boxes",
     "counting",
     "Box",

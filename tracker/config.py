@@ -65,6 +65,10 @@ class TrackerConfig:
     # height as a fraction of the working height (a 1-px-wide kernel: people side by side
     # stay apart).
     foreground_close_fraction: float = 0.035
+    # A pixel darker than the background down to this fraction of it is a shadow, not
+    # foreground (tracker/foreground.py). MOG2's tau, 0.5, also took dark clothes and
+    # legs for shadows (docs/tracker.md, "Shadows": 0.65 chosen on every clip).
+    foreground_shadow_ratio: float = 0.65
     min_object_area_fraction: float = 6e-4
     motion_seed_frames: int = 3
     points_per_blob: int = 10
@@ -100,6 +104,12 @@ class TrackerConfig:
     # foliage, water or a flag sway in place and never get that far (0 = no such test).
     track_min_moving_frames: int = 3
     track_min_travel_fraction: float = 0.0
+    # A confirmed track whose detection covers less than this fraction of its remembered
+    # area is partly hidden: its box keeps its size, moved as little as needed to contain
+    # what is seen; otherwise its size follows the detection's, smoothed by this factor
+    # per frame (tracker/objects.py, ``ObjectTracker._observe``).
+    track_partial_area: float = 0.4
+    track_size_smoothing: float = 0.5
     # Nuisance map (tracker/nuisance.py): per cell of ``nuisance_cell_px``, the share of
     # moving points that turn back within their window, decaying over
     # ``nuisance_memory_frames`` and shrunk while a cell has seen fewer than
@@ -158,9 +168,12 @@ class TrackerConfig:
             "guard_lost_fraction": (0.0, 1.0, False),
             "min_object_area_fraction": (0.0, 1.0, True),
             "foreground_close_fraction": (0.0, 1.0, True),
+            "foreground_shadow_ratio": (0.0, 1.0, True),
             "guard_brightness_step": (0.0, 255.0, False),
             "harris_k": (0.0, 1.0, False),
             "track_min_travel_fraction": (0.0, 100.0, True),
+            "track_partial_area": (0.0, 1.0, True),
+            "track_size_smoothing": (0.0, 1.0, True),
             "nuisance_prior_points": (0.0, 1e9, True),
             "nuisance_travel_fraction": (0.0, 100.0, True),
             "nuisance_full_level": (0.0, 1.0, False),

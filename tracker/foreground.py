@@ -100,8 +100,13 @@ class SigmaDelta:
         used when the background is known, after a lighting change).
     """
 
-    def __init__(self, first: npt.NDArray[np.uint8], mature: bool = False) -> None:
+    def __init__(
+        self, first: npt.NDArray[np.uint8], mature: bool = False, shadow_ratio: float = 0.5
+    ) -> None:
         self.mean = first.copy()
+        # Shadow rule: a pixel darker than the background but not below this fraction of
+        # it is not foreground (compared as 256 x image < round(256 x ratio) x background).
+        self._shadow_k = int(round(shadow_ratio * 256))
         self.spread = np.full(first.shape, 2 * _SPREAD_MIN, np.uint8)
         self._count = np.zeros(first.shape, np.uint8)  # consecutive frames fg and still
         self._covered = first.copy()  # the background an absorbed object hid
@@ -171,8 +176,11 @@ class SigmaDelta:
             self._absorbed_at = self.frames
             cv2.copyTo(img, done, m)
             cv2.bitwise_and(self._count, cv2.bitwise_not(done, dst=d), dst=self._count)
-        # Shadow rule: darker than the background but not below half of it is not an object.
-        dark = cv2.compare(cv2.add(img, img, dst=d), m, cv2.CMP_LT, dst=d)
+        # Shadow rule: darker than the background but not below shadow_ratio of it is not an
+        # object (0.5: MOG2's default tau).
+        lhs = cv2.multiply(img, 256, dtype=cv2.CV_16U)
+        rhs = cv2.multiply(m, self._shadow_k, dtype=cv2.CV_16U)
+        dark = cv2.compare(lhs, rhs, cv2.CMP_LT, dst=d)
         cv2.bitwise_and(fg, cv2.bitwise_or(up, dark, dst=d), dst=fg)
         # Isolated pixels (impulse noise) are dropped: a pixel needs a vertical neighbour.
         cv2.bitwise_and(fg, cv2.dilate(fg, _ISOLATED, dst=d), dst=fg)
@@ -197,6 +205,9 @@ class Foreground:
     min_area_fraction : smallest blob kept, as a fraction of the frame area.
     max_drift_fraction : offset between the frame and the background model, as a fraction of
         the width, above which the model restarts.
+    shadow_ratio : a pixel darker than the background down to this fraction of it is a
+        shadow, not foreground (:class:`SigmaDelta`; 1: no shadow rule, every darker pixel
+        stays foreground; 0: every darker pixel is a shadow).
     """
 
     def __init__(
@@ -205,8 +216,10 @@ class Foreground:
         close_fraction: float = 0.035,
         min_area_fraction: float = 1e-4,
         max_drift_fraction: float = 0.05,
+        shadow_ratio: float = 0.5,
     ) -> None:
         self.work_width = work_width
+        self.shadow_ratio = shadow_ratio
         self.close_fraction = close_fraction
         self.min_area_fraction = min_area_fraction
         self.max_drift_fraction = max_drift_fraction
@@ -251,7 +264,7 @@ class Foreground:
         self._offset = offset
         # A mature model: a young one absorbs still pixels fast, as after any start, and
         # the objects in view would fade into the background. It has one already.
-        self._model = SigmaDelta(corrected, mature=True)
+        self._model = SigmaDelta(corrected, mature=True, shadow_ratio=self.shadow_ratio)
         self._frames = 1
 
     def _reduce(self, gray: npt.NDArray[np.uint8]) -> tuple[npt.NDArray[np.uint8], int]:
@@ -294,7 +307,7 @@ class Foreground:
         aligned = self._shift(small, self._offset, inverse=True)
         self._ref = aligned[::2, ::2]
         if self._model is None:
-            self._model = SigmaDelta(aligned)
+            self._model = SigmaDelta(aligned, shadow_ratio=self.shadow_ratio)
             mask = np.zeros(aligned.shape, np.uint8)
         else:
             mask = self._model.apply(aligned)

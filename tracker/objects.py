@@ -57,6 +57,7 @@ import numpy as np
 import numpy.typing as npt
 
 from . import boxes
+from .config import TrackerConfig
 from .detections import Detection, MaskOf, detect
 from .foreground import Blob
 from .nuisance import NuisanceMap
@@ -71,7 +72,6 @@ _MERGE_COVER = 0.5
 _MERGE_GROWTH = 1.4
 _FRAGMENT_COVER = 0.6
 _FRAGMENT_AREA = 0.3
-_OCCLUDED_AREA = 0.4
 _GROWN_AREA = 1.8
 _GROWTH_STEP = 1.02  # a growth inside a shared detection is followed, slowly
 _BIRTH_COVER = 0.5
@@ -79,7 +79,6 @@ _BIRTH_COVER = 0.5
 # least this fraction of a person's area there (smaller ones can only join one).
 _PERSON_AREA = 0.15
 _VELOCITY_SMOOTHING = 0.7
-_SIZE_SMOOTHING = 0.5
 _TENTATIVE_MAX_LOST = 2
 # A track without a detection is moving, and reported at all, only while this many of its
 # points are (the estimator holds them): without them its box would be a guess.
@@ -299,38 +298,27 @@ class ObjectTracker:
 
     Parameters
     ----------
-    tau : estimation time, frames (eq. 4 at track level).
-    min_moving_frames : frames a track must have been seen moving before it is reported.
-    max_lost : frames a confirmed track survives without a detection.
-    min_area_fraction : smallest detection that can be an object on its own, as a fraction
-        of the frame area.
+    config : the tracker's settings; the object layer reads ``estimation_frames`` (tau,
+        eq. 4 at track level), ``track_min_moving_frames`` (frames a track must have been
+        seen moving before it is reported), ``track_max_lost_frames`` (frames a confirmed
+        track survives without a detection; 0 = tau), ``min_object_area_fraction``
+        (smallest detection that can be an object on its own), ``track_min_travel_fraction``
+        and the ``nuisance_*`` settings (how far a track must have travelled from where it
+        was born before it is confirmed: something that sways in place never gets far),
+        ``track_partial_area`` and ``track_size_smoothing`` (:meth:`_observe`).
     frame_height : rows of the frames, pixels (for the person scale).
-    min_travel_fraction : how far a track must have travelled from where it was born
-        before it is confirmed, as a fraction of its smaller side (something that sways in
-        place, a branch, water, a flag, never gets that far from where it started).
-    nuisance_travel_fraction, nuisance_full_level : the further travel asked of a track
-        in the cells of the nuisance map: this fraction of its smaller side at a level of
-        ``nuisance_full_level`` or more, in proportion below it.
     """
 
-    def __init__(
-        self,
-        tau: int,
-        min_moving_frames: int,
-        max_lost: int,
-        min_area_fraction: float,
-        frame_height: int,
-        min_travel_fraction: float = 0.0,
-        nuisance_travel_fraction: float = 0.0,
-        nuisance_full_level: float = 1.0,
-    ) -> None:
-        self.tau = tau
-        self.min_moving_frames = min_moving_frames
-        self.min_travel_fraction = min_travel_fraction
-        self.nuisance_travel_fraction = nuisance_travel_fraction
-        self.nuisance_full_level = nuisance_full_level
-        self.max_lost = max_lost
-        self.min_area_fraction = min_area_fraction
+    def __init__(self, config: TrackerConfig, frame_height: int) -> None:
+        self.tau = config.estimation_frames
+        self.min_moving_frames = config.track_min_moving_frames
+        self.max_lost = config.track_max_lost_frames or config.estimation_frames
+        self.min_area_fraction = config.min_object_area_fraction
+        self.min_travel_fraction = config.track_min_travel_fraction
+        self.nuisance_travel_fraction = config.nuisance_travel_fraction
+        self.nuisance_full_level = config.nuisance_full_level
+        self.partial_area = config.track_partial_area
+        self.size_smoothing = config.track_size_smoothing
         self.scale = PersonScale(frame_height)
         self.tracks: list[_Track] = []
         self.next_id = 1
@@ -719,7 +707,7 @@ class ObjectTracker:
         remembered = t.size[0] * t.size[1]
         kept = boxes.sized(boxes.centre(pred), t.size)
         held_group = self.scale.holds_one(box) and not self.scale.holds_one(kept)
-        if t.confirmed and boxes.area(box) < _OCCLUDED_AREA * remembered and not held_group:
+        if t.confirmed and boxes.area(box) < self.partial_area * remembered and not held_group:
             box = boxes.contain(kept, box)
         elif (
             t.confirmed
@@ -731,7 +719,7 @@ class ObjectTracker:
             t.size = (t.size[0] * _GROWTH_STEP, t.size[1] * _GROWTH_STEP)
         else:
             w, h = boxes.width(box), boxes.height(box)
-            a = _SIZE_SMOOTHING
+            a = self.size_smoothing
             t.size = (a * t.size[0] + (1 - a) * w, a * t.size[1] + (1 - a) * h)
         self._follow(t, box, fr.flows[ti])
 

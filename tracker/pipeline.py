@@ -32,7 +32,7 @@ from .corners import away_from, capacity, generate, seed_corners
 from .estimator import update_estimator
 from .flow import track_points
 from .foreground import Blob, Foreground
-from .nuisance import NuisanceMap
+from .nuisance import NuisanceMap, NuisancePicture
 from .objects import ObjectTracker, Observations
 from .types import FrameFlag, FrameResult, GlobalMotion, PointSet, Track, frozen_array
 from .window import MovingWindow
@@ -130,12 +130,23 @@ class Tracker:
         self._window = MovingWindow(cfg.window_frames)
         self._objects: ObjectTracker | None = None  # made for the first frame's size
         self._nuisance: NuisanceMap | None = None  # likewise
-        self._fg = Foreground(cfg.foreground_width_px, cfg.foreground_close_fraction)
+        self._fg = Foreground(
+            cfg.foreground_width_px,
+            cfg.foreground_close_fraction,
+            shadow_ratio=cfg.foreground_shadow_ratio,
+        )
         self._next_point_id = 0
         self._since_reset = 0
         self._capacity = cfg.max_corners  # points a processed frame holds (set at frame 1)
         self._rng = np.random.default_rng(0)  # the "random" generator's draws
         self._frame_index = -1
+
+    def nuisance(self) -> NuisancePicture:
+        """The nuisance map so far (:mod:`tracker.nuisance`): where points sway rather than
+        travel, in cells of the input frame; empty before the first frame."""
+        if self._nuisance is None or self._shape is None:
+            return NuisancePicture.empty()
+        return self._nuisance.picture(self._factor, self._shape[1], self._shape[0])
 
     @property
     def frame_index(self) -> int:
@@ -220,7 +231,7 @@ class Tracker:
         self._estimator = update_estimator(self._estimator, moving, cfg.estimation_frames)
         reported = moving | (self._estimator > 0)
         assert self._nuisance is not None
-        if not flags and cfg.nuisance_travel_fraction > 0:
+        if not flags:
             self._nuisance.update(self._xy, moving, self._turned(window_motion, moving))
 
         # 6. Foreground blobs, confirmed by the points, become tracks.
@@ -279,16 +290,7 @@ class Tracker:
             # processing_width_px, alpha shrinks in proportion.
             narrow = (iw // self._factor) / cfg.processing_width_px
             self._alpha_px = cfg.distance_threshold_px * min(1.0, narrow)
-            self._objects = ObjectTracker(
-                cfg.estimation_frames,
-                cfg.track_min_moving_frames,
-                cfg.track_max_lost_frames or cfg.estimation_frames,
-                cfg.min_object_area_fraction,
-                ih // self._factor,
-                cfg.track_min_travel_fraction,
-                cfg.nuisance_travel_fraction,
-                cfg.nuisance_full_level,
-            )
+            self._objects = ObjectTracker(cfg, ih // self._factor)
             self._nuisance = NuisanceMap(
                 (iw // self._factor, ih // self._factor),
                 cfg.nuisance_cell_px,

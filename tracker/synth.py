@@ -115,6 +115,10 @@ class Scene:
     nuisance: tuple[Nuisance, ...] = ()
     # JPEG quality each frame is encoded with and decoded again (0: none).
     jpeg_quality: int = 0
+    # Cast shadows of the walkers standing on the ground plane: ``(dx, dy, factor)``, the
+    # shadow's far end offset from the feet by (dx, dy) times the walker's height, the
+    # ground under it darkened by ``factor`` (sunlight; None: overcast).
+    shadow: tuple[float, float, float] | None = None
     # Textures by everything they are made from, so that a copy made with
     # ``dataclasses.replace`` (which shares this dict) never gets one of the wrong size.
     _cache: dict[tuple[str, int, int, int, float], npt.NDArray[np.uint8]] = field(
@@ -168,6 +172,8 @@ class Scene:
         for layer in self.nuisance:
             if layer.behind:
                 layer.draw(img, index, self.frames)
+        if self.shadow is not None:
+            self._shadows(img, index, dx, dy)
         for o in self.objects:
             x, y = o.position(index)
             w, h = o.size
@@ -197,6 +203,33 @@ class Scene:
             _, buf = cv2.imencode(".jpg", img, (cv2.IMWRITE_JPEG_QUALITY, self.jpeg_quality))
             img = np.asarray(cv2.imdecode(buf, cv2.IMREAD_GRAYSCALE), np.uint8)
         return img
+
+    def _shadows(self, img: npt.NDArray[np.uint8], index: int, dx: int, dy: int) -> None:
+        """Darken the ground where each ground-plane walker casts its shadow."""
+        assert self.shadow is not None
+        sx, sy, factor = self.shadow
+        mask = np.zeros(img.shape, np.uint8)
+        for o in self.objects:
+            if o.ground is None:
+                continue
+            x1, _, x2, b = o.box(index)
+            h = b - o.box(index)[1]
+            # A band from the feet along (sx, sy): as wide as the body across it.
+            w, cx = x2 - x1, (x1 + x2) / 2
+            length = float(np.hypot(sx, sy)) or 1.0
+            nx, ny = -sy / length * 0.4 * w, sx / length * 0.4 * w
+            ex, ey = cx + sx * h, b + sy * h
+            corners = (
+                (cx + nx, b + ny),
+                (ex + 0.7 * nx, ey + 0.7 * ny),
+                (ex - 0.7 * nx, ey - 0.7 * ny),
+                (cx - nx, b - ny),
+            )
+            pts = np.array([(px + dx, py + dy) for px, py in corners], np.int32)
+            cv2.fillConvexPoly(mask, pts, 255)
+        if cv2.countNonZero(mask):
+            dark = np.clip(img.astype(np.float32) * factor, 0, 255).astype(np.uint8)
+            cv2.copyTo(dark, mask, img)
 
     def _figure(
         self, o: SceneObject, index: int, tex: npt.NDArray[np.uint8]
@@ -430,8 +463,9 @@ def random_scene(seed: int, frames: int = 300, fps: float = 25.0) -> Scene:
     a few tens of pixels near the horizon to most of the frame at the bottom), three to eight
     walkers whose clothes may match the background, walking across or in depth, at every
     edge, some in view from the first frame, some stopping, some in groups that walk
-    together and split, crossing behind each other; a pillar, sensor noise, a camera that
-    shakes a little, JPEG compression and a nuisance layer, each by chance."""
+    together and split, crossing behind each other; a pillar, sunlight (cast shadows),
+    sensor noise, a camera that shakes a little, JPEG compression and a nuisance layer,
+    each by chance."""
     rng = np.random.default_rng((seed, 29))
     W, H = ((320, 240), (384, 288), (640, 480), (768, 576))[int(rng.integers(4))]
     horizon = float(rng.uniform(-0.3, 0.3)) * H
@@ -511,6 +545,13 @@ def random_scene(seed: int, frames: int = 300, fps: float = 25.0) -> Scene:
                         len(objects) + 1, gkeys, ground, float(rng.uniform(0.33, 0.45)), tones()
                     )
                 )
+    shadow = None
+    if rng.random() < 0.5:  # sunlight: the walkers cast shadows on the ground
+        shadow = (
+            float(rng.uniform(-0.8, 0.8)),
+            float(rng.uniform(0.05, 0.3)),
+            float(rng.uniform(0.55, 0.8)),
+        )
     occluders: tuple[Box, ...] = ()
     if rng.random() < 0.4:
         x = float(rng.uniform(0.2, 0.8)) * W
@@ -544,4 +585,5 @@ def random_scene(seed: int, frames: int = 300, fps: float = 25.0) -> Scene:
         noise_sigma=float(rng.uniform(0, 4)),
         jpeg_quality=int(rng.choice([0, 40, 60, 85])),
         nuisance=layers,
+        shadow=shadow,
     )

@@ -7,7 +7,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from tracker import Tracker, TrackerConfig
+from tracker import NuisancePicture, Tracker, TrackerConfig
 from tracker.nuisance_fx import NUISANCE_KINDS, Nuisance
 from tracker.synth import nuisance_scene, random_scene
 
@@ -76,3 +76,35 @@ def test_the_nuisance_rule_quiets_a_swaying_tree_and_keeps_a_walker_behind_it() 
     _, off_found = _false_frames(True, TrackerConfig())
     _, on_found = _false_frames(True, on)
     assert on_found > 0.9 * off_found  # the walkers, one of them behind the tree, are kept
+
+
+def _picture(hot_cells: list[tuple[int, int]], turned: float = 40.0) -> NuisancePicture:
+    levels = np.zeros((6, 8), np.float32)
+    counts = np.zeros((6, 8), np.float32)
+    for r, c in hot_cells:
+        levels[r, c], counts[r, c] = 0.2, turned
+    return NuisancePicture(levels, counts * 5, counts, 40.0, 320, 240)
+
+
+def test_suggested_masks_cover_groups_of_hot_cells_not_lone_ones() -> None:
+    block = [(r, c) for r in range(1, 3) for c in range(2, 5)]  # rows 1-2, columns 2-4
+    pic = _picture([*block, (5, 7)])
+    (mask,) = pic.suggested_masks(0.1, 15.0)
+    xs, ys = [p[0] for p in mask], [p[1] for p in mask]
+    # The block spans x 80-200 of 320 and y 40-120 of 240 (cells of 40 px), within a cell.
+    assert min(xs) == pytest.approx(0.25, abs=0.02) and max(xs) == pytest.approx(0.625, abs=0.02)
+    assert min(ys) == pytest.approx(1 / 6, abs=0.02) and max(ys) == pytest.approx(0.5, abs=0.02)
+    assert pic.suggested_masks(0.3, 15.0) == []  # not hot enough
+    assert _picture(block, turned=5.0).suggested_masks(0.1, 15.0) == []  # too few turns
+    assert NuisancePicture.empty().suggested_masks(0.1, 1.0) == []
+
+
+def test_the_tracker_reports_its_map_in_frame_cells() -> None:
+    tr = Tracker(TrackerConfig())
+    assert tr.nuisance().width == 0
+    s = nuisance_scene("branches", seconds=2.0, width=640, height=480)
+    for i in range(len(s)):
+        tr.step(s.frame(i))
+    pic = tr.nuisance()
+    assert (pic.width, pic.height) == (640, 480) and pic.cell_px == 32.0  # 16 px at 320
+    assert pic.levels.shape == (15, 20) and not pic.levels.flags.writeable
