@@ -29,7 +29,7 @@ from typing import Any
 
 import cv2
 
-from tracker import TrackerConfig, draw_result
+from tracker import NuisancePicture, TrackerConfig, draw_result
 
 from .logs import configure_worker_process
 from .model import (
@@ -99,11 +99,27 @@ class SnapshotRequest:
 
 
 @dataclass(frozen=True)
+class NuisanceRequest:
+    stream_id: str
+    request: int
+
+
+@dataclass(frozen=True)
 class Exit:
     pass
 
 
-Command = Start | Stop | SetConfig | SetZones | ResetCounts | SetPoints | SnapshotRequest | Exit
+Command = (
+    Start
+    | Stop
+    | SetConfig
+    | SetZones
+    | ResetCounts
+    | SetPoints
+    | SnapshotRequest
+    | NuisanceRequest
+    | Exit
+)
 
 
 # --- child -> parent ------------------------------------------------------------------
@@ -141,7 +157,14 @@ class EventSnapshot:
     jpeg: bytes
 
 
-Report = Published | Stats | SnapshotReply | EventSnapshot
+@dataclass(frozen=True)
+class NuisanceReply:
+    request: int
+    picture: NuisancePicture | None
+    info: str  # why there is no map
+
+
+Report = Published | Stats | SnapshotReply | EventSnapshot | NuisanceReply
 
 
 @dataclass
@@ -327,6 +350,25 @@ class WorkerPool:
         self, handle: StreamHandle, overlay: bool, quality: int, timeout_s: float = 3.0
     ) -> tuple[bytes | None, str]:
         """The latest frame as JPEG (``None`` and the reason if there is none)."""
+        out: tuple[bytes | None, str] = await self._ask(
+            handle, lambda req: SnapshotRequest(handle.id, overlay, quality, req), timeout_s
+        )
+        return out
+
+    async def nuisance(
+        self, handle: StreamHandle, timeout_s: float = 3.0
+    ) -> tuple[NuisancePicture | None, str]:
+        """The stream's nuisance map so far (``None`` and the reason if there is none)."""
+        out: tuple[NuisancePicture | None, str] = await self._ask(
+            handle, lambda req: NuisanceRequest(handle.id, req), timeout_s
+        )
+        return out
+
+    async def _ask(
+        self, handle: StreamHandle, command: Callable[[int], Command], timeout_s: float
+    ) -> Any:
+        """Send ``command(request number)`` to the stream's worker process and wait for
+        the answer (``(None, reason)`` when the stream is not running or it is late)."""
         if handle.host is None:
             return None, "the stream is not running"
         loop = asyncio.get_running_loop()
@@ -335,15 +377,14 @@ class WorkerPool:
             self._next_request += 1
             req = self._next_request
             self._requests[req] = (loop, fut)
-        handle.host.send(SnapshotRequest(handle.id, overlay, quality, req))
+        handle.host.send(command(req))
         try:
-            jpeg, info = await asyncio.wait_for(fut, timeout_s)
+            return await asyncio.wait_for(fut, timeout_s)
         except TimeoutError:
             return None, "the worker did not answer in time"
         finally:
             with self._lock:
                 self._requests.pop(req, None)
-        return jpeg, info
 
     # --- from the reader threads -----------------------------------------------------
 
@@ -362,16 +403,21 @@ class WorkerPool:
                     if h is not None and h.host is host:
                         h.stats = c
             case SnapshotReply(req, jpeg, info):
-                with self._lock:
-                    waiting = self._requests.get(req)
-                if waiting is not None:
-                    loop, fut = waiting
-                    with contextlib.suppress(RuntimeError):
-                        loop.call_soon_threadsafe(_resolve, fut, (jpeg, info))
+                self._answer(req, (jpeg, info))
+            case NuisanceReply(req, picture, info):
+                self._answer(req, (picture, info))
             case EventSnapshot(sid, event_id, jpeg):
                 h = self.handles.get(sid)
                 if self.keep_snapshot is not None and h is not None and h.host is host:
                     self.keep_snapshot(sid, event_id, jpeg)
+
+    def _answer(self, req: int, value: Any) -> None:
+        with self._lock:
+            waiting = self._requests.get(req)
+        if waiting is not None:
+            loop, fut = waiting
+            with contextlib.suppress(RuntimeError):
+                loop.call_soon_threadsafe(_resolve, fut, value)
 
     def _on_death(self, host: HostProcess) -> None:
         """A child died (crash, OOM kill): its streams go to reconnecting and the child is
@@ -476,6 +522,10 @@ class _Host:
                     self.points[sid] = on
                 case SnapshotRequest():
                     self._snapshot(cmd)
+                case NuisanceRequest(sid, req):
+                    w = self.workers.get(sid)
+                    picture = None if w is None else w.nuisance()
+                    self.send(NuisanceReply(req, picture, "the stream is not running"))
                 case Exit():
                     break
         self._stop_all()

@@ -261,6 +261,20 @@ class NoFrame(BaseModel):
     state: State
 
 
+class NuisanceMap(BaseModel):
+    """Where the stream's picture moves without anything travelling (tracker/nuisance.py):
+    per cell the share of moving points that turned back, and masks suggested over the
+    cells at ``level`` or more (for the user to keep, with PATCH, or discard)."""
+
+    rows: int
+    cols: int
+    cell: tuple[float, float] = Field(description="A cell's width and height, relative")
+    levels: list[list[float]] = Field(description="rows x cols shares, 0-1")
+    level: float
+    min_turns: float
+    suggested_masks: list[ZoneIn]
+
+
 class Ticket(BaseModel):
     ticket: str = Field(description="Pass as ?ticket=... to one WebSocket or preview request")
     expires_in_s: float

@@ -26,7 +26,7 @@ from typing import Any
 import cv2
 import numpy as np
 
-from tracker import FrameResult, Tracker, TrackerConfig, reduced_size
+from tracker import FrameResult, NuisancePicture, Tracker, TrackerConfig, reduced_size
 
 from .events import Events, SnapshotDue
 from .logs import redact_text
@@ -36,6 +36,7 @@ from .urls import ParsedUrl, redact
 from .zones import Analytics
 
 log = logging.getLogger("flowsentry.worker")
+NUISANCE_EVERY = 25  # frames between two copies of the tracker's nuisance map
 
 
 class Backoff:
@@ -136,6 +137,7 @@ class Worker:
         self.state = State.STARTING
         self.detail = ""
         self._latest: tuple[FrameResult, Frame] | None = None
+        self._nuisance = NuisancePicture.empty()  # the tracker's map, every NUISANCE_EVERY
         self._seq = 0
         self._analytics = Analytics.of(spec.zones, spec.lines, spec.line_counts)
         self._events = Events(spec.id)
@@ -201,6 +203,11 @@ class Worker:
     def latest(self) -> tuple[FrameResult, Frame] | None:
         with self._lock:
             return self._latest
+
+    def nuisance(self) -> NuisancePicture:
+        """The tracker's nuisance map as of the last few frames (:mod:`tracker.nuisance`)."""
+        with self._lock:
+            return self._nuisance
 
     def fps(self) -> tuple[float, float]:
         now = time.monotonic()
@@ -384,9 +391,12 @@ class Worker:
             self.frames_processed += 1
             self.n_tracks = len(result.tracks)
             self.last_frame_t = frame.t
+            picture = tracker.nuisance() if self.frames_processed % NUISANCE_EVERY == 1 else None
             with self._lock:
                 self._latest = (result, frame)
                 self._fps_out.tick(time.monotonic())
+                if picture is not None:
+                    self._nuisance = picture
             self._emit(frame, result)
 
     def _emit(self, frame: Frame, result: FrameResult) -> None:

@@ -7,8 +7,12 @@ from collections.abc import AsyncIterator
 from datetime import UTC, datetime
 from typing import Any
 
+import cv2
+import numpy as np
 from fastapi import APIRouter, HTTPException, Query, Request, Response, status
 from fastapi.responses import JSONResponse, StreamingResponse
+
+from tracker import NuisancePicture
 
 from ..manager import LimitError, Manager
 from ..model import State
@@ -18,6 +22,7 @@ from ..schemas import (
     ErrorBody,
     LineIn,
     NoFrame,
+    NuisanceMap,
     StreamCreate,
     StreamList,
     StreamOut,
@@ -26,6 +31,7 @@ from ..schemas import (
     ZoneIn,
 )
 from ..urls import UrlError, redact
+from ..zones import polygon_problem
 from .deps import ManagerDep, SettingsDep, StreamDep
 
 router = APIRouter(prefix="/v1/streams", tags=["streams"])
@@ -192,6 +198,81 @@ async def snapshot(
         media_type="image/jpeg",
         headers={"Cache-Control": "no-store", "X-Frame-Index": info},
     )
+
+
+_NO_MAP = {
+    409: {
+        "model": NoFrame,
+        "description": "No map yet (the stream is not running); Retry-After while it starts",
+        "headers": {"Retry-After": {"schema": {"type": "integer"}}},
+    },
+    **_ERRORS,
+}
+_Level = Query(0.05, gt=0.0, le=1.0, description="Share of turning points that makes a cell hot")
+_MinTurns = Query(15.0, ge=0.0, le=1e9, description="Points a hot cell must have seen turn back")
+
+
+async def _nuisance(w: StreamHandle, manager: Manager) -> NuisancePicture | JSONResponse:
+    picture, info = await manager.pool.nuisance(w)
+    if picture is None or picture.width == 0:
+        ended = w.state in (State.STOPPED, State.FAILED)
+        why = info if picture is None else "no frame received yet"
+        return JSONResponse(
+            NoFrame(detail=f"no nuisance map: {why}", state=w.state).model_dump(),
+            status_code=status.HTTP_409_CONFLICT,
+            headers={} if ended else {"Retry-After": str(_SNAPSHOT_RETRY_S)},
+        )
+    return picture
+
+
+@router.get("/{stream_id}/nuisance", response_model=NuisanceMap, responses=_NO_MAP)
+async def nuisance(
+    w: StreamDep, manager: ManagerDep, level: float = _Level, min_turns: float = _MinTurns
+) -> NuisanceMap | JSONResponse:
+    """The stream's nuisance map (swaying trees, water, flags: where points move back and
+    forth), and suggested masks over its hot cells, ready for ``PATCH`` as zones."""
+    picture = await _nuisance(w, manager)
+    if isinstance(picture, JSONResponse):
+        return picture
+    masks = []
+    for k, points in enumerate(picture.suggested_masks(level, min_turns, max_masks=5)):
+        if polygon_problem(points) is None:
+            corners = [[x, y] for x, y in points]
+            masks.append(ZoneIn(name=f"nuisance-{k + 1}", kind="mask", points=corners))
+    rows, cols = picture.levels.shape
+    return NuisanceMap(
+        rows=rows,
+        cols=cols,
+        cell=(picture.cell_px / picture.width, picture.cell_px / picture.height),
+        levels=[[round(v, 3) for v in row] for row in picture.levels.tolist()],
+        level=level,
+        min_turns=min_turns,
+        suggested_masks=masks,
+    )
+
+
+@router.get(
+    "/{stream_id}/nuisance.png",
+    response_class=Response,
+    responses={200: {"content": {"image/png": {}}, "description": "The map"}, **_NO_MAP},
+)
+async def nuisance_png(
+    w: StreamDep, manager: ManagerDep, level: float = _Level, min_turns: float = _MinTurns
+) -> Response:
+    """The nuisance map as a picture of one pixel per cell, to stretch over the frame: red,
+    as opaque as the cell is hot (fully at twice ``level``), clear where nothing sways."""
+    picture = await _nuisance(w, manager)
+    if isinstance(picture, JSONResponse):
+        return picture
+    alpha = np.clip(picture.levels / (2 * level), 0.0, 1.0) * 200
+    alpha[picture.turned < min_turns] = 0
+    rgba = np.zeros((*picture.levels.shape, 4), np.uint8)
+    rgba[..., 2] = 255  # BGRA: red
+    rgba[..., 3] = alpha.astype(np.uint8)
+    ok, png = cv2.imencode(".png", rgba)
+    if not ok:
+        raise HTTPException(status.HTTP_500_INTERNAL_SERVER_ERROR, "PNG encoding failed")
+    return Response(bytes(png), media_type="image/png", headers={"Cache-Control": "no-store"})
 
 
 @router.get(

@@ -26,6 +26,7 @@ const state = {
 window.flowsentry = {
   overlay: { frame_index: -1, tracks: 0, drawn: 0, labels: [] },
   events: { listed: 0, pictures: 0 },
+  nuisance: { pictures: 0 },
   state,
 };
 
@@ -216,6 +217,7 @@ async function select(id, force = false) {
   stopDrawing();
   renderShapes();
   refreshEvents();
+  refreshNuisance();
   if (state.ws) { state.ws.onclose = null; state.ws.close(); state.ws = null; }
   const s = state.streams.find((x) => x.id === id);
   $("live-title").textContent = s ? s.name : "No stream selected";
@@ -494,6 +496,52 @@ $("shape-save").addEventListener("click", async () => {
     $("shape-name").value = "";
     draw();
   }
+});
+
+// --- nuisance map ---------------------------------------------------------------------
+// Where the picture moves without anything travelling (GET .../nuisance.png, one pixel a
+// cell, stretched over the picture), and a suggested mask over it (GET .../nuisance) put
+// into the zone tool, for the user to save or cancel: what other tools make users draw.
+
+let nuisanceTimer = null;
+
+async function refreshNuisance() {
+  const img = $("nuisance"), s = selectedStream();
+  if (!$("show-nuisance").checked || !s) { img.hidden = true; return; }
+  let r;
+  try { r = await api(`/v1/streams/${s.id}/nuisance.png`); } catch (e) { return; }
+  if (!r.ok) { img.hidden = true; return; }
+  const url = URL.createObjectURL(await r.blob());
+  if (img.src.startsWith("blob:")) URL.revokeObjectURL(img.src);
+  img.src = url;
+  img.hidden = false;
+  window.flowsentry.nuisance.pictures += 1;
+}
+
+$("show-nuisance").addEventListener("change", () => {
+  clearInterval(nuisanceTimer);
+  nuisanceTimer = $("show-nuisance").checked ? setInterval(refreshNuisance, 5000) : null;
+  refreshNuisance();
+});
+
+$("suggest-mask").addEventListener("click", async () => {
+  const s = selectedStream();
+  if (!s) return;
+  let r;
+  try { r = await api(`/v1/streams/${s.id}/nuisance`); } catch (e) { return; }
+  const body = await r.json().catch(() => null);
+  if (!r.ok) { notice(errorText(body)); return; }
+  const mask = body.suggested_masks[0];
+  if (!mask) { notice("Nothing sways in this picture (yet): no mask to suggest."); return; }
+  const taken = new Set(s.zones.map((z) => z.name));
+  let name = mask.name, k = 1;
+  while (taken.has(name)) name = `${mask.name}-${++k}`;
+  startDrawing("zone");
+  state.drawing.points = mask.points;
+  $("shape-name").value = name;
+  $("shape-mask").checked = true;
+  hint();
+  draw();
 });
 
 // --- events -------------------------------------------------------------------------

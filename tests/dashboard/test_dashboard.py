@@ -8,7 +8,8 @@ from pathlib import Path
 import pytest
 from playwright.sync_api import Browser, Page, expect
 
-from tests.service.conftest import Broker, Server
+from tests.service.conftest import Broker, Server, wait_until
+from tracker import nuisance_scene
 
 REPO = Path(__file__).resolve().parents[2]
 
@@ -317,3 +318,30 @@ def test_the_mqtt_state_is_shown(
     expect(page.locator("#mqtt")).to_have_text("MQTT connected", timeout=20000)
     broker.kill()
     expect(page.locator("#mqtt")).to_contain_text("MQTT disconnected", timeout=30000)
+
+
+def test_the_nuisance_map_is_shown_and_suggests_a_mask(
+    make_server: Callable[..., Server], page: Page, media_dir: Path, artifacts: Path
+) -> None:
+    server = make_server()
+    tree = nuisance_scene("branches", seconds=20.0, amplitude_px=6.0, freq_hz=0.6)
+    tree.write_video(media_dir / "tree.mp4", fps=25.0)
+    sid = server.http.post(
+        "/v1/streams", json={"url": "file:tree.mp4", "loop": True, "realtime": False}
+    ).json()["id"]
+    wait_until(lambda: server.stream(sid)["counters"]["frames_processed"] >= 900, 90, "frames")
+    page.goto(server.base + "/")
+    page.wait_for_function("window.flowsentry.overlay.drawn > 0", timeout=20000)
+    page.check("#show-nuisance")
+    page.wait_for_function("window.flowsentry.nuisance.pictures > 0", timeout=20000)
+    expect(page.locator("#nuisance")).to_be_visible()
+    page.click("#suggest-mask")
+    expect(page.locator("#draw-form")).to_be_visible()
+    expect(page.locator("#shape-name")).to_have_value("nuisance-1")
+    expect(page.locator("#shape-mask")).to_be_checked()
+    page.locator("#live").screenshot(path=str(artifacts / "dashboard-nuisance.png"))
+    page.click("#shape-save")
+    expect(page.locator('#shapes li[data-shape="nuisance-1"]')).to_be_visible()
+    (zone,) = server.stream(sid)["zones"]
+    assert zone["kind"] == "mask" and len(zone["points"]) >= 3
+    assert max(y for _, y in zone["points"]) < 0.7  # on the crown, not the ground
