@@ -66,9 +66,9 @@ class TrackerConfig:
     # stay apart).
     foreground_close_fraction: float = 0.035
     # A pixel darker than the background down to this fraction of it is a shadow, not
-    # foreground (tracker/foreground.py). MOG2's tau, 0.5, also took dark clothes and
-    # legs for shadows (docs/tracker.md, "Shadows": 0.65 chosen on every clip).
-    foreground_shadow_ratio: float = 0.65
+    # foreground (tracker/foreground.py; MOG2's tau). Higher values keep more dark clothes
+    # and legs and more dark foliage: docs/tracker.md, "Shadows".
+    foreground_shadow_ratio: float = 0.5
     min_object_area_fraction: float = 6e-4
     motion_seed_frames: int = 3
     points_per_blob: int = 10

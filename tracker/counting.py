@@ -35,7 +35,7 @@ Side = Literal["left", "right"]
 Direction = Literal["in", "out"]
 
 MIN_LINE_LENGTH = 1e-3  # relative to the frame
-DEFAULT_BAND = 0.04  # of the box height (docs/tracker.md: chosen on every clip)
+DEFAULT_BAND = 0.04  # of the box height (docs/tracker.md, "Counting lines": chosen on every clip)
 
 
 @dataclass(frozen=True)
