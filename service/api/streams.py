@@ -208,7 +208,7 @@ _NO_MAP = {
     },
     **_ERRORS,
 }
-_Level = Query(0.05, gt=0.0, le=1.0, description="Share of turning points that makes a cell hot")
+_Level = Query(0.05, ge=0.001, le=1.0, description="Share of turning points that makes a cell hot")
 _MinTurns = Query(15.0, ge=0.0, le=1e9, description="Points a hot cell must have seen turn back")
 
 
@@ -264,7 +264,7 @@ async def nuisance_png(
     picture = await _nuisance(w, manager)
     if isinstance(picture, JSONResponse):
         return picture
-    alpha = np.clip(picture.levels / (2 * level), 0.0, 1.0) * 200
+    alpha = np.clip(picture.levels.astype(np.float64) / (2 * level), 0.0, 1.0) * 200
     alpha[picture.turned < min_turns] = 0
     rgba = np.zeros((*picture.levels.shape, 4), np.uint8)
     rgba[..., 2] = 255  # BGRA: red

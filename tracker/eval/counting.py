@@ -18,6 +18,11 @@ from tracker import Box
 from tracker.counting import Line, count_tracks
 
 GRID = tuple(round(0.1 + 0.05 * k, 2) for k in range(17))  # 0.10 .. 0.90
+# The lines PAPER.md's protocol names for the real clips (the before-stop scoreboard's).
+PROTOCOL_LINES = {
+    "PETS09-S2L1": (Line("v50", (0.5, 0.0), (0.5, 1.0)), Line("h50", (0.0, 0.5), (1.0, 0.5))),
+    "MOT17-09": (Line("v70", (0.7, 0.0), (0.7, 1.0)), Line("h65", (0.0, 0.65), (1.0, 0.65))),
+}
 
 Tracks = dict[int, list[tuple[int, Box]]]
 

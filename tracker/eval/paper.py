@@ -31,7 +31,7 @@ from .clip import Clip, prepare
 from .datasets import load_video, read_ground_truth
 from .loco import run_loco
 from .paths import caviar_clips, pets_paths
-from .report import plots, render_markdown, speed_lines
+from .report import merge_part, plots, render_markdown, speed_lines
 from .runner import (
     SPEED_FRAMES,
     SPEED_REPEATS,
@@ -284,13 +284,8 @@ def generators_main(data: Path, out: Path, workers: int) -> int:
         return 2
     out.mkdir(parents=True, exist_ok=True)
     generators.plots(study, out)
-    results = out / "results.json"
-    if results.is_file():
-        doc = json.loads(results.read_text())
-        doc["generators"] = study
-        results.write_text(json.dumps(doc, indent=1, default=str))
-        (out / "results.md").write_text(render_markdown(doc))
-        written = f"{results} and results.md"
+    if merge_part(out, "generators", study):
+        written = f"{out / 'results.json'} and results.md"
     else:
         (out / "generators.json").write_text(json.dumps(study, indent=1))
         (out / "generators.md").write_text("\n".join(generators.section(study)) + "\n")

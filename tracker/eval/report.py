@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import json
 from pathlib import Path
 from typing import Any
 
@@ -168,6 +169,19 @@ def _study_section(doc: dict[str, Any]) -> list[str]:
         lines += ["| value | P (hit) | R (hit) | F (hit) | F IoU.5 |", "|---|---|---|---|---|"]
         lines += [*study_rows[g], ""]
     return lines
+
+
+def merge_part(out: Path, key: str, part: dict[str, Any]) -> bool:
+    """Replace ``key`` of ``out/results.json`` with ``part`` and render ``results.md`` again
+    (what ``generators`` and ``suite --out`` do); False, nothing written, without one."""
+    results = out / "results.json"
+    if not results.is_file():
+        return False
+    doc = json.loads(results.read_text())
+    doc[key] = part
+    results.write_text(json.dumps(doc, indent=1, default=str))
+    (out / "results.md").write_text(render_markdown(doc))
+    return True
 
 
 def render_markdown(doc: dict[str, Any]) -> str:

@@ -509,16 +509,11 @@ def main(data: Path, out: Path | None, workers: int, scenes: str = "all") -> int
     text = "\n".join(markdown(doc)) + "\n"
     print(text)
     if out is not None:
-        out.mkdir(parents=True, exist_ok=True)
-        results = out / "results.json"
-        if results.is_file():
-            from .report import render_markdown
+        from .report import merge_part  # report renders the suite's tables: imports it
 
-            full = json.loads(results.read_text())
-            full["suite"] = doc
-            results.write_text(json.dumps(full, indent=1, default=str))
-            (out / "results.md").write_text(render_markdown(full))
-            print(f"wrote {results} and results.md", file=sys.stderr)
+        out.mkdir(parents=True, exist_ok=True)
+        if merge_part(out, "suite", doc):
+            print(f"wrote {out / 'results.json'} and results.md", file=sys.stderr)
         else:
             (out / "suite.json").write_text(json.dumps(doc, indent=1))
             (out / "suite.md").write_text(text)
