@@ -43,3 +43,9 @@ def mot17_09(data_root: Path) -> tuple[Path, Path, Path]:
     base = data_root / MOT17_09_DIR
     video = _need(base / "MOT17-09.mp4", "MOT17-09 video")
     return video, _need(base / "gt.txt", "MOT17-09 gt"), _need(base / "gt_vis025.txt", "gt")
+
+
+@pytest.fixture(scope="session")
+def cdnet_highway(data_root: Path) -> Path:
+    """The CDnet 2014 ``highway`` excerpt's folder (input/, groundtruth/)."""
+    return _need(data_root / "CDnet2014" / "highway", "CDnet highway")

@@ -76,10 +76,15 @@ def _regions(lab: Labels) -> list[Box]:
 
 
 def score(
-    labels: Sequence[Labels], pred: Mapping[int, Sequence[tuple[int, Box]]], frames: Sequence[int]
+    labels: Sequence[Labels],
+    pred: Mapping[int, Sequence[tuple[int, Box]]],
+    frames: Sequence[int],
+    with_ids: bool = True,
 ) -> dict[str, Any]:
     """False tracks, false boxes per 100 frames, truth regions found (and by exactly one
-    box), for ``pred`` ``{frame: [(track id, box), ...]}`` over ``frames``."""
+    box), for ``pred`` ``{frame: [(track id, box), ...]}`` over ``frames``; without
+    ``with_ids`` (a detector such as MOG2: boxes, no tracks) ``tracks`` and ``false_tracks``
+    are None."""
     life: dict[int, list[int]] = {}  # id -> [frames, false frames]
     false_boxes = regions = found = found_once = 0
     for f in frames:
@@ -93,9 +98,10 @@ def score(
             if x2 <= x1 or y2 <= y1 or outside[y1:y2, x1:x2].mean() > 0.5:
                 continue
             false = bool(moving[y1:y2, x1:x2].mean() < FALSE_BELOW)
-            n = life.setdefault(tid, [0, 0])
-            n[0] += 1
-            n[1] += int(false)
+            if with_ids:
+                n = life.setdefault(tid, [0, 0])
+                n[0] += 1
+                n[1] += int(false)
             false_boxes += int(false)
             seen.append(b)
         truth = _regions(lab)
@@ -107,8 +113,8 @@ def score(
             found_once += int((hits == 1).sum())
     return {
         "frames": len(frames),
-        "tracks": len(life),
-        "false_tracks": sum(1 for n, bad in life.values() if 2 * bad > n),
+        "tracks": len(life) if with_ids else None,
+        "false_tracks": sum(1 for n, bad in life.values() if 2 * bad > n) if with_ids else None,
         "false_boxes_per_100": 100.0 * false_boxes / max(len(frames), 1),
         "regions": regions,
         "found": found / regions if regions else None,

@@ -92,10 +92,14 @@ def _suite_section(doc: dict[str, Any]) -> list[str]:
         "",
         "The tracker's defaults and the plain MOG2 baseline (`MOG2Baseline()`, one setting "
         "for every camera) on every clip with ground truth in the data folder and on the "
-        "synthetic scenes; variants (another frame rate, size, a swaying camera) below "
-        "them, outside the averages. First report: frames from a person's first "
-        "ground-truth box to their first box at IoU >= 0.5, the median over people, in "
-        "seconds at the clip's rate.",
+        "synthetic scenes (the demo, the street, "
+        f"{len(suite.NUISANCE_SCENES)} nuisance scenes of 60 s, "
+        f"{len(suite.RANDOM_SCENES)} seeded random scenes); variants (another frame rate, "
+        "size, a swaying camera) below them, outside the averages. First report: frames "
+        "from a person's first ground-truth box to their first box at IoU >= 0.5, the "
+        "median over people, in seconds at the clip's rate. Then the line counts "
+        "(`tracker/eval/counting.py`) and the nuisance motion, on the clips with per-pixel "
+        "truth (CDnet) and the nuisance scenes (`tracker/eval/nuisance.py`).",
         "",
         *suite.markdown(doc["suite"]),
     ]

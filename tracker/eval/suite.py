@@ -235,7 +235,7 @@ def _run(job: Job) -> dict[str, Any]:
     by_id = {f: [(p.track_id, p.box) for p in v] for f, v in pred.items()}
     extra: dict[str, Any] = {}
     if labels is not None:
-        extra["nuisance"] = nuisance.score(labels, by_id, frames)
+        extra["nuisance"] = nuisance.score(labels, by_id, frames, with_ids=method == "proposed")
     truth = counting.tracks_of(clips[-1].gt)  # the full ground truth: hidden people count
     lines = counting.auto_lines(truth, *clips[0].size) if method == "proposed" else []
     if lines:
@@ -418,6 +418,9 @@ def nuisance_lines(rows: list[dict[str, Any]]) -> list[str]:
     def found(v: float | None) -> str:
         return "—" if v is None else f"{v:.2f}"
 
+    def tracks(n: dict[str, Any]) -> str:
+        return "—" if n["tracks"] is None else f"{n['false_tracks']} / {n['tracks']}"
+
     for r in rows:
         p, b = r["proposed"].get("nuisance"), r["mog2"].get("nuisance")
         if not p or not b:
@@ -425,7 +428,7 @@ def nuisance_lines(rows: list[dict[str, Any]]) -> list[str]:
         out.append(
             f"| {r['clip']} | **{p['false_tracks']}** / {p['tracks']} | "
             f"{p['false_boxes_per_100']:.1f} | {found(p['found'])} ({found(p['found_once'])}) | "
-            f"{b['false_tracks']} / {b['tracks']} | {b['false_boxes_per_100']:.1f} | "
+            f"{tracks(b)} | {b['false_boxes_per_100']:.1f} | "
             f"{found(b['found'])} |"
         )
     return out
