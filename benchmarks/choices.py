@@ -1,0 +1,199 @@
+"""The figures behind three choices of docs/tracker.md, on the clips of the suite
+(``python -m tracker.eval suite``): the counting lines' dead band (tracker/counting.py),
+the rules against nuisance motion (a minimum travel, the nuisance map: tracker/nuisance.py)
+and the shadow rule's ratio (tracker/foreground.py).
+
+    .venv/bin/python benchmarks/choices.py        # ~20 min on 2 cores
+
+1. The band: the tracker's defaults run once on every clip with ground-truth tracks (real
+   clips, synthetic and random scenes); each band scored on the lines the ground truth
+   crosses most (tracker/eval/counting.py). Random scenes: mean, worst tenth (4 of 40) and
+   pooled accuracy (errors and crossings summed over the 40).
+2. The rules: each setting on the real clips, CDnet and the nuisance scenes of what sways
+   (branches, water, a flag; the other nuisance scenes have no false track with the
+   defaults).
+3. The shadow ratio: each value on the real clips, CDnet, the random scenes (IoU-0.5 F;
+   the random scenes' mean and worst tenth, and their counts' mean accuracy) and the
+   swaying nuisance scenes without walkers (their false tracks, summed).
+
+The data folder is $FLOWSENTRY_DATA (default ../shared/data). Prints markdown tables.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import sys
+from typing import Any
+
+import cv2
+import numpy as np
+
+from tracker.eval import counting, suite
+from tracker.eval.paths import data_dir
+from tracker.eval.runner import make_method, pool_map
+
+BANDS = (0.0, 0.02, 0.04, 0.06, 0.08, 0.12)
+RULES: tuple[tuple[str, dict[str, Any]], ...] = (
+    ("defaults", {}),
+    ("travel 0.5 x smaller side", {"track_min_travel_fraction": 0.5}),
+    ("nuisance map, full level 0.05", {"nuisance_travel_fraction": 1.0}),
+    (
+        "nuisance map, full level 0.02",
+        {"nuisance_travel_fraction": 1.0, "nuisance_full_level": 0.02},
+    ),
+)
+
+
+# The nuisance scenes the rules are compared on (the others have no false track with the
+# defaults: docs/results.md): what sways.
+RULE_SCENES = ("branches", "water", "flag")
+
+
+def _bands(name: str) -> tuple[str, dict[str, dict[float, dict[str, Any]]]]:
+    clips, _ = suite.row_clips(name)
+    m = make_method("proposed")
+    m.reset()
+    pred = {i: [(t.id, t.box) for t in m.step(f).tracks] for i, f in enumerate(clips[0].frames)}
+    truth = counting.tracks_of(clips[-1].gt)
+    w, h = clips[0].size
+    sets = {name: counting.auto_lines(truth, w, h)}
+    if name in counting.PROTOCOL_LINES:
+        sets[f"{name}, PAPER.md's lines"] = list(counting.PROTOCOL_LINES[name])
+    out: dict[str, dict[float, dict[str, Any]]] = {}
+    for label, lines in sets.items():
+        out[label] = {}
+        for band in BANDS:
+            ls = [dataclasses.replace(line, band=band) for line in lines]
+            out[label][band] = counting.score(truth, counting.tracks_of(pred), ls, w, h)
+    return name, out
+
+
+def band_table(names: list[str]) -> list[str]:
+    res = {label: r for _, sets in pool_map(_bands, names, 2, "bands") for label, r in sets.items()}
+    real = sorted(n for n in res if suite.ALL_SCENES.get(n) is None)
+    rows = [
+        "| band (of the box height) | "
+        + " | ".join(real)
+        + " | synthetic demo / street | random: mean | worst tenth | pooled |",
+        "|---" * (len(real) + 5) + "|",
+    ]
+    for band in BANDS:
+        acc = {n: r[band]["accuracy"] for n, r in res.items() if r[band]["crossings"]}
+        rnd = sorted(a for n, a in acc.items() if n in suite.RANDOM_SCENES)
+        err = sum(
+            (1 - r[band]["accuracy"]) * r[band]["crossings"]
+            for n, r in res.items()
+            if n in suite.RANDOM_SCENES and r[band]["crossings"]
+        )
+        tot = sum(r[band]["crossings"] for n, r in res.items() if n in suite.RANDOM_SCENES)
+        syn = " / ".join(f"{acc.get(n, float('nan')):.2f}" for n in suite.SCENES)
+        rows.append(
+            f"| {band:g} | "
+            + " | ".join(f"{acc.get(n, float('nan')):.2f}" for n in real)
+            + f" | {syn} | {np.mean(rnd):.2f} | {np.mean(rnd[: max(1, len(rnd) // 10)]):.2f} | "
+            f"{1 - err / max(tot, 1):.2f} |"
+        )
+    return rows
+
+
+def rules_table(names: list[str]) -> list[str]:
+    """Per clip and setting: IoU-0.5 F where it has boxes, false tracks where it has
+    per-pixel truth."""
+    jobs = [(n, "proposed", tuple(p.items()), 0) for n in names for _, p in RULES]
+    runs = {(r["clip"], tuple(r["params"].items())): r for r in suite.run_jobs(jobs, 2, "rules")}
+    rows = [
+        "| clip | " + " | ".join(label for label, _ in RULES) + " |",
+        "|---" * (len(RULES) + 1) + "|",
+    ]
+    for n in names:
+        cells = []
+        for _, p in RULES:
+            r = runs[(n, tuple(p.items()))]
+            s = r["scores"][0] if r["scores"] else None
+            nu = r.get("nuisance")
+            text = f"F {s['iou50']['f1']:.3f}" if s else ""
+            if nu:
+                text += f"{'; ' if text else ''}{nu['false_tracks']}/{nu['tracks']} false"
+            cells.append(text)
+        rows.append(f"| {n} | " + " | ".join(cells) + " |")
+    return rows
+
+
+SHADOW_RATIOS = (0.5, 0.6, 0.65, 0.7, 0.8, 1.0)
+
+
+def shadow_table(names: list[str]) -> list[str]:
+    jobs = [
+        (n, "proposed", (("foreground_shadow_ratio", r),), 0) for n in names for r in SHADOW_RATIOS
+    ]
+    runs = {
+        (r["clip"], r["params"]["foreground_shadow_ratio"]): r
+        for r in suite.run_jobs(jobs, 2, "shadows")
+    }
+    real = [n for n in names if n not in suite.ALL_SCENES and not n.startswith("CDnet")]
+    cdnet = [n for n in names if n.startswith("CDnet")]
+    swaying = [n for n in names if n in suite.NUISANCE_SCENES and "walkers" not in n]
+    rows = [
+        "| ratio | "
+        + " | ".join(real)
+        + " | random: mean | worst tenth | counts, random mean | "
+        + " | ".join(f"{n} false tracks" for n in cdnet)
+        + " | false tracks, the swaying scenes |",
+        "|---" * (len(real) + len(cdnet) + 5) + "|",
+    ]
+    for ratio in SHADOW_RATIOS:
+        f1 = {
+            n: runs[(n, ratio)]["scores"][0]["iou50"]["f1"]
+            for n in names
+            if runs[(n, ratio)]["scores"]
+        }
+        rnd = sorted(v for n, v in f1.items() if n in suite.RANDOM_SCENES)
+        cnt = [
+            runs[(n, ratio)]["counting"]["accuracy"]
+            for n in names
+            if n in suite.RANDOM_SCENES and runs[(n, ratio)].get("counting", {}).get("crossings")
+        ]
+        fts = [runs[(n, ratio)]["nuisance"] for n in cdnet]
+        sway = sum(runs[(n, ratio)]["nuisance"]["false_tracks"] for n in swaying)
+        rows.append(
+            f"| {ratio:g} | "
+            + " | ".join(f"{f1[n]:.3f}" for n in real)
+            + f" | {np.mean(rnd):.3f} | {np.mean(rnd[: max(1, len(rnd) // 10)]):.3f} | "
+            + f"{np.mean(cnt):.2f} | "
+            + " | ".join(f"{t['false_tracks']} / {t['tracks']}" for t in fts)
+            + f" | {sway} |"
+        )
+    return rows
+
+
+def main() -> int:
+    cv2.setNumThreads(1)
+    clips = suite.discover(data_dir())
+    with_tracks = [c for c in clips if c.kind in ("real", "synthetic", "random")]
+    names = suite.load(with_tracks, variants=())
+    print("\n".join(band_table(names)) + "\n")
+    nuisance_clips = [
+        c
+        for c in clips
+        if c.kind == "real" or c.cdnet or any(k in (c.scene or "") for k in RULE_SCENES)
+    ]
+    names = suite.load(nuisance_clips, variants=())
+    print("\n".join(rules_table(names)) + "\n")
+    shadow_clips = [
+        c
+        for c in clips
+        if c.kind in ("real", "random")
+        or c.cdnet
+        or (
+            c.kind == "nuisance"
+            and "walkers" not in c.name
+            and any(k in c.name for k in RULE_SCENES)
+        )
+    ]
+    names = suite.load(shadow_clips, variants=())
+    print("\n".join(shadow_table(names)))
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
