@@ -263,7 +263,11 @@ def test_old_events_go_even_when_nothing_new_is_written(
     server.wait_state(sid, "stopped", timeout_s=60)  # no event after this
     wait_until(lambda: _events(server)["events"], 10, "the events stored")
     wait_until(lambda: not _events(server)["events"], 15, "the old events removed")
-    assert list(server.settings.snapshot_dir.glob("*.jpg")) == []
+    # Their pictures go right after their rows (the same pass of the retention, which a
+    # GET may see half way).
+    wait_until(
+        lambda: not list(server.settings.snapshot_dir.glob("*.jpg")), 5, "their pictures removed"
+    )
 
 
 def test_events_outlive_a_restart_and_a_deleted_stream_ends_its_events(
