@@ -105,8 +105,12 @@ class SigmaDelta:
     ) -> None:
         self.mean = first.copy()
         # Shadow rule: a pixel darker than the background but not below this fraction of
-        # it is not foreground (compared as 256 x image < round(256 x ratio) x background).
-        self._shadow_k = int(round(shadow_ratio * 256))
+        # it is not foreground. With k = round(256 x ratio), the pixel is below the fraction
+        # when 256 x image < k x background, i.e. image < ceil(k x background / 256): a
+        # lookup table of that bound per background value (exact, and as cheap as the
+        # 8-bit add it replaced for 0.5).
+        k = int(round(shadow_ratio * 256))
+        self._shadow_lut = np.array([-(-k * v // 256) for v in range(256)], np.uint8)
         self.spread = np.full(first.shape, 2 * _SPREAD_MIN, np.uint8)
         self._count = np.zeros(first.shape, np.uint8)  # consecutive frames fg and still
         self._covered = first.copy()  # the background an absorbed object hid
@@ -178,9 +182,8 @@ class SigmaDelta:
             cv2.bitwise_and(self._count, cv2.bitwise_not(done, dst=d), dst=self._count)
         # Shadow rule: darker than the background but not below shadow_ratio of it is not an
         # object (0.5: MOG2's default tau).
-        lhs = cv2.multiply(img, 256, dtype=cv2.CV_16U)
-        rhs = cv2.multiply(m, self._shadow_k, dtype=cv2.CV_16U)
-        dark = cv2.compare(lhs, rhs, cv2.CMP_LT, dst=d)
+        bound = cv2.LUT(m, self._shadow_lut, dst=d)
+        dark = cv2.compare(img, bound, cv2.CMP_LT, dst=d)
         cv2.bitwise_and(fg, cv2.bitwise_or(up, dark, dst=d), dst=fg)
         # Isolated pixels (impulse noise) are dropped: a pixel needs a vertical neighbour.
         cv2.bitwise_and(fg, cv2.dilate(fg, _ISOLATED, dst=d), dst=fg)
