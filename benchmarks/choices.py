@@ -1,9 +1,10 @@
-"""The figures behind three choices of docs/tracker.md, on the clips of the suite
+"""The figures behind four choices of docs/tracker.md, on the clips of the suite
 (``python -m tracker.eval suite``): the counting lines' dead band (tracker/counting.py),
-the rules against nuisance motion (a minimum travel, the nuisance map: tracker/nuisance.py)
-and the shadow rule's ratio (tracker/foreground.py).
+the rules against nuisance motion (a minimum travel, the nuisance map: tracker/nuisance.py),
+the shadow rule's ratio (tracker/foreground.py) and the reported boxes' vertical envelope
+(tracker/objects.py).
 
-    .venv/bin/python benchmarks/choices.py        # ~20 min on 2 cores
+    .venv/bin/python benchmarks/choices.py [band] [rules] [shadow] [envelope]   # all: ~27 min
 
 1. The band: the tracker's defaults run once on every clip with ground-truth tracks (real
    clips, synthetic and random scenes); each band scored on the lines the ground truth
@@ -15,6 +16,8 @@ and the shadow rule's ratio (tracker/foreground.py).
 3. The shadow ratio: each value on the real clips, CDnet, the random scenes (IoU-0.5 F;
    the random scenes' mean and worst tenth, and their counts' mean accuracy) and the
    swaying nuisance scenes without walkers (their false tracks, summed).
+4. The envelope: each length on the real clips, the synthetic street, CDnet (regions
+   found), the random scenes and the nuisance scenes with walkers.
 
 The data folder is $FLOWSENTRY_DATA (default ../shared/data). Prints markdown tables.
 """
@@ -166,12 +169,84 @@ def shadow_table(names: list[str]) -> list[str]:
     return rows
 
 
+ENVELOPES = (1, 4, 8)
+
+
+def envelope_table(names: list[str]) -> list[str]:
+    """IoU-0.5 F (regions found on CDnet) and counts per envelope length."""
+    jobs = [(n, "proposed", (("track_envelope_frames", e),), 0) for n in names for e in ENVELOPES]
+    runs = {
+        (r["clip"], r["params"]["track_envelope_frames"]): r
+        for r in suite.run_jobs(jobs, 2, "envelope")
+    }
+    groups = {
+        "random: mean": [n for n in names if n in suite.RANDOM_SCENES],
+        "nuisance + walkers: mean": [n for n in names if n in suite.NUISANCE_SCENES],
+    }
+    single = [n for n in names if n not in suite.RANDOM_SCENES and n not in suite.NUISANCE_SCENES]
+    rows = [
+        "| frames | " + " | ".join(single) + " | " + " | ".join(groups) + " | random: worst tenth "
+        "| counts, random mean |",
+        "|---" * (len(single) + len(groups) + 3) + "|",
+    ]
+    for e in ENVELOPES:
+
+        def f1(n: str, e: int = e) -> float:
+            r = runs[(n, e)]
+            if r["scores"]:
+                return float(r["scores"][0]["iou50"]["f1"])
+            return float(r["nuisance"]["found"] or 0.0)  # CDnet: regions found
+
+        rnd = sorted(f1(n) for n in groups["random: mean"])
+        cnt = [
+            runs[(n, e)]["counting"]["accuracy"]
+            for n in groups["random: mean"]
+            if runs[(n, e)].get("counting", {}).get("crossings")
+        ]
+        rows.append(
+            f"| {e} | "
+            + " | ".join(f"{f1(n):.3f}" for n in single)
+            + " | "
+            + " | ".join(f"{np.mean([f1(n) for n in g]):.3f}" for g in groups.values())
+            + f" | {np.mean(rnd[: max(1, len(rnd) // 10)]):.3f} | {np.mean(cnt):.2f} |"
+        )
+    return rows
+
+
+TABLES = ("band", "rules", "shadow", "envelope")
+
+
 def main() -> int:
+    wanted = sys.argv[1:] or list(TABLES)
+    unknown = sorted(set(wanted) - set(TABLES))
+    if unknown:
+        print(f"error: unknown table(s) {unknown}; known: {', '.join(TABLES)}", file=sys.stderr)
+        return 2
     cv2.setNumThreads(1)
     clips = suite.discover(data_dir())
-    with_tracks = [c for c in clips if c.kind in ("real", "synthetic", "random")]
-    names = suite.load(with_tracks, variants=())
-    print("\n".join(band_table(names)) + "\n")
+    if "band" in wanted:
+        with_tracks = [c for c in clips if c.kind in ("real", "synthetic", "random")]
+        names = suite.load(with_tracks, variants=())
+        print("\n".join(band_table(names)) + "\n")
+    if "rules" in wanted:
+        rules_main(clips)
+    if "shadow" in wanted:
+        shadow_main(clips)
+    if "envelope" in wanted:
+        kept = [
+            c
+            for c in clips
+            if c.kind in ("real", "random")
+            or c.cdnet
+            or c.name == "synthetic street"
+            or (c.kind == "nuisance" and "walkers" in c.name)
+        ]
+        names = suite.load(kept, variants=())
+        print("\n".join(envelope_table(names)) + "\n")
+    return 0
+
+
+def rules_main(clips: list[suite.SuiteClip]) -> None:
     nuisance_clips = [
         c
         for c in clips
@@ -179,6 +254,9 @@ def main() -> int:
     ]
     names = suite.load(nuisance_clips, variants=())
     print("\n".join(rules_table(names)) + "\n")
+
+
+def shadow_main(clips: list[suite.SuiteClip]) -> None:
     shadow_clips = [
         c
         for c in clips
@@ -191,8 +269,7 @@ def main() -> int:
         )
     ]
     names = suite.load(shadow_clips, variants=())
-    print("\n".join(shadow_table(names)))
-    return 0
+    print("\n".join(shadow_table(names)) + "\n")
 
 
 if __name__ == "__main__":

@@ -110,6 +110,10 @@ class TrackerConfig:
     # per frame (tracker/objects.py, ``ObjectTracker._observe``).
     track_partial_area: float = 0.4
     track_size_smoothing: float = 0.5
+    # A reported box's top and bottom are the envelope of its last this many frames' edges,
+    # moved on with the track (1 = this frame's box as it is): feet and heads in and out of
+    # the foreground do not make the box jump (docs/tracker.md, "The box's envelope").
+    track_envelope_frames: int = 4
     # Nuisance map (tracker/nuisance.py): per cell of ``nuisance_cell_px``, the share of
     # moving points that turn back within their window, decaying over
     # ``nuisance_memory_frames`` and shrunk while a cell has seen fewer than
@@ -144,6 +148,7 @@ class TrackerConfig:
             "track_min_moving_frames": (1, 100_000),
             "motion_seed_frames": (0, 100_000),
             "points_per_blob": (1, 1000),
+            "track_envelope_frames": (1, 1000),
             "nuisance_cell_px": (2, 10_000),
             "nuisance_memory_frames": (1, 10_000_000),
         }

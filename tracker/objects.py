@@ -51,7 +51,7 @@ Per frame, :meth:`ObjectTracker.update` runs these stages in order:
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 import numpy as np
 import numpy.typing as npt
@@ -131,6 +131,9 @@ class _Track:
     # farthest it has been from there, pixels: how far the object has travelled.
     origin: tuple[float, float] | None = None
     travel: float = 0.0
+    # Its last boxes' top and bottom edges, each moved on by the track's velocity since
+    # (for the reported box's vertical envelope, ``track_envelope_frames``).
+    edges: list[tuple[float, float]] = field(default_factory=list)
 
 
 @dataclass(frozen=True)
@@ -319,6 +322,7 @@ class ObjectTracker:
         self.nuisance_full_level = config.nuisance_full_level
         self.partial_area = config.track_partial_area
         self.size_smoothing = config.track_size_smoothing
+        self.envelope = config.track_envelope_frames
         self.scale = PersonScale(frame_height)
         self.tracks: list[_Track] = []
         self.next_id = 1
@@ -342,10 +346,11 @@ class ObjectTracker:
         self._births(fr)
         self._learn_scale(fr)
         self._forget()
+        shown = {t.id: self._enveloped(t) for t in self.tracks}
         reported = tuple(
             Track(
                 id=t.id,
-                box=t.box,
+                box=shown[t.id],
                 state="moving" if t.moving else "estimated",
                 estimator_frames_left=t.frames_left,
                 n_points=t.n_points,
@@ -515,6 +520,20 @@ class ObjectTracker:
             ):
                 t.confirmed = True
                 t.frames_left = self.tau
+
+    def _enveloped(self, t: _Track) -> Box:
+        """This frame's reported box: its columns as they are, its rows the envelope of the
+        last ``envelope`` frames' top and bottom edges, each moved on with the track since
+        (a head or feet in and out of the foreground from frame to frame do not make the
+        box jump). Called once a frame for every track: it remembers this frame's edges."""
+        if self.envelope <= 1:
+            return t.box
+        vy = t.velocity[1]
+        t.edges = [(top + vy, bottom + vy) for top, bottom in t.edges]
+        x1, y1, x2, y2 = t.box
+        box = (x1, min([y1] + [top for top, _ in t.edges]), x2, max([y2] + [b for _, b in t.edges]))
+        t.edges = [*t.edges, (y1, y2)][-(self.envelope - 1) :]
+        return box
 
     def _travel_needed(self, t: _Track, nuisance: NuisanceMap | None) -> float:
         """How far (a fraction of its smaller side) ``t`` must travel to be confirmed."""

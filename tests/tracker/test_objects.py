@@ -8,6 +8,7 @@ import pytest
 
 from tracker import Tracker, TrackerConfig
 from tracker.foreground import Foreground
+from tracker.objects import ObjectTracker, _Track
 from tracker.synth import Scene, SceneObject
 
 
@@ -172,3 +173,22 @@ def test_greedy_assignment_matches_repeated_argmax_on_random_scores_with_ties() 
         shape = (int(rng.integers(1, 9)), int(rng.integers(1, 12)))
         score = np.round(rng.random(shape), 1)  # coarse values: many ties
         assert greedy_assignment(score, 0.25) == by_argmax(score, 0.25)
+
+
+def test_the_reported_box_is_the_envelope_of_its_last_edges() -> None:
+    """Feet lost for a frame do not lift the reported bottom; the envelope follows the
+    track's vertical motion and forgets edges older than its length."""
+    ot = ObjectTracker(TrackerConfig(track_envelope_frames=3), 240)
+    t = _Track(1, (10.0, 20.0, 30.0, 100.0), (20.0, 80.0), velocity=(0.0, 2.0))
+    assert ot._enveloped(t) == (10.0, 20.0, 30.0, 100.0)
+    t.box = (10.0, 22.0, 30.0, 80.0)  # moved down by 2, the feet lost
+    assert ot._enveloped(t) == (10.0, 22.0, 30.0, 102.0)
+    t.box = (10.0, 24.0, 30.0, 104.0)  # the feet back
+    assert ot._enveloped(t) == (10.0, 24.0, 30.0, 104.0)
+    t.box = (10.0, 26.0, 30.0, 90.0)  # lost again: the last two frames' bottoms, moved on
+    assert ot._enveloped(t) == (10.0, 26.0, 30.0, 106.0)
+    t.box = (10.0, 28.0, 30.0, 92.0)
+    t.box = (10.0, 30.0, 30.0, 94.0)  # (one frame skipped in the calls: not remembered)
+    assert ot._enveloped(t)[3] == pytest.approx(108.0)  # 104 + 2 + 2, three frames back
+    off = ObjectTracker(TrackerConfig(track_envelope_frames=1), 240)
+    assert off._enveloped(t) == t.box
