@@ -346,7 +346,7 @@ class ObjectTracker:
         self._births(fr)
         self._learn_scale(fr)
         self._forget()
-        shown = {t.id: self._enveloped(t) for t in self.tracks}
+        shown = {t.id: boxes.clip(self._enveloped(t), obs.frame_wh) for t in self.tracks}
         reported = tuple(
             Track(
                 id=t.id,

@@ -192,3 +192,17 @@ def test_the_reported_box_is_the_envelope_of_its_last_edges() -> None:
     assert ot._enveloped(t)[3] == pytest.approx(108.0)  # 104 + 2 + 2, three frames back
     off = ObjectTracker(TrackerConfig(track_envelope_frames=1), 240)
     assert off._enveloped(t) == t.box
+
+
+def test_an_enveloped_box_stays_inside_the_frame() -> None:
+    """A walker leaving through the bottom edge: the envelope moved on with it must not
+    reach past the frame."""
+    obj = SceneObject(1, (16, 40), ((0, 150.0, 60.0), (60, 150.0, 190.0)))  # down and out
+    scene = Scene(width=320, height=200, frames=60, objects=(obj,))
+    tr = Tracker(TrackerConfig(track_envelope_frames=8))
+    seen = 0
+    for i in range(len(scene)):
+        for t in tr.step(scene.frame(i)).tracks:
+            seen += 1
+            assert 0 <= t.box[0] < t.box[2] <= 320 and 0 <= t.box[1] < t.box[3] <= 200, t.box
+    assert seen > 10
