@@ -56,15 +56,9 @@ def place(box: Box, width: int, height: int) -> Point:
     return ((x1 + x2) / 2.0 / width, min(y2, height) / height)
 
 
-def cross(o: Point, a: Point, b: Point) -> float:
+def _cross(o: Point, a: Point, b: Point) -> float:
     """The cross product (a - o) x (b - o)."""
     return (a[0] - o[0]) * (b[1] - o[1]) - (a[1] - o[1]) * (b[0] - o[0])
-
-
-def side(p: Point, a: Point, b: Point) -> Side:
-    """ "left" or "right" of a->b, seen in the picture (y down): left is where the cross
-    product (b - a) x (p - a) is negative."""
-    return "left" if cross(a, b, p) < 0 else "right"
 
 
 def _within(a: Point, b: Point, c: Point) -> bool:
@@ -74,8 +68,8 @@ def _within(a: Point, b: Point, c: Point) -> bool:
 
 def segments_cross(p1: Point, p2: Point, q1: Point, q2: Point) -> bool:
     """Whether segments p1-p2 and q1-q2 share a point (touching counts)."""
-    d1, d2 = cross(q1, q2, p1), cross(q1, q2, p2)
-    d3, d4 = cross(p1, p2, q1), cross(p1, p2, q2)
+    d1, d2 = _cross(q1, q2, p1), _cross(q1, q2, p2)
+    d3, d4 = _cross(p1, p2, q1), _cross(p1, p2, q2)
     if d1 * d2 < 0 and d3 * d4 < 0:
         return True
     ends = ((d1, q1, q2, p1), (d2, q1, q2, p2), (d3, p1, p2, q1), (d4, p1, p2, q2))

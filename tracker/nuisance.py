@@ -74,13 +74,14 @@ class NuisanceMap:
     def picture(self, factor: int, width: int, height: int) -> NuisancePicture:
         """A read-only copy, for a frame ``factor`` times the processed one
         (``width`` x ``height``)."""
-        levels, seen, turned = self.levels().copy(), self.moving.copy(), self.turned.copy()
+        levels, seen, turned = self.levels(), self.moving.copy(), self.turned.copy()
         for a in (levels, seen, turned):
             a.setflags(write=False)
         return NuisancePicture(levels, seen, turned, float(self.cell_px * factor), width, height)
 
     def levels(self) -> npt.NDArray[np.float32]:
-        """(rows, cols) float32 in [0, 1]: the share of moving points that turned back."""
+        """(rows, cols) float32 in [0, 1], a new array: the share of moving points that
+        turned back."""
         out: npt.NDArray[np.float32] = self.turned / (self.moving + self.prior)
         return out
 
@@ -91,10 +92,7 @@ class NuisanceMap:
         r2 = int(np.clip(box[3] // c, r1, self.shape[0] - 1))
         c1 = int(np.clip(box[0] // c, 0, self.shape[1] - 1))
         c2 = int(np.clip(box[2] // c, c1, self.shape[1] - 1))
-        region = self.turned[r1 : r2 + 1, c1 : c2 + 1] / (
-            self.moving[r1 : r2 + 1, c1 : c2 + 1] + self.prior
-        )
-        return float(region.max())
+        return float(self.levels()[r1 : r2 + 1, c1 : c2 + 1].max())
 
 
 @dataclass(frozen=True)

@@ -17,7 +17,7 @@ import numpy as np
 import numpy.typing as npt
 
 from . import boxes
-from .nuisance_fx import Nuisance, NuisanceKind
+from .nuisance_fx import NUISANCE_KINDS, Nuisance, NuisanceKind
 from .types import Box
 
 
@@ -388,8 +388,6 @@ def nuisance_scene(
     frame, one passing behind the nuisance where it is in front, one stopping for 3 s).
     Branches sway by ``amplitude_px`` at ``freq_hz`` (default: drawn from the seed in
     2-15 px and 0.2-2 Hz)."""
-    from .nuisance_fx import NUISANCE_KINDS
-
     if kind not in NUISANCE_KINDS:
         raise ValueError(f"kind: expected one of {NUISANCE_KINDS}, got {kind!r}")
     rng = np.random.default_rng((seed, NUISANCE_KINDS.index(kind)))

@@ -233,16 +233,19 @@ def _run(job: Job) -> dict[str, Any]:
     ms = (time.perf_counter() - t0) * 1000.0 / len(frames)
     pred_boxes: dict[int, list[Box]] = {f: [p.box for p in v] for f, v in pred.items()}
     by_id = {f: [(p.track_id, p.box) for p in v] for f, v in pred.items()}
+    with_ids = method == "proposed"  # the baselines' boxes carry no track ids
     extra: dict[str, Any] = {}
     if labels is not None:
-        extra["nuisance"] = nuisance.score(labels, by_id, frames, with_ids=method == "proposed")
-    truth = counting.tracks_of(clips[-1].gt)  # the full ground truth: hidden people count
-    lines = counting.auto_lines(truth, *clips[0].size) if method == "proposed" else []
-    if lines:
-        extra["counting"] = counting.score(truth, counting.tracks_of(by_id), lines, *clips[0].size)
+        extra["nuisance"] = nuisance.score(labels, by_id, frames, with_ids=with_ids)
+    if with_ids:  # crossings need tracks
+        truth = counting.tracks_of(clips[-1].gt)  # the full ground truth: hidden people count
+        lines = counting.auto_lines(truth, *clips[0].size)
+        if lines:
+            tracks = counting.tracks_of(by_id)
+            extra["counting"] = counting.score(truth, tracks, lines, *clips[0].size)
     scores = []
     for clip in clips if clip_has_boxes(clips) else []:
-        ev = evaluate(clip.gt, pred, frames, with_ids=method == "proposed")
+        ev = evaluate(clip.gt, pred, frames, with_ids=with_ids)
         fr = first_reports(clip.gt, pred_boxes, frames)
         scores.append(
             {
