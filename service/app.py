@@ -9,7 +9,9 @@ from pathlib import Path
 from typing import Any
 
 from fastapi import Depends, FastAPI, Request
+from fastapi.encoders import jsonable_encoder
 from fastapi.exception_handlers import http_exception_handler
+from fastapi.exceptions import RequestValidationError
 from fastapi.responses import FileResponse, JSONResponse, Response
 from fastapi.staticfiles import StaticFiles
 from starlette.exceptions import HTTPException
@@ -25,6 +27,7 @@ from .metrics import Metrics
 from .settings import Settings
 from .store import Store, StoreError
 from .tickets import Tickets
+from .urls import redact_text
 
 log = logging.getLogger("flowsentry.app")
 
@@ -79,6 +82,7 @@ def create_app(settings: Settings | None = None) -> FastAPI:
     app.include_router(ws.router)
     app.add_exception_handler(HTTPException, _http_error)
     app.add_exception_handler(StoreError, _store_error)
+    app.add_exception_handler(RequestValidationError, _invalid)
     # The dashboard: static files, no build step. Under /static rather than mounted at /,
     # where the mount would answer every method the API routes do not (405 with a wrong
     # Allow header, found by Schemathesis).
@@ -89,6 +93,23 @@ def create_app(settings: Settings | None = None) -> FastAPI:
         return FileResponse(STATIC_DIR / "index.html")
 
     return app
+
+
+async def _invalid(request: Request, exc: Exception) -> Response:
+    """FastAPI's 422, every text it echoes back redacted: a body that failed validation may
+    hold a camera URL with its password."""
+    assert isinstance(exc, RequestValidationError)
+    return JSONResponse({"detail": _redacted(jsonable_encoder(exc.errors()))}, status_code=422)
+
+
+def _redacted(value: Any) -> Any:
+    if isinstance(value, str):
+        return redact_text(value)
+    if isinstance(value, list):
+        return [_redacted(v) for v in value]
+    if isinstance(value, dict):
+        return {k: _redacted(v) for k, v in value.items()}
+    return value
 
 
 async def _store_error(request: Request, exc: Exception) -> Response:

@@ -1,35 +1,24 @@
 """Logging with secrets removed: every record of the service (its own loggers, uvicorn's
 server and access logs, the worker processes) passes :class:`Redact` before it is written.
 
-What is removed (:func:`redact_text`): the value of any query parameter that carries a
-credential (``token``, ``ticket``, ``key``, ``api_key``, ``password``...) and the password of
-any URL (``rtsp://user:***@host``). uvicorn's access log writes the request line with its
-query string (``GET /v1/streams/x/preview.mjpg?token=KEY``) and its WebSocket log the path
-(``"WebSocket /v1/streams/x/ws?token=KEY" [accepted]``): both pass through here.
+What is removed (:func:`service.urls.redact_text`, the one rule for every place a URL leaves
+the process): the value of any query parameter that carries a credential (``token``,
+``ticket``, ``key``, ``pwd``, ``loginpas``, ``signature``...: ``service.urls.SECRET_PARAMS``)
+and the password of any URL (``rtsp://user:***@host``). uvicorn's access log writes the
+request line with its query string (``GET /v1/streams/x/preview.mjpg?token=KEY``) and its
+WebSocket log the path (``"WebSocket /v1/streams/x/ws?token=KEY" [accepted]``): both pass
+through here.
 """
 
 from __future__ import annotations
 
 import logging
-import re
 import sys
 from typing import Any
 
-# A query parameter whose value is a credential: name=value up to the next & # space or quote.
-_SECRET_PARAM = re.compile(
-    r"(?i)([?&;](?:token|ticket|key|api_key|apikey|access_token|password|passwd|pwd|secret)=)"
-    r"[^&#\s\"']*"
-)
-# user:password@ in a URL (any scheme); the user name is kept, as urls.redact does.
-_URL_PASSWORD = re.compile(r"(?i)\b([a-z][a-z0-9+.-]*://[^\s/:@\"']*):[^\s/@\"']*@")
+from .urls import redact_text
 
 FORMAT = "%(asctime)s %(levelname)s %(name)s: %(message)s"
-
-
-def redact_text(text: str) -> str:
-    """``text`` with credential query values and URL passwords replaced by ``***``."""
-    text = _SECRET_PARAM.sub(r"\1***", text)
-    return _URL_PASSWORD.sub(r"\1:***@", text)
 
 
 def _clean(value: Any) -> Any:

@@ -196,7 +196,9 @@ else:
 class StreamOut(BaseModel):
     id: str
     name: str
-    url: str = Field(description="The stream URL with any password replaced by ***")
+    url: str = Field(
+        description="The stream URL with its password and credential query values replaced by ***"
+    )
     loop: bool
     realtime: bool
     rtsp_transport: Literal["tcp", "udp"]

@@ -3,7 +3,9 @@
 Schemes: ``rtsp``/``rtsps``, ``http``/``https`` (MJPEG), ``file`` (only inside the media
 folder), ``device`` (``device:///dev/videoN``) and ``synthetic`` (``synthetic://demo``).
 Credentials embedded in a URL are kept for opening it and never returned or logged: use
-:func:`redact` for anything shown.
+:func:`redact` for a URL shown and :func:`redact_text` for any text that may quote one (the
+logs, error details). Both take out the same things: the password of ``user:password@``
+and the value of every query parameter named in :data:`SECRET_PARAMS`.
 """
 
 from __future__ import annotations
@@ -25,6 +27,46 @@ _SYNTHETIC_PARAMS = {
 _DEVICE = re.compile(r"^/dev/video[0-9]{1,3}$")
 
 
+SECRET_PARAMS = (
+    # this service's own: the API key (older clients) and the WebSocket / preview tickets
+    "token",
+    "ticket",
+    "key",
+    "api_key",
+    "apikey",
+    "access_token",
+    # cameras that take their credentials in the query string (Foscam's ``pwd``, the CGI
+    # of many low-cost cameras ``loginpas``) and signed URLs
+    "password",
+    "passwd",
+    "pass",
+    "pwd",
+    "loginpas",
+    "auth",
+    "secret",
+    "signature",
+    "sig",
+    "credential",
+    "credentials",
+)
+"""Query parameters whose value is a credential (case-insensitive; also any name ending in
+one after ``-`` or ``_``), masked wherever a URL leaves the process; the rest of a URL stays
+readable."""
+# name=value up to the next & ; # space or quote, after ? & or ;, the name one of
+# SECRET_PARAMS or ending in one after a - or _ (X-Amz-Signature, X-Goog-Credential).
+_SECRET_QUERY = re.compile(
+    rf"(?i)([?&;](?:[\w.-]*[-_])?(?:{'|'.join(SECRET_PARAMS)})=)[^&;#\s\"']*"
+)
+# user:password@ in a URL (any scheme); the user name is kept.
+_URL_PASSWORD = re.compile(r"(?i)\b([a-z][a-z0-9+.-]*://[^\s/:@\"']*):[^\s/@\"']*@")
+
+
+def redact_text(text: str) -> str:
+    """``text`` with every URL password and credential query value replaced by ``***``."""
+    text = _SECRET_QUERY.sub(r"\1***", text)
+    return _URL_PASSWORD.sub(r"\1:***@", text)
+
+
 class UrlError(ValueError):
     """The URL is not allowed; the message says why and what would be."""
 
@@ -41,17 +83,18 @@ class ParsedUrl:
 
 
 def redact(url: str) -> str:
-    """``url`` with any password replaced by ``***`` (the user name is kept)."""
+    """``url`` with its password and credential query values (:data:`SECRET_PARAMS`)
+    replaced by ``***``; the user name and the other parameters are kept (what
+    :func:`redact_text` does to a URL in a text)."""
     try:
         parts = urlsplit(url)
     except ValueError:
         return "<unparseable url>"
-    if parts.password is None and "@" not in parts.netloc:
-        return url
-    userinfo, _, hostport = parts.netloc.rpartition("@")
-    user = userinfo.split(":", 1)[0]
-    netloc = f"{user}:***@{hostport}" if user else f"***@{hostport}"
-    return urlunsplit((parts.scheme, netloc, parts.path, parts.query, parts.fragment))
+    if parts.password is not None:
+        userinfo, _, hostport = parts.netloc.rpartition("@")
+        netloc = f"{userinfo.split(':', 1)[0]}:***@{hostport}"
+        url = urlunsplit((parts.scheme, netloc, parts.path, parts.query, parts.fragment))
+    return _SECRET_QUERY.sub(r"\1***", url)  # the URL as written, but for the secrets
 
 
 def _host_allowed(host: str, allowed: list[str]) -> bool:

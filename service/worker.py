@@ -29,10 +29,9 @@ import numpy as np
 from tracker import FrameResult, NuisancePicture, Tracker, TrackerConfig, reduced_size
 
 from .events import Events, SnapshotDue
-from .logs import redact_text
 from .model import State, StreamSpec, WorkerTiming, running_mean, status_message
 from .sources import Frame, Pacer, Source, SourceError, make_source
-from .urls import ParsedUrl, redact
+from .urls import ParsedUrl, redact, redact_text
 from .zones import Analytics
 
 log = logging.getLogger("flowsentry.worker")

@@ -5,6 +5,7 @@ browsers get single-use tickets, and Schemathesis finds nothing against the real
 
 from __future__ import annotations
 
+import json
 import subprocess
 import sys
 from collections.abc import Callable, Iterable
@@ -19,8 +20,8 @@ from starlette.routing import WebSocketRoute
 from websockets.exceptions import ConnectionClosed
 from websockets.sync.client import connect
 
-from service.logs import redact_text
 from service.tickets import Tickets
+from service.urls import redact, redact_text
 
 from .conftest import Proc, Server, collect, wait_until
 
@@ -42,10 +43,34 @@ OPEN_PATHS = {"/healthz", "/readyz", "/metrics"}  # probes and scrapers: no key,
         ("could not open http://u:p@h/x: refused", "could not open http://u:***@h/x: refused"),
         ("rtsp://cam/s?tokenize=1", "rtsp://cam/s?tokenize=1"),
         ("rtsp://user@cam/s", "rtsp://user@cam/s"),
+        # cameras with their credentials in the query, signed URLs
+        (
+            "http://cam/videostream.cgi?user=admin&pwd=S",
+            "http://cam/videostream.cgi?user=admin&pwd=***",
+        ),
+        (
+            "http://cam/v.cgi?loginuse=a&loginpas=S&res=0",
+            "http://cam/v.cgi?loginuse=a&loginpas=***&res=0",
+        ),
+        ("https://h/s?auth=S;PASS=S", "https://h/s?auth=***;PASS=***"),
+        (
+            "https://h/v?X-Amz-Signature=S&X-Amz-Date=1",
+            "https://h/v?X-Amz-Signature=***&X-Amz-Date=1",
+        ),
+        ("http://h/x?monkey=1&keyframe=2", "http://h/x?monkey=1&keyframe=2"),
     ],
 )
 def test_redact_text(text: str, expected: str) -> None:
     assert redact_text(text) == expected
+    if "://" in text and " " not in text:
+        assert redact(text) == expected  # one rule for URLs shown and texts logged
+
+
+def test_redact_keeps_what_is_not_a_secret() -> None:
+    assert redact("rtsp://:pw@cam/s") == "rtsp://:***@cam/s"
+    assert redact("rtsp://user@cam/s?sig=S#f") == "rtsp://user@cam/s?sig=***#f"
+    assert redact("synthetic://demo?width=320") == "synthetic://demo?width=320"
+    assert redact("http://[::1") == "<unparseable url>"
 
 
 def test_tickets_are_single_use_and_expire() -> None:
@@ -138,11 +163,32 @@ def test_no_secret_reaches_the_log(env: dict[str, str], closed_port: int) -> Non
     password = "pw-Xy9Vq"
     env.update(FLOWSENTRY_API_KEY=KEY, FLOWSENTRY_LOG_LEVEL="debug", FLOWSENTRY_DEMO="1")
     p = Proc(env)
+    answers: list[str] = []  # every answer's body but the MJPEG preview's endless one
+
+    def keep(r: httpx.Response) -> None:
+        if not r.headers.get("content-type", "").startswith("multipart/"):
+            answers.append(r.read().decode(errors="replace"))
+
     try:
-        http = httpx.Client(base_url=p.base, timeout=10, params={"token": KEY})
+        http = httpx.Client(
+            base_url=p.base, timeout=10, params={"token": KEY}, event_hooks={"response": [keep]}
+        )
         cam = http.post(
             "/v1/streams", json={"url": f"rtsp://admin:{password}@127.0.0.1:{closed_port}/s"}
         ).json()
+        # Cameras that take their credentials in the query string.
+        cgi = f"http://127.0.0.1:{closed_port}/videostream.cgi?user=admin&pwd={password}"
+        for url in (cgi, f"{cgi}&loginuse=admin&loginpas={password}&signature={password}"):
+            r = http.post("/v1/streams", json={"url": url, "name": "cgi"})
+            assert r.status_code == 201, r.text
+            sid = r.json()["id"]
+            assert "pwd=***" in r.json()["url"], r.text
+            wait_until(lambda sid=sid: http.get(f"/v1/streams/{sid}").json()["detail"], 20)
+            with connect(f"ws://127.0.0.1:{p.port}/v1/streams/{sid}/ws?token={KEY}") as ws:
+                answers += [json.dumps(m) for m in collect(ws, lambda m: m["type"] == "status")]
+        # A body that fails validation is not echoed back with the password in it.
+        for bad in ({"url": cgi, "loop": "yes"}, [cgi], {"url": cgi + "x" * 4096}):
+            assert http.post("/v1/streams", json=bad).status_code == 422
         demo = next(s for s in http.get("/v1/streams").json()["streams"] if s["name"] == "demo")
         with connect(f"ws://127.0.0.1:{p.port}/v1/streams/{demo['id']}/ws?token={KEY}") as ws:
             collect(ws, lambda m: m["type"] == "frame")
@@ -173,6 +219,9 @@ def test_no_secret_reaches_the_log(env: dict[str, str], closed_port: int) -> Non
         out = p.stop()
     assert "?token=***" in out and "ticket=***" in out  # the requests were logged, redacted
     assert KEY not in out and password not in out and ticket not in out
+    assert len(answers) > 20 and any("pwd=***" in a for a in answers)
+    leaks = [a[:200] for a in answers if password in a]
+    assert not leaks, leaks
 
 
 def test_snapshot_before_the_first_frame_is_409_with_retry_after(
