@@ -1,6 +1,7 @@
 """The figures behind four choices of docs/tracker.md, on the clips of the suite
 (``python -m tracker.eval suite``): the counting lines' dead band (tracker/counting.py),
-the rules against nuisance motion (a minimum travel, the nuisance map: tracker/nuisance.py),
+the rules against nuisance motion (a minimum travel, the appearance check:
+tracker/appearance.py, the nuisance map: tracker/nuisance.py),
 the shadow rule's ratio (tracker/foreground.py) and the reported boxes' vertical envelope
 (tracker/objects.py).
 
@@ -10,9 +11,9 @@ the shadow rule's ratio (tracker/foreground.py) and the reported boxes' vertical
    clips, synthetic and random scenes); each band scored on the lines the ground truth
    crosses most (tracker/eval/counting.py). Random scenes: mean, worst tenth (4 of 40) and
    pooled accuracy (errors and crossings summed over the 40).
-2. The rules: each setting on the real clips, CDnet and the nuisance scenes of what sways
-   (branches, water, a flag; the other nuisance scenes have no false track with the
-   defaults).
+2. The rules: each setting on the real clips, CDnet, the synthetic street, the random
+   scenes (mean, worst tenth, counts) and the nuisance scenes of what sways (branches,
+   water, a flag; the other nuisance scenes have no false track without any rule).
 3. The shadow ratio: each value on the real clips, CDnet, the random scenes (IoU-0.5 F;
    the random scenes' mean and worst tenth, and their counts' mean accuracy) and the
    swaying nuisance scenes without walkers (their false tracks, summed).
@@ -36,14 +37,14 @@ from tracker.eval.paths import data_dir
 from tracker.eval.runner import make_method, pool_map
 
 BANDS = (0.0, 0.02, 0.04, 0.06, 0.08, 0.12)
+_NO_RULES: dict[str, Any] = {"track_min_travel_fraction": 0.0, "appearance_check": False}
 RULES: tuple[tuple[str, dict[str, Any]], ...] = (
-    ("defaults", {}),
-    ("travel 0.5 x smaller side", {"track_min_travel_fraction": 0.5}),
-    ("nuisance map, full level 0.05", {"nuisance_travel_fraction": 1.0}),
-    (
-        "nuisance map, full level 0.02",
-        {"nuisance_travel_fraction": 1.0, "nuisance_full_level": 0.02},
-    ),
+    ("no rule", _NO_RULES),
+    ("travel 0.25, no appearance", {**_NO_RULES, "track_min_travel_fraction": 0.25}),
+    ("travel 0.15 + appearance", {"track_min_travel_fraction": 0.15}),
+    ("travel 0.25 + appearance (defaults)", {}),
+    ("travel 0.5 + appearance", {"track_min_travel_fraction": 0.5}),
+    ("defaults + nuisance map", {"nuisance_travel_fraction": 1.0}),
 )
 
 
@@ -100,26 +101,41 @@ def band_table(names: list[str]) -> list[str]:
 
 
 def rules_table(names: list[str]) -> list[str]:
-    """Per clip and setting: IoU-0.5 F where it has boxes, false tracks where it has
-    per-pixel truth."""
+    """Per clip and setting: IoU-0.5 F where it has boxes (and its counts' accuracy on a
+    real clip), false tracks where it has per-pixel truth (and the regions found on
+    CDnet); the random scenes as their mean, worst tenth and mean counts."""
     jobs = [(n, "proposed", tuple(p.items()), 0) for n in names for _, p in RULES]
     runs = {(r["clip"], tuple(r["params"].items())): r for r in suite.run_jobs(jobs, 2, "rules")}
     rows = [
         "| clip | " + " | ".join(label for label, _ in RULES) + " |",
         "|---" * (len(RULES) + 1) + "|",
     ]
-    for n in names:
+    for n in [n for n in names if n not in suite.RANDOM_SCENES]:
+        cells = [_rule_cell(runs[(n, tuple(p.items()))]) for _, p in RULES]
+        rows.append(f"| {n} | " + " | ".join(cells) + " |")
+    rnd = [n for n in names if n in suite.RANDOM_SCENES]
+    if rnd:
         cells = []
         for _, p in RULES:
-            r = runs[(n, tuple(p.items()))]
-            s = r["scores"][0] if r["scores"] else None
-            nu = r.get("nuisance")
-            text = f"F {s['iou50']['f1']:.3f}" if s else ""
-            if nu:
-                text += f"{'; ' if text else ''}{nu['false_tracks']}/{nu['tracks']} false"
-            cells.append(text)
-        rows.append(f"| {n} | " + " | ".join(cells) + " |")
+            got = [runs[(n, tuple(p.items()))] for n in rnd]
+            f1 = sorted(r["scores"][0]["iou50"]["f1"] for r in got)
+            cnt = [r["counting"]["accuracy"] for r in got if r.get("counting", {}).get("crossings")]
+            worst = np.mean(f1[: max(1, len(f1) // 10)])
+            cells.append(f"F {np.mean(f1):.3f}, worst tenth {worst:.3f}; counts {np.mean(cnt):.2f}")
+        rows.append(f"| {len(rnd)} random scenes | " + " | ".join(cells) + " |")
     return rows
+
+
+def _rule_cell(r: dict[str, Any]) -> str:
+    s = r["scores"][0] if r["scores"] else None
+    nu = r.get("nuisance")
+    parts = [f"F {s['iou50']['f1']:.3f}"] if s else []
+    if s and r.get("counting", {}).get("crossings") and r["clip"] not in suite.ALL_SCENES:
+        parts[0] += f", counts {r['counting']['accuracy']:.2f}"
+    if nu:
+        found = f", found {nu['found']:.2f}" if nu.get("found") is not None else ""
+        parts.append(f"{nu['false_tracks']}/{nu['tracks']} false{found}")
+    return "; ".join(parts)
 
 
 SHADOW_RATIOS = (0.5, 0.6, 0.65, 0.7, 0.8, 1.0)
@@ -250,7 +266,10 @@ def rules_main(clips: list[suite.SuiteClip]) -> None:
     nuisance_clips = [
         c
         for c in clips
-        if c.kind == "real" or c.cdnet or any(k in (c.scene or "") for k in RULE_SCENES)
+        if c.kind in ("real", "random")
+        or c.cdnet
+        or c.name == "synthetic street"
+        or any(k in (c.scene or "") for k in RULE_SCENES)
     ]
     names = suite.load(nuisance_clips, variants=())
     print("\n".join(rules_table(names)) + "\n")

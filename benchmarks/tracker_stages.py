@@ -4,12 +4,13 @@
 
 Each stage is timed by wrapping the function that implements it (single-threaded OpenCV,
 frames decoded and resized beforehand); "other" is the rest of ``step`` (bookkeeping between
-the stages). The bare-LK reference of the speed table (one ``calcOpticalFlowPyrLK`` per
-frame on 200 Shi-Tomasi points, 15x15, 2 levels) is timed before each run; the run with the
-median ratio is printed. Then the background models alone on the same frames: OpenCV's
-MOG2 (history 500, 5 mixtures, shadows detected: what the tracker used before) against the
-sigma-delta model that replaced it. PETS09 is read from $FLOWSENTRY_DATA (default
-../shared/data).
+the stages; the appearance check's HOG scores are timed apart from the object layer that
+calls them, with their number per frame). The bare-LK reference of the speed table (one
+``calcOpticalFlowPyrLK`` per frame on 200 Shi-Tomasi points, 15x15, 2 levels) is timed
+before each run; the run with the median ratio is printed. Then the background models
+alone on the same frames: OpenCV's MOG2 (history 500, 5 mixtures, shadows detected: what
+the tracker used before) against the sigma-delta model that replaced it. PETS09 is read
+from $FLOWSENTRY_DATA (default ../shared/data).
 """
 
 from __future__ import annotations
@@ -25,13 +26,15 @@ from typing import Any
 import cv2
 
 import tracker.pipeline as pipeline
-from tracker import Tracker
+from tracker import Tracker, appearance
 from tracker.eval.__main__ import parse_size
 from tracker.eval.clip import prepare
 from tracker.eval.paths import pets_paths
 from tracker.eval.runner import bare_lk_ms
 from tracker.foreground import SigmaDelta
 
+OBJECTS = "objects (matching, tracks)"
+_LOOKS = "appearance check (HOG scores; inside the objects)"
 STAGES = [
     (pipeline, "track_points", "LK flow + forward-backward check"),
     (pipeline, "estimate_camera_motion", "camera motion fit"),
@@ -42,9 +45,10 @@ STAGES = [
     (pipeline, "update_estimator", "estimator"),
     (pipeline.Foreground, "update", "background model + blobs"),
     (pipeline.Foreground, "blob_of", "blob lookup of the points"),
-    (pipeline.ObjectTracker, "update", "objects (matching, tracks)"),
+    (pipeline.ObjectTracker, "update", OBJECTS),
     (pipeline.Tracker, "_seed_in_blobs", "corners seeded in blobs"),
     (pipeline.Tracker, "_seed", "corner reset"),
+    (appearance.PersonScorer, "score", _LOOKS),
 ]
 
 
@@ -55,8 +59,12 @@ def _timed(acc: dict[str, float], label: str, fn: Callable[..., Any]) -> Callabl
             return fn(*args, **kwargs)
         finally:
             acc[label] += time.perf_counter() - t0
+            CALLS[label] += 1
 
     return wrapper
+
+
+CALLS: collections.Counter[str] = collections.Counter()
 
 
 def main() -> int:
@@ -75,17 +83,21 @@ def main() -> int:
     cv2.setNumThreads(1)
     frames = prepare(video, gt, size=(w, h), max_frames=max(args.frames, 2)).frames
     acc: dict[str, float] = collections.defaultdict(float)
+    looks = []
     for owner, name, label in STAGES:
         setattr(owner, name, _timed(acc, label, getattr(owner, name)))
     runs = []
     for _ in range(max(args.runs, 1)):
         bare = bare_lk_ms(frames)
         acc.clear()
+        CALLS.clear()
         tracker = Tracker()
         t0 = time.perf_counter()
         for f in frames:
             tracker.step(f)
         total = (time.perf_counter() - t0) * 1000 / len(frames)
+        acc[OBJECTS] -= acc[_LOOKS]  # the scores are timed apart
+        looks.append(CALLS[_LOOKS] / len(frames))
         runs.append(
             (total / bare, bare, total, {k: v * 1000 / len(frames) for k, v in acc.items()})
         )
@@ -95,7 +107,8 @@ def main() -> int:
         f"{w}x{h}, {len(frames)} frames, {len(runs)} runs; ratios to bare LK: "
         f"{', '.join(f'{r:.2f}' for r in ratios)} (median {statistics.median(ratios):.2f})"
     )
-    print(f"\nmedian run: step {total:.2f} ms/frame, bare LK {bare:.2f} ms/frame\n")
+    print(f"\nmedian run: step {total:.2f} ms/frame, bare LK {bare:.2f} ms/frame")
+    print(f"appearance check: {statistics.median(looks):.2f} HOG scores per frame\n")
     print("| stage | ms/frame | share |\n|---|---|---|")
     for label, ms in sorted(stages.items(), key=lambda kv: -kv[1]):
         print(f"| {label} | {ms:.3f} | {ms / total:.0%} |")

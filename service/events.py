@@ -179,6 +179,7 @@ class Events:
         ev = live.event
         changes: list[dict[str, Any]] = []
         ev.last_seen, ev.state, live.track = t, tr.state, tr
+        ev.person = tr.person if tr.person is not None else ev.person
         ev.box = [round(v, 1) for v in tr.box]
         ev.area = round(boxes.area(tr.box), 1)
         ev.max_area = max(ev.max_area, ev.area)

@@ -36,6 +36,12 @@ _PER_STREAM: tuple[tuple[type[GaugeMetricFamily | CounterMetricFamily], str, str
     ),
     (CounterMetricFamily, "reconnects", "reconnects", "Reconnection attempts"),
     (CounterMetricFamily, "errors", "errors", "Frames the tracker failed on"),
+    (
+        CounterMetricFamily,
+        "suppressed",
+        "suppressed",
+        "Moving candidates the tracker held back unconfirmed (swaying things)",
+    ),
     (GaugeMetricFamily, "decode_ms", "decode_ms", "Read+decode time per frame (EWMA), ms"),
     (GaugeMetricFamily, "track_ms", "track_ms", "Tracker time per frame (EWMA), ms"),
     (GaugeMetricFamily, "subscribers", "subscribers", "Connected WebSocket clients"),

@@ -73,7 +73,14 @@ class WorkerTiming:
 # the value before the first report. The cumulative ones add up over the stream's life: the
 # pool carries them over when a worker process restarts. The REST ``Counters`` model
 # (service/schemas.py) is built from this table, plus what the API adds.
-CUMULATIVE = ("frames_in", "frames_processed", "frames_dropped", "errors", "reconnects")
+CUMULATIVE = (
+    "frames_in",
+    "frames_processed",
+    "frames_dropped",
+    "errors",
+    "reconnects",
+    "suppressed",  # candidates the tracker held back (Tracker.suppressed: swaying things)
+)
 COUNTERS: dict[str, tuple[Any, Any]] = {
     **{k: (int, 0) for k in CUMULATIVE},
     "fps_in": (float, 0.0),
@@ -133,6 +140,9 @@ class Event:
     # PATH_PERIOD_S, the latest PATH_POINTS: [[t, x, y], ...].
     positions: list[list[float]] = field(default_factory=list)
     has_snapshot: bool = False  # GET /v1/events/{id}/snapshot.jpg has a picture
+    # The tracker's appearance check (tracker/appearance.py): whether it looks like a
+    # person so far; None where the check is off (the default) or has not looked yet.
+    person: bool | None = None
 
 
 def status_message(state: State, detail: str) -> dict[str, Any]:

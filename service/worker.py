@@ -150,6 +150,8 @@ class Worker:
         self.decode_ms = 0.0
         self.track_ms = 0.0
         self.n_tracks = 0
+        self.suppressed = 0  # Tracker.suppressed, summed over the trackers of this worker
+        self._suppressed_before = 0  # ... over the earlier ones
         self.last_frame_t: float | None = None
         self.decoder = ""  # what decodes the source (set at each open)
         self._last_frame_mono = time.monotonic()
@@ -222,6 +224,7 @@ class Worker:
             "frames_dropped": self.frames_dropped,
             "errors": self.errors,
             "reconnects": self.reconnects,
+            "suppressed": self.suppressed,
             "fps_in": round(fps_in, 2),
             "fps_out": round(fps_out, 2),
             "decode_ms": round(self.decode_ms, 3),
@@ -375,6 +378,7 @@ class Worker:
                 pending, self._pending_config = self._pending_config, None
             if pending is not None:
                 tracker = Tracker(pending)
+                self._suppressed_before = self.suppressed
                 self._end_events(frame.t)  # new ids from here: the objects start again
             t0 = time.perf_counter()
             try:
@@ -383,12 +387,14 @@ class Worker:
                 self.errors += 1
                 log.exception("stream %s: tracker failed on frame %d", self.spec.id, frame.index)
                 tracker = Tracker(self._config)
+                self._suppressed_before = self.suppressed
                 self._end_events(frame.t)
                 continue
             track_ms = (time.perf_counter() - t0) * 1000.0
             self.track_ms = running_mean(self.track_ms, track_ms, first=self.frames_processed == 0)
             self.frames_processed += 1
             self.n_tracks = len(result.tracks)
+            self.suppressed = self._suppressed_before + tracker.suppressed
             self.last_frame_t = frame.t
             picture = tracker.nuisance() if self.frames_processed % NUISANCE_EVERY == 1 else None
             with self._lock:

@@ -8,10 +8,10 @@ stdlib, numpy and OpenCV only. ``demo_scene``, ``street_scene``, ``nuisance_scen
 ``random_scene`` render synthetic scenes with their ground truth (the service's demo stream
 plays the first); ``boxes`` is the box geometry (IoU, containment, centres) the evaluation
 and the baselines build on; ``counting`` the counting lines' rule (the service's and the
-evaluation's).
+evaluation's); ``appearance`` the optional check of whether a box looks like a person.
 """
 
-from . import boxes, counting
+from . import appearance, boxes, counting
 from .config import CORNER_GENERATORS, TrackerConfig
 from .draw import draw_result
 from .nuisance import NuisancePicture
@@ -25,6 +25,7 @@ __all__ = [
     "NUISANCE_KINDS",
     "Nuisance",
     "NuisancePicture",
+    "appearance",
     "boxes",
     "counting",
     "Box",

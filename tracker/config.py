@@ -100,10 +100,13 @@ class TrackerConfig:
     # (and while its estimator runs); 0 = estimation_frames.
     track_max_lost_frames: int = 0
     # A track is reported once it has been seen moving in this many frames, and once its
-    # box centre has travelled this fraction of its smaller side from where it was born:
-    # foliage, water or a flag sway in place and never get that far (0 = no such test).
+    # points have carried it this fraction of its smaller side from where it was born (their
+    # median flow summed, camera motion removed): foliage, water or a flag sway in place and
+    # their flow cancels out; a car or a walker goes on. A track that looks like a person
+    # (``appearance_check``) needs no travel. 0 = no such test (docs/tracker.md, "Nuisance
+    # motion").
     track_min_moving_frames: int = 3
-    track_min_travel_fraction: float = 0.0
+    track_min_travel_fraction: float = 0.25
     # A confirmed track whose detection covers less than this fraction of its remembered
     # area is partly hidden: its box keeps its size, moved as little as needed to contain
     # what is seen; otherwise its size follows the detection's, smoothed by this factor
@@ -117,14 +120,27 @@ class TrackerConfig:
     # Nuisance map (tracker/nuisance.py): per cell of ``nuisance_cell_px``, the share of
     # moving points that turn back within their window, decaying over
     # ``nuisance_memory_frames`` and shrunk while a cell has seen fewer than
-    # ``nuisance_prior_points``. A track is confirmed only once it has also travelled
-    # ``nuisance_travel_fraction`` of its smaller side times its cells' level relative to
-    # ``nuisance_full_level`` (at most 1): swaying foliage, water and flags never do.
+    # ``nuisance_prior_points``. A track that does not look like a person is confirmed only
+    # once its points have also carried it ``nuisance_travel_fraction`` of its smaller side
+    # times its cells' level relative to ``nuisance_full_level`` (at most 1): in cells
+    # where things sway, a candidate must travel further (docs/tracker.md, "Nuisance
+    # motion").
     nuisance_cell_px: int = 16
     nuisance_memory_frames: int = 750
     nuisance_prior_points: float = 20.0
-    nuisance_travel_fraction: float = 0.0  # off: see docs/tracker.md, "Nuisance motion"
+    nuisance_travel_fraction: float = 0.0  # off: docs/tracker.md, "Nuisance motion"
     nuisance_full_level: float = 0.05
+
+    # Appearance check (tracker/appearance.py): a candidate's box scored by OpenCV's HOG
+    # people detector every 2 frames while it has not travelled far enough to be confirmed,
+    # a confirmed track's every ``appearance_every_frames``; one whose mean score reaches
+    # ``appearance_min_score`` looks like a person (``Track.person``) and is confirmed
+    # without the travel ``track_min_travel_fraction`` asks of anything else. The cut -1 is
+    # the one measured on unseen street cameras (issue #29: 59 % of true boxes kept, 96 % of
+    # false ones rejected), not tuned here. Needs OpenCV 4's HOG (checked at the first frame).
+    appearance_check: bool = True
+    appearance_min_score: float = -1.0
+    appearance_every_frames: int = 25
 
     # Whole-frame change guard.
     guard_lost_fraction: float = 0.5
@@ -151,6 +167,7 @@ class TrackerConfig:
             "track_envelope_frames": (1, 1000),
             "nuisance_cell_px": (2, 10_000),
             "nuisance_memory_frames": (1, 10_000_000),
+            "appearance_every_frames": (1, 100_000),
         }
         for name, (ilo, ihi) in ints.items():
             v = getattr(self, name)
@@ -182,6 +199,7 @@ class TrackerConfig:
             "nuisance_prior_points": (0.0, 1e9, True),
             "nuisance_travel_fraction": (0.0, 100.0, True),
             "nuisance_full_level": (0.0, 1.0, False),
+            "appearance_min_score": (-100.0, 100.0, True),
         }
         for name, (lo, hi, lo_incl) in floats.items():
             v = getattr(self, name)
@@ -199,7 +217,7 @@ class TrackerConfig:
             f"one of {CORNER_GENERATORS}",
             self.corner_generator,
         )
-        for name in ("forward_backward", "compensate_camera_motion"):
+        for name in ("forward_backward", "compensate_camera_motion", "appearance_check"):
             _check(isinstance(getattr(self, name), bool), name, "a bool", getattr(self, name))
 
     def replace(self, **changes: Any) -> TrackerConfig:

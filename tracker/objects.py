@@ -35,7 +35,9 @@ Per frame, :meth:`ObjectTracker.update` runs these stages in order:
    frames is still seen standing in its own detection (a person who stopped stays reported
    while the foreground shows them). A track is confirmed once it has been seen moving in
    ``min_moving_frames`` frames (a detection whose points never move, such as a ghost, is
-   not an object).
+   not an object) and its points have carried it a fraction of its size from where it was
+   born (a swaying branch's flow cancels out), or, sooner, once its box looks like a
+   person (:mod:`tracker.appearance`; scored again about once a second for the verdict).
 7. **Duplicates.** Two tracks stacked into one upright object whose points moved together
    over the window (legs and torso of one walker differ in instantaneous flow, not in
    displacement over the window) become one: the older id keeps the union.
@@ -57,6 +59,7 @@ import numpy as np
 import numpy.typing as npt
 
 from . import boxes
+from .appearance import PersonScorer
 from .config import TrackerConfig
 from .detections import Detection, MaskOf, detect
 from .foreground import Blob
@@ -109,6 +112,8 @@ _SAMPLE_EVERY = 2
 _STACKED_PIECE = 0.1
 _STACKED_X_OVERLAP = 0.3
 _STACKED_REACH = 0.5
+# A tentative track's box is scored by the appearance check every this many frames.
+_TENTATIVE_LOOK_EVERY = 2
 
 
 @dataclass
@@ -127,13 +132,19 @@ class _Track:
     merged: bool = False
     merged_frames: int = 0  # consecutive frames inside another object's detection
     gone: bool = False  # joined into another track this frame (dropped by _forget)
-    # Where its box centre was when it was born (moved with the camera since), and the
-    # farthest it has been from there, pixels: how far the object has travelled.
-    origin: tuple[float, float] | None = None
+    # Its points' median flow summed since it was born (camera motion removed), and the
+    # farthest that has carried it, pixels: how far the object has travelled. A walker's
+    # or a car's points go on; a swaying branch's go back and forth and cancel out.
+    drift: tuple[float, float] = (0.0, 0.0)
     travel: float = 0.0
     # Its last boxes' top and bottom edges, each moved on by the track's velocity since
     # (for the reported box's vertical envelope, ``track_envelope_frames``).
     edges: list[tuple[float, float]] = field(default_factory=list)
+    # The appearance check's scores of its box so far (sum, count) and the frame of the
+    # next one (tracker/appearance.py).
+    look_sum: float = 0.0
+    looks: int = 0
+    next_look: int = 0
 
 
 @dataclass(frozen=True)
@@ -155,6 +166,7 @@ class Observations:
     frame_wh : frame size, pixels.
     alpha_px : the moving-window threshold for this frame size, pixels.
     nuisance : where points sway rather than travel (None: nowhere known).
+    gray : the frame itself (for the appearance check; None: not scored).
     """
 
     blobs: list[Blob]
@@ -170,6 +182,7 @@ class Observations:
     frame_wh: tuple[int, int]
     alpha_px: float
     nuisance: NuisanceMap | None = None
+    gray: npt.NDArray[np.uint8] | None = None
 
 
 @dataclass
@@ -306,9 +319,10 @@ class ObjectTracker:
         seen moving before it is reported), ``track_max_lost_frames`` (frames a confirmed
         track survives without a detection; 0 = tau), ``min_object_area_fraction``
         (smallest detection that can be an object on its own), ``track_min_travel_fraction``
-        and the ``nuisance_*`` settings (how far a track must have travelled from where it
-        was born before it is confirmed: something that sways in place never gets far),
-        ``track_partial_area`` and ``track_size_smoothing`` (:meth:`_observe`).
+        and the ``nuisance_*`` settings (how far a track's points must have carried it from
+        where it was born before it is confirmed: something that sways in place never gets
+        far), the ``appearance_*`` settings (a track that looks like a person needs no
+        travel), ``track_partial_area`` and ``track_size_smoothing`` (:meth:`_observe`).
     frame_height : rows of the frames, pixels (for the person scale).
     """
 
@@ -323,8 +337,14 @@ class ObjectTracker:
         self.partial_area = config.track_partial_area
         self.size_smoothing = config.track_size_smoothing
         self.envelope = config.track_envelope_frames
+        self.scorer = PersonScorer() if config.appearance_check else None
+        self.min_look = config.appearance_min_score
+        self.look_every = config.appearance_every_frames
         self.scale = PersonScale(frame_height)
         self.tracks: list[_Track] = []
+        # Candidates dropped unconfirmed though seen moving long enough: what the travel
+        # and appearance rules held back (a swaying branch, a flag).
+        self.suppressed = 0
         self.next_id = 1
         self.frame = 0
 
@@ -344,6 +364,7 @@ class ObjectTracker:
         self._observe_all(fr)
         self._join_duplicates(fr)
         self._births(fr)
+        self._look_again(fr)
         self._learn_scale(fr)
         self._forget()
         shown = {t.id: boxes.clip(self._enveloped(t), obs.frame_wh) for t in self.tracks}
@@ -355,6 +376,7 @@ class ObjectTracker:
                 estimator_frames_left=t.frames_left,
                 n_points=t.n_points,
                 age=t.age,
+                person=self._verdict(t),
             )
             for t in sorted(self.tracks, key=lambda t: t.id)
             if self._reportable(t, obs.frame_wh)
@@ -395,10 +417,11 @@ class ObjectTracker:
         for t, flow in zip(self.tracks, fr.flows, strict=True):
             dx, dy = flow if flow is not None else t.velocity
             fr.pred.append(boxes.shifted(boxes.warp_centre(t.box, cam), dx, dy))
-            if cam is not None and t.origin is not None:
-                (a, b, c), (d, e, f) = cam
-                x, y = t.origin
-                t.origin = (a * x + b * y + c, d * x + e * y + f)
+            if flow is not None or t.n_points == 0:
+                # Without points of its own (a plain surface LK cannot follow), the box's
+                # own smoothed motion; with points that do not move, nothing.
+                t.drift = (t.drift[0] + dx, t.drift[1] + dy)
+                t.travel = max(t.travel, math.hypot(*t.drift))
 
     def _match(self, fr: _Frame) -> None:
         tracks, dets = self.tracks, fr.dets
@@ -500,10 +523,6 @@ class ObjectTracker:
             t.box = boxes.clip(t.box, fr.obs.frame_wh)
         n_points, n_moving = self._count_members(fr, by_det, by_own)
         for ti, t in enumerate(self.tracks):
-            c = boxes.centre(t.box)
-            if t.origin is None:
-                t.origin = c
-            t.travel = max(t.travel, math.hypot(c[0] - t.origin[0], c[1] - t.origin[1]))
             t.n_points = n_points[ti]
             t.moving = n_moving[ti] >= (1 if t.lost == 0 else _LOST_MIN_POINTS)
             t.moving_frames += int(t.moving and t.lost == 0)
@@ -513,13 +532,11 @@ class ObjectTracker:
                 # The countdown runs once the track is no longer seen standing: a person who
                 # stopped stays reported while the foreground still shows them.
                 t.frames_left = max(t.frames_left - 1, 0)
-            if (
-                not t.confirmed
-                and t.moving_frames >= self.min_moving_frames
-                and t.travel >= self._travel_needed(t, fr.obs.nuisance) * min(t.size)
-            ):
-                t.confirmed = True
-                t.frames_left = self.tau
+            if not t.confirmed and t.moving_frames >= self.min_moving_frames:
+                far = t.travel >= self._travel_needed(t, fr.obs.nuisance) * min(t.size)
+                if far or (t.lost == 0 and self._looks_like_person(t, fr.obs.gray)):
+                    t.confirmed = True
+                    t.frames_left = self.tau
 
     def _enveloped(self, t: _Track) -> Box:
         """This frame's reported box: its columns as they are, its rows the envelope of the
@@ -534,6 +551,38 @@ class ObjectTracker:
         box = (x1, min([y1] + [top for top, _ in t.edges]), x2, max([y2] + [b for _, b in t.edges]))
         t.edges = [*t.edges, (y1, y2)][-(self.envelope - 1) :]
         return box
+
+    def _looks_like_person(self, t: _Track, gray: npt.NDArray[np.uint8] | None) -> bool:
+        """The appearance check of a track seen in ``gray`` that has not travelled far
+        enough to be confirmed: its box scored when its turn has come (every few frames),
+        and whether the mean of its scores so far says person."""
+        if self.scorer is None or gray is None:
+            return False
+        if self.frame >= t.next_look:
+            self._score(t, gray, _TENTATIVE_LOOK_EVERY)
+        return bool(self._verdict(t))
+
+    def _look_again(self, fr: _Frame) -> None:
+        """The appearance check of confirmed tracks seen on their own, every
+        ``look_every`` frames (for :meth:`_verdict`; a merged box holds others too)."""
+        gray = fr.obs.gray
+        if self.scorer is None or gray is None:
+            return
+        for t in self.tracks:
+            if t.confirmed and not (t.gone or t.lost or t.merged) and self.frame >= t.next_look:
+                self._score(t, gray, self.look_every)
+
+    def _verdict(self, t: _Track) -> bool | None:
+        """Whether ``t`` looks like a person so far (None: not looked at)."""
+        if self.scorer is None or not t.looks:
+            return None
+        return t.look_sum >= self.min_look * t.looks
+
+    def _score(self, t: _Track, gray: npt.NDArray[np.uint8], every: int) -> None:
+        assert self.scorer is not None
+        t.look_sum += self.scorer.score(gray, t.box)
+        t.looks += 1
+        t.next_look = self.frame + every
 
     def _travel_needed(self, t: _Track, nuisance: NuisanceMap | None) -> float:
         """How far (a fraction of its smaller side) ``t`` must travel to be confirmed."""
@@ -703,7 +752,10 @@ class ObjectTracker:
     def _forget(self) -> None:
         keep: list[_Track] = []
         for t in self.tracks:
-            if t.gone or (not t.confirmed and t.lost > _TENTATIVE_MAX_LOST):
+            if t.gone:
+                continue
+            if not t.confirmed and t.lost > _TENTATIVE_MAX_LOST:
+                self.suppressed += int(t.moving_frames >= self.min_moving_frames)
                 continue
             if t.confirmed and t.lost > 0 and (t.frames_left == 0 or t.lost > self.max_lost):
                 continue

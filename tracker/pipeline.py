@@ -149,6 +149,13 @@ class Tracker:
         return self._nuisance.picture(self._factor, self._shape[1], self._shape[0])
 
     @property
+    def suppressed(self) -> int:
+        """Candidates dropped since :meth:`reset` without being reported though seen moving
+        long enough: the ones the travel and appearance rules held back (``TrackerConfig``:
+        ``track_min_travel_fraction``, ``appearance_check``)."""
+        return 0 if self._objects is None else self._objects.suppressed
+
+    @property
     def frame_index(self) -> int:
         """Index of the last frame processed (-1 before the first)."""
         return self._frame_index
@@ -253,6 +260,7 @@ class Tracker:
             frame_wh=(w, h),
             alpha_px=self._alpha_px,
             nuisance=self._nuisance,
+            gray=gray if cfg.appearance_check else None,
         )
         assert self._objects is not None
         self._track_of, tracks = self._objects.update(obs, self._xy)

@@ -36,6 +36,8 @@ class Track:
     ``state`` is ``"moving"`` while at least one of its points passes the moving-window test
     this frame, ``"estimated"`` while the memorized estimator holds it;
     ``estimator_frames_left`` counts down from ``estimation_frames`` in that state.
+    ``person`` is the appearance check's verdict (:mod:`tracker.appearance`): whether the
+    box looks like a person so far; None where the check is off or has not looked yet.
     """
 
     id: int
@@ -44,6 +46,7 @@ class Track:
     estimator_frames_left: int
     n_points: int
     age: int
+    person: bool | None = None
 
     def as_dict(self) -> dict[str, object]:
         """JSON-ready: the box rounded to 0.1 px (the service's messages and the command
@@ -55,6 +58,7 @@ class Track:
             "estimator_frames_left": self.estimator_frames_left,
             "n_points": self.n_points,
             "age": self.age,
+            "person": self.person,
         }
 
 

@@ -554,7 +554,8 @@ const EVENTS_SHOWN = 12;
 function eventText(e) {
   const start = new Date(e.start_time * 1000).toLocaleTimeString();
   const secs = ((e.end_time || e.last_seen) - e.start_time).toFixed(1);
-  const parts = [`#${e.track_id} at ${start}, ${secs} s`];
+  const what = e.person === true ? "person" : e.person === false ? "object" : "";
+  const parts = [`#${e.track_id}${what ? " " + what : ""} at ${start}, ${secs} s`];
   if (e.entered_zones.length) parts.push(`zones: ${e.entered_zones.join(", ")}`);
   for (const c of e.crossings) parts.push(`crossed ${c.line} ${c.direction}`);
   if (e.loitering.length) parts.push(`loitering in ${e.loitering.join(", ")}`);

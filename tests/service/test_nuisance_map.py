@@ -82,3 +82,38 @@ def test_nuisance_queries_are_checked(server: Server, demo_video: Path, closed_p
         r = server.http.get(f"/v1/streams/{down}/{path}")
         assert r.status_code == 409 and "Retry-After" in r.headers, r.text
         assert "no nuisance map" in r.json()["detail"]
+
+
+# The travel and appearance rules switched off, for the stream they are compared against.
+RULES_OFF = {"track_min_travel_fraction": 0.0, "appearance_check": False}
+RULES_ON = {"track_min_travel_fraction": 0.25, "appearance_check": True}
+
+
+def test_the_rules_hold_back_a_swaying_tree_and_count_what_they_suppressed(
+    server: Server, media_dir: Path
+) -> None:
+    _tree_video(media_dir)
+    ids = {}
+    for label, rules in (("off", RULES_OFF), ("on", RULES_ON)):
+        body = {"url": "file:tree.mp4", "realtime": False, "name": label, "tracker": rules}
+        r = server.http.post("/v1/streams", json=body)
+        assert r.status_code == 201, r.text
+        ids[label] = r.json()["id"]
+    for sid in ids.values():
+        server.wait_state(sid, "stopped", timeout_s=90)
+
+    def events(sid: str) -> list[dict[str, Any]]:
+        r = server.http.get("/v1/events", params={"stream": sid, "limit": 500})
+        assert r.status_code == 200, r.text
+        return list(r.json()["events"])
+
+    off, on = events(ids["off"]), events(ids["on"])
+    counters = {k: server.stream(sid)["counters"] for k, sid in ids.items()}
+    # Without the rules the tree raises events; with them far fewer, and the candidates
+    # they held back are counted (in /metrics too).
+    assert len(off) >= 4 and len(on) <= len(off) / 4, (len(off), len(on))
+    assert counters["on"]["suppressed"] >= 4 and counters["off"]["suppressed"] == 0
+    assert all(e["person"] is None for e in off)
+    assert all(e["person"] is not None for e in on)  # the check looked at each
+    metrics = server.http.get("/metrics").text
+    assert f'flowsentry_stream_suppressed_total{{stream_id="{ids["on"]}"}}' in metrics

@@ -9,7 +9,7 @@ import pytest
 
 from tracker import NuisancePicture, Tracker, TrackerConfig
 from tracker.nuisance_fx import NUISANCE_KINDS, Nuisance
-from tracker.synth import nuisance_scene, random_scene
+from tracker.synth import Scene, nuisance_scene, random_scene
 
 
 @pytest.mark.parametrize("kind", NUISANCE_KINDS)
@@ -68,14 +68,47 @@ def _false_frames(scene_walkers: bool, config: TrackerConfig) -> tuple[int, int]
     return false, found
 
 
-def test_the_nuisance_rule_quiets_a_swaying_tree_and_keeps_a_walker_behind_it() -> None:
-    on = TrackerConfig(nuisance_travel_fraction=1.0)
-    off_false, _ = _false_frames(False, TrackerConfig())
-    on_false, _ = _false_frames(False, on)
+# Neither the travel rule nor the appearance check: the tracker as it was without them.
+NO_RULES = TrackerConfig(track_min_travel_fraction=0.0, appearance_check=False)
+
+
+@pytest.mark.parametrize(
+    "rule",
+    [
+        pytest.param(TrackerConfig(), id="travel and appearance (the defaults)"),
+        pytest.param(NO_RULES.replace(nuisance_travel_fraction=1.0), id="nuisance map"),
+    ],
+)
+def test_a_rule_quiets_a_swaying_tree_and_keeps_a_walker_behind_it(rule: TrackerConfig) -> None:
+    off_false, _ = _false_frames(False, NO_RULES)
+    on_false, _ = _false_frames(False, rule)
     assert off_false > 0 and on_false < off_false / 2
-    _, off_found = _false_frames(True, TrackerConfig())
-    _, on_found = _false_frames(True, on)
+    _, off_found = _false_frames(True, NO_RULES)
+    _, on_found = _false_frames(True, rule)
     assert on_found > 0.9 * off_found  # the walkers, one of them behind the tree, are kept
+
+
+def _reported(tracker: Tracker, scene: Scene) -> tuple[set[int], int]:
+    ids, n_boxes = set(), 0
+    for i in range(len(scene)):
+        tracks = tracker.step(scene.frame(i)).tracks
+        ids |= {t.id for t in tracks}
+        n_boxes += len(tracks)
+    return ids, n_boxes
+
+
+def test_a_swaying_branch_is_held_back_and_the_candidates_are_counted() -> None:
+    s = nuisance_scene("branches", amplitude_px=6.0, freq_hz=0.6, seconds=20.0)
+    plain = Tracker(NO_RULES)
+    plain_ids, plain_boxes = _reported(plain, s)
+    assert len(plain_ids) >= 10 and plain.suppressed == 0
+    # With the defaults: at most one track of the tree over 500 frames, at most one box per
+    # 100 frames (measured: 1 track, 1 box, against 20 tracks and 106 boxes), and the
+    # candidates held back are counted.
+    tracker = Tracker(TrackerConfig())
+    ids, n_boxes = _reported(tracker, s)
+    assert len(ids) <= 1 and n_boxes <= len(s) / 100
+    assert tracker.suppressed >= 10
 
 
 def _picture(hot_cells: list[tuple[int, int]], turned: float = 40.0) -> NuisancePicture:
@@ -108,3 +141,21 @@ def test_the_tracker_reports_its_map_in_frame_cells() -> None:
     pic = tr.nuisance()
     assert (pic.width, pic.height) == (640, 480) and pic.cell_px == 32.0  # 16 px at 320
     assert pic.levels.shape == (15, 20) and not pic.levels.flags.writeable
+
+
+def test_a_plain_object_without_points_of_its_own_is_still_confirmed() -> None:
+    """A uniform disc (no corner inside it that LK can follow: the RTSP simulator's ball, a
+    plain-painted vehicle) travels by its box, not by its points' flow."""
+    rng = np.random.default_rng(0)
+    ground = (100 + rng.normal(0, 2, (240, 320))).clip(0, 255).astype(np.uint8)
+    yy, xx = np.mgrid[:240, :320]
+    tracker = Tracker(TrackerConfig())
+    seen = []
+    for i in range(100):
+        frame = ground.copy()
+        cx = 40 + 2.5 * i
+        frame[(xx - cx) ** 2 + (yy - 120) ** 2 <= 12**2] = 200
+        tracks = tracker.step(frame).tracks
+        seen += [t for t in tracks if t.box[0] - 4 <= cx <= t.box[2] + 4]
+    assert len(seen) >= 50  # reported for most of its way, within the first second
+    assert all(t.person is not True for t in seen)  # a disc is no person
