@@ -343,6 +343,7 @@ class Worker:
             self._end_events(time.time())
 
     def _end_events(self, t: float) -> None:
+        self._analytics.forget_tracks()  # the tracker restarts or the stream ends
         for msg in self._events.end_all(t):
             self._publish(msg)
         self._encode(self._events.snapshots_due(t))

@@ -75,6 +75,12 @@ class _Membership:
     since: float = 0.0
 
 
+# A track the tracker stops reporting for a while (held too briefly, a box implausible for
+# a frame) keeps its side of each line this long, seconds: back with the same id, a
+# crossing made across the gap counts, as tracker.eval counts the same tracks.
+LINE_MEMORY_S = 10.0
+
+
 @dataclass
 class _TrackState:
     history: deque[tuple[float, Point]] = field(default_factory=lambda: deque(maxlen=HISTORY))
@@ -91,6 +97,8 @@ class Analytics:
         self.lines = lines
         self.counts = {ln.name: {"in": 0, "out": 0} for ln in lines}
         self._tracks: dict[int, _TrackState] = {}
+        # The line states of tracks not reported lately: (when last seen, states).
+        self._gone: dict[int, tuple[float, dict[str, LineState]]] = {}
 
     @classmethod
     def of(
@@ -114,6 +122,11 @@ class Analytics:
     def active(self) -> bool:
         """Whether there is anything to report: zones or lines (masks only hide tracks)."""
         return bool(self.zones or self.lines)
+
+    def forget_tracks(self) -> None:
+        """The tracker restarted (its ids start again): no track state carries over."""
+        self._tracks.clear()
+        self._gone.clear()
 
     def reset_counts(self) -> None:
         self.counts = {ln.name: {"in": 0, "out": 0} for ln in self.lines}
@@ -141,12 +154,17 @@ class Analytics:
         ``{"line", "direction": "in" | "out"}``); and for the frame: per zone its
         occupancy and tracks, per line its cumulative ``in`` / ``out``."""
         seen = {tr.id for tr in tracks}
-        for tid in list(self._tracks):
-            if tid not in seen:
-                del self._tracks[tid]
+        for tid in [tid for tid in self._tracks if tid not in seen]:
+            self._gone[tid] = (t, self._tracks.pop(tid).lines)
+        if self._gone:
+            self._gone = {k: v for k, v in self._gone.items() if t - v[0] <= LINE_MEMORY_S}
         per_track: dict[int, dict[str, Any]] = {}
         for tr in tracks:
-            st = self._tracks.setdefault(tr.id, _TrackState())
+            st = self._tracks.get(tr.id)
+            if st is None:
+                st = self._tracks[tr.id] = _TrackState()
+                if tr.id in self._gone:  # back after a gap: on the side it was
+                    st.lines = self._gone.pop(tr.id)[1]
             p = place(tr, width, height)
             st.history.append((t, p))
             per_track[tr.id] = {

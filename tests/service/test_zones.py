@@ -50,6 +50,23 @@ def test_a_line_counts_each_crossing_of_its_segment_once_and_by_direction() -> N
     assert all(c["in"] <= 1 and c["out"] <= 1 for c in counts)
 
 
+def test_a_crossing_made_while_the_track_is_not_reported_still_counts() -> None:
+    """The tracker may stop reporting a track for a few frames (a box implausible for a
+    frame, a hold that lapsed) and report it again with the same id: a crossing across the
+    gap counts, as tracker.eval counts the same track; after a restart nothing carries."""
+    scene = demo_scene()
+    gap = range(168, 178)  # walker 1 crosses x = 0.6 in here
+    for forget, want in ((False, {"in": 1, "out": 1}), (True, {"in": 0, "out": 1})):
+        a = Analytics([], [GATE])
+        counts: dict[str, int] = {}
+        for i in range(len(scene)):
+            if forget and i == gap.stop:
+                a.forget_tracks()  # the tracker restarted: no track state carries over
+            tracks = [t for t in _gt_tracks(scene, i) if not (t.id == 1 and i in gap)]
+            counts = a.update(tracks, scene.width, scene.height, i / FPS)[1]["lines"]["gate"]
+        assert counts == want, (forget, counts)
+
+
 def test_a_zone_is_occupied_while_its_walker_stands_in_it_and_loiters_after_its_dwell() -> None:
     frames = _run([STOP_ZONE], [])
     occ = [f[1]["zones"]["stop"]["occupancy"] for f in frames]
