@@ -141,7 +141,7 @@ class Event:
     positions: list[list[float]] = field(default_factory=list)
     has_snapshot: bool = False  # GET /v1/events/{id}/snapshot.jpg has a picture
     # The tracker's appearance check (tracker/appearance.py): whether it looks like a
-    # person so far; None where the check is off (the default) or has not looked yet.
+    # person so far (its latest verdict); None where the check is off or has not looked.
     person: bool | None = None
 
 
