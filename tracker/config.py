@@ -101,8 +101,9 @@ class TrackerConfig:
     track_max_lost_frames: int = 0
     # A track is reported once it has been seen moving in this many frames, and once its
     # points have carried it this fraction of its smaller side from where it was born (their
-    # median flow summed, camera motion removed): foliage, water or a flag sway in place and
-    # their flow cancels out; a car or a walker goes on. A track that looks like a person
+    # median flow summed, camera motion removed; a track without any point: its box's
+    # motion): foliage, water or a flag sway in place and their flow cancels out; a car or
+    # a walker goes on. A track that looks like a person
     # (``appearance_check``) needs no travel. 0 = no such test (docs/tracker.md, "Nuisance
     # motion").
     track_min_moving_frames: int = 3

@@ -132,9 +132,10 @@ class _Track:
     merged: bool = False
     merged_frames: int = 0  # consecutive frames inside another object's detection
     gone: bool = False  # joined into another track this frame (dropped by _forget)
-    # Its points' median flow summed since it was born (camera motion removed), and the
-    # farthest that has carried it, pixels: how far the object has travelled. A walker's
-    # or a car's points go on; a swaying branch's go back and forth and cancel out.
+    # Its points' median flow summed since it was born (camera motion removed; its box's
+    # smoothed motion in frames it has no point at all), and the farthest that has carried
+    # it, pixels: how far the object has travelled. A walker's or a car's points go on; a
+    # swaying branch's go back and forth and cancel out.
     drift: tuple[float, float] = (0.0, 0.0)
     travel: float = 0.0
     # Its last boxes' top and bottom edges, each moved on by the track's velocity since
