@@ -8,6 +8,7 @@ import dataclasses
 from service.zones import Analytics
 from tracker import Track, demo_scene
 from tracker.counting import Line, count_tracks
+from tracker.eval import counting
 
 W, H = 320, 240
 GATE = Line("gate", (0.5, 0.0), (0.5, 1.0), inbound="left")  # left of a->b (down) = right
@@ -51,3 +52,26 @@ def test_the_service_counts_with_the_same_rule() -> None:
             tracks.setdefault(t.id, []).append((i, t.box))
     c = count_tracks(tracks, line, scene.width, scene.height)
     assert a.counts["gate"] == c.as_dict() == {"in": 1, "out": 1}
+
+
+def test_the_truth_wobbling_along_a_line_is_no_crossing() -> None:
+    # An annotated box whose bottom wobbles a pixel either side of a line it walks along
+    # (MOT17-09's boxes do) crosses it with the exact rule, not with the truth's band.
+    floor = Line("floor", (0.0, 0.5), (1.0, 0.5))  # y = 120
+    path = [(f, _box(10.0 + 3 * f, 120.0 + (1.0 if (f // 3) % 2 else -1.0))) for f in range(90)]
+    exact = counting.score({1: path}, {}, [dataclasses.replace(floor, band=0.0)], W, H)
+    assert exact["crossings"] == 0  # the scorer's truth has its own band, whatever the line's
+    wobbly = count_tracks({1: path}, dataclasses.replace(floor, band=0.0), W, H)
+    assert wobbly.into + wobbly.out > 10
+
+
+def test_matched_crossings_do_not_net_out_errors() -> None:
+    # The truth crosses in at frame 16; the tracker counts one "in" 60 frames later (a false
+    # one) and misses the true one: the accuracy nets the two out, the matching does not.
+    there = [(f, _box(20.0 + 10 * f, 200.0)) for f in range(28)]
+    late = [(f + 60, b) for f, b in there]
+    s = counting.score({1: there}, {7: late}, [GATE], W, H)
+    assert s["crossings"] == s["counted"] == 1 and s["accuracy"] == 1.0
+    assert s["matched"] == 0
+    near = [(f + 3, b) for f, b in there]
+    assert counting.score({1: there}, {7: near}, [GATE], W, H)["matched"] == 1

@@ -1,11 +1,14 @@
 """Line counts as a measure: what a site acts on (PAPER.md, "How we measure", Counting).
 
-The truth is the product's own rule (:mod:`tracker.counting`, without its dead band) applied
-to the ground-truth tracks (every box of the clip's full ground truth: people hidden while
-they cross still count); the tracker's crossings are the same rule, with the band the
-service uses, on its reported tracks. The lines are chosen from the truth: the vertical and
-the horizontal line (on a grid of 0.05 of the frame) that the ground truth crosses most.
-Accuracy = 1 - (|d in| + |d out|) / (truth in + truth out), summed over the lines.
+The truth is the product's own rule (:mod:`tracker.counting`, with a fixed dead band of its
+own, ``TRUTH_BAND``) applied to the ground-truth tracks (every box of the clip's full ground
+truth: people hidden while they cross still count); the tracker's crossings are the same
+rule, with the band the service uses, on its reported tracks. The lines are chosen from
+the truth: the vertical and the horizontal line (on a grid of 0.05 of the frame) that the
+ground truth crosses most.
+Accuracy = 1 - (|d in| + |d out|) / (truth in + truth out), summed over the lines; beside
+it, the crossings matched one by one (:func:`matched`): recall = matched / true crossings,
+precision = matched / the tracker's.
 """
 
 from __future__ import annotations
@@ -15,7 +18,7 @@ from collections.abc import Mapping, Sequence
 from typing import Any
 
 from tracker import Box
-from tracker.counting import Line, count_tracks
+from tracker.counting import Counts, Line, count_tracks
 
 GRID = tuple(round(0.1 + 0.05 * k, 2) for k in range(17))  # 0.10 .. 0.90
 # The lines PAPER.md's protocol names for the real clips (the before-stop scoreboard's).
@@ -23,6 +26,10 @@ PROTOCOL_LINES = {
     "PETS09-S2L1": (Line("v50", (0.5, 0.0), (0.5, 1.0)), Line("h50", (0.0, 0.5), (1.0, 0.5))),
     "MOT17-09": (Line("v70", (0.7, 0.0), (0.7, 1.0)), Line("h65", (0.0, 0.65), (1.0, 0.65))),
 }
+
+# A tracker's crossing matches a true one at most this many frames apart (its rule counts
+# a crossing two frames after the place crossed, and boxes lag or lead the truth a little).
+MATCH_FRAMES = 10
 
 Tracks = dict[int, list[tuple[int, Box]]]
 
@@ -36,8 +43,15 @@ def tracks_of(per_frame: Mapping[int, Sequence[tuple[int, Box]]]) -> Tracks:
     return out
 
 
-def _exact(line: Line) -> Line:
-    return dataclasses.replace(line, band=0.0)
+# A ground-truth place within this fraction of its box's height of a line is on it: the
+# truth's own dead band, fixed whatever band the tracker counts with. Annotated boxes wobble
+# by a pixel or two; without it a person walking along a line made crossings no one would
+# count (MOT17-09's y = 0.60 line: 11 of its 17, docs/tracker.md, "Counting lines").
+TRUTH_BAND = 0.04
+
+
+def _truth(line: Line) -> Line:
+    return dataclasses.replace(line, band=TRUTH_BAND)
 
 
 def auto_lines(truth: Tracks, width: int, height: int) -> list[Line]:
@@ -49,7 +63,7 @@ def auto_lines(truth: Tracks, width: int, height: int) -> list[Line]:
         for v in GRID:
             a, b = ((v, 0.0), (v, 1.0)) if kind == "v" else ((0.0, v), (1.0, v))
             line = Line(f"{kind}{int(round(v * 100))}", a, b)
-            c = count_tracks(truth, _exact(line), width, height)
+            c = count_tracks(truth, _truth(line), width, height)
             key = (c.into + c.out, -abs(v - 0.5))
             if best is None or key > best[:2]:
                 best = (key[0], key[1], line)
@@ -58,20 +72,45 @@ def auto_lines(truth: Tracks, width: int, height: int) -> list[Line]:
     return out
 
 
+def matched(truth: Counts, pred: Counts, within: int = MATCH_FRAMES) -> int:
+    """How many of the tracker's crossings of a line pair off one-to-one with a true one
+    in the same direction at most ``within`` frames apart (nearest first). The accuracy
+    nets errors out (a missed crossing and a false one in the same direction cancel);
+    this does not."""
+    gaps = sorted(
+        (abs(pf - tf), i, j)
+        for i, (tf, _, tw) in enumerate(truth.events)
+        for j, (pf, _, pw) in enumerate(pred.events)
+        if tw == pw and abs(pf - tf) <= within
+    )
+    used_t: set[int] = set()
+    used_p: set[int] = set()
+    for _, i, j in gaps:
+        if i not in used_t and j not in used_p:
+            used_t.add(i)
+            used_p.add(j)
+    return len(used_t)
+
+
 def score(
     truth: Tracks, pred: Tracks, lines: Sequence[Line], width: int, height: int
 ) -> dict[str, Any]:
-    """Per line the true and the tracker's in / out counts, and the accuracy over all."""
+    """Per line the true and the tracker's in / out counts; over all lines the accuracy,
+    and the crossings matched one-to-one (:func:`matched`) with the tracker's total."""
     per_line = []
-    err = total = 0
+    err = total = hits = counted = 0
     for line in lines:
-        t = count_tracks(truth, _exact(line), width, height)
+        t = count_tracks(truth, _truth(line), width, height)
         p = count_tracks(pred, line, width, height)
         err += abs(t.into - p.into) + abs(t.out - p.out)
         total += t.into + t.out
+        counted += p.into + p.out
+        hits += matched(t, p)
         per_line.append({"line": line.name, "truth": t.as_dict(), "tracker": p.as_dict()})
     return {
         "lines": per_line,
         "crossings": total,
         "accuracy": 1.0 - err / total if total else None,
+        "matched": hits,
+        "counted": counted,
     }

@@ -384,11 +384,13 @@ def counting_lines(rows: list[dict[str, Any]]) -> list[str]:
     """Line counts per clip (:mod:`tracker.eval.counting`), with identity beside them."""
     out = [
         "Line counts (the lines the ground truth crosses most; truth = the same rule on the "
-        "ground-truth tracks, without the dead band):",
+        f"ground-truth tracks, with a dead band of {counting.TRUTH_BAND:g} of the box height; "
+        f"matched: the tracker's crossings paired one by one with true ones in the same "
+        f"direction, at most {counting.MATCH_FRAMES} frames apart):",
         "",
-        "| clip | lines | crossings | truth in / out | tracker in / out | accuracy | IDF1 | "
-        "ID switches per crossing |",
-        "|---|---|---|---|---|---|---|---|",
+        "| clip | lines | crossings | truth in / out | tracker in / out | accuracy | "
+        "matched: recall / precision | IDF1 | ID switches per crossing |",
+        "|---|---|---|---|---|---|---|---|---|",
     ]
     for r in rows:
         c = r["proposed"].get("counting")
@@ -400,9 +402,11 @@ def counting_lines(rows: list[dict[str, Any]]) -> list[str]:
         sw = r["proposed"].get("id_switches")
         per = f"{sw / c['crossings']:.2f}" if sw is not None else "—"
         idf1 = f"{r['proposed']['idf1']:.3f}" if "idf1" in r["proposed"] else "—"
+        prec = f"{c['matched'] / c['counted']:.2f}" if c["counted"] else "—"
         out.append(
             f"| {r['clip']} | {names} | {c['crossings']} | {tin} | {pin} | "
-            f"**{c['accuracy']:.2f}** | {idf1} | {per} |"
+            f"**{c['accuracy']:.2f}** | {c['matched'] / c['crossings']:.2f} / {prec} | "
+            f"{idf1} | {per} |"
         )
     return out
 
@@ -467,7 +471,11 @@ def summary_lines(rows: list[dict[str, Any]]) -> list[str]:
             )
     for kind, title in kinds[:3]:
         acc = sorted(
-            (r["proposed"]["counting"]["accuracy"], r["clip"])
+            (
+                r["proposed"]["counting"]["accuracy"],
+                r["clip"],
+                r["proposed"]["counting"]["matched"] / r["proposed"]["counting"]["crossings"],
+            )
             for r in rows
             if r["headline"]
             and r["kind"] == kind
@@ -475,14 +483,15 @@ def summary_lines(rows: list[dict[str, Any]]) -> list[str]:
         )
         if acc:
             tenth = (
-                f"; worst tenth {np.mean([a for a, _ in acc[: max(1, len(acc) // 10)]]):.2f}"
+                f"; worst tenth {np.mean([a[0] for a in acc[: max(1, len(acc) // 10)]]):.2f}"
                 if len(acc) >= 10
                 else ""
             )
-            mean = np.mean([a for a, _ in acc])
+            mean = np.mean([a[0] for a in acc])
             out.append(
                 f"* line counts, {title} ({len(acc)}): mean accuracy **{mean:.2f}**; "
-                f"worst {acc[0][1]} **{acc[0][0]:.2f}**{tenth}"
+                f"worst {acc[0][1]} **{acc[0][0]:.2f}**{tenth}; crossings matched, mean "
+                f"recall {np.mean([a[2] for a in acc]):.2f}"
             )
     return out
 
