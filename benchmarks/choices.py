@@ -1,11 +1,11 @@
-"""The figures behind four choices of docs/tracker.md, on the clips of the suite
+"""The figures behind five choices of docs/tracker.md, on the clips of the suite
 (``python -m tracker.eval suite``): the counting lines' dead band (tracker/counting.py),
 the rules against nuisance motion (a minimum travel, the appearance check:
 tracker/appearance.py, the nuisance map: tracker/nuisance.py),
-the shadow rule's ratio (tracker/foreground.py) and the reported boxes' vertical envelope
-(tracker/objects.py).
+the shadow rule's ratio (tracker/foreground.py), the reported boxes' vertical envelope
+and the relinking memory (tracker/objects.py).
 
-    .venv/bin/python benchmarks/choices.py [band] [rules] [shadow] [envelope]   # all: ~27 min
+    .venv/bin/python benchmarks/choices.py [band] [rules] [shadow] [envelope] [relink]
 
 1. The band: the tracker's defaults run once on every clip with ground-truth tracks (real
    clips, synthetic and random scenes); each band scored on the lines the ground truth
@@ -19,6 +19,9 @@ the shadow rule's ratio (tracker/foreground.py) and the reported boxes' vertical
    swaying nuisance scenes without walkers (their false tracks, summed).
 4. The envelope: each length on the real clips, the synthetic street, CDnet (regions
    found), the random scenes and the nuisance scenes with walkers.
+5. The relinking memory (``track_relink_frames``): each value on the real clips, the
+   synthetic scenes and the random scenes: IDF1, IoU-0.5 F, the counts' accuracy and the
+   crossings matched one by one (their recall).
 
 The data folder is $FLOWSENTRY_DATA (default ../shared/data). Prints markdown tables.
 """
@@ -43,6 +46,8 @@ RULES: tuple[tuple[str, dict[str, Any]], ...] = (
     ("travel 0.25, no appearance", {**_NO_RULES, "track_min_travel_fraction": 0.25}),
     ("travel 0.15 + appearance", {"track_min_travel_fraction": 0.15}),
     ("travel 0.25 + appearance (defaults)", {}),
+    ("defaults, travel after 10 frames", {"track_travel_frames": 10}),
+    ("defaults, travel after 20 frames", {"track_travel_frames": 20}),
     ("travel 0.5 + appearance", {"track_min_travel_fraction": 0.5}),
     ("defaults + nuisance map", {"nuisance_travel_fraction": 1.0}),
 )
@@ -229,7 +234,41 @@ def envelope_table(names: list[str]) -> list[str]:
     return rows
 
 
-TABLES = ("band", "rules", "shadow", "envelope")
+RELINKS = (0, 10, 25, 50, 100)
+
+
+def relink_table(names: list[str]) -> list[str]:
+    """Per relinking memory: IDF1, IoU-0.5 F and the crossings matched (recall) per clip;
+    the random scenes' means."""
+    jobs = [(n, "proposed", (("track_relink_frames", k),), 0) for n in names for k in RELINKS]
+    runs = {
+        (r["clip"], r["params"]["track_relink_frames"]): r
+        for r in suite.run_jobs(jobs, 2, "relink")
+    }
+    rnd = [n for n in names if n in suite.RANDOM_SCENES]
+    single = [n for n in names if n not in suite.RANDOM_SCENES]
+    rows = [
+        "| frames | " + " | ".join(single) + f" | {len(rnd)} random scenes: mean |",
+        "|---" * (len(single) + 2) + "|",
+    ]
+
+    def cell(got: list[dict[str, Any]]) -> str:
+        s = [r["scores"][0] for r in got]
+        c = [r["counting"] for r in got if r.get("counting", {}).get("crossings")]
+        recall = np.mean([x["matched"] / x["crossings"] for x in c]) if c else float("nan")
+        f1 = np.mean([x["iou50"]["f1"] for x in s])
+        return (
+            f"IDF1 {np.mean([x['idf1'] for x in s]):.3f}, F {f1:.3f}"
+            f"; counts {np.mean([x['accuracy'] for x in c]):.2f}, matched {recall:.2f}"
+        )
+
+    for k in RELINKS:
+        cells = [cell([runs[(n, k)]]) for n in single] + [cell([runs[(n, k)] for n in rnd])]
+        rows.append(f"| {k} | " + " | ".join(cells) + " |")
+    return rows
+
+
+TABLES = ("band", "rules", "shadow", "envelope", "relink")
 
 
 def main() -> int:
@@ -240,6 +279,10 @@ def main() -> int:
         return 2
     cv2.setNumThreads(1)
     clips = suite.discover(data_dir())
+    if "relink" in wanted:
+        with_tracks = [c for c in clips if c.kind in ("real", "synthetic", "random")]
+        names = suite.load(with_tracks, variants=())
+        print("\n".join(relink_table(names)) + "\n")
     if "band" in wanted:
         with_tracks = [c for c in clips if c.kind in ("real", "synthetic", "random")]
         names = suite.load(with_tracks, variants=())

@@ -102,12 +102,14 @@ class TrackerConfig:
     # A track is reported once it has been seen moving in this many frames, and once its
     # points have carried it this fraction of its smaller side from where it was born (their
     # median flow summed, camera motion removed; a track without any point: its box's
-    # motion): foliage, water or a flag sway in place and their flow cancels out; a car or
-    # a walker goes on. A track that looks like a person
+    # motion), no sooner than ``track_travel_frames`` after its birth (0: at once):
+    # foliage, water or a flag sway in place and their flow cancels out within a period;
+    # a car or a walker goes on. A track that looks like a person
     # (``appearance_check``) needs no travel. 0 = no such test (docs/tracker.md, "Nuisance
     # motion").
     track_min_moving_frames: int = 3
     track_min_travel_fraction: float = 0.25
+    track_travel_frames: int = 0
     # A confirmed track whose detection covers less than this fraction of its remembered
     # area is partly hidden: its box keeps its size, moved as little as needed to contain
     # what is seen; otherwise its size follows the detection's, smoothed by this factor
@@ -118,6 +120,12 @@ class TrackerConfig:
     # moved on with the track (1 = this frame's box as it is): feet and heads in and out of
     # the foreground do not make the box jump (docs/tracker.md, "The box's envelope").
     track_envelope_frames: int = 4
+    # A track confirmed near where a lost track was (or a lost track's path leads, for up
+    # to this many frames after it was dropped) takes over its id, unless the two were both
+    # seen on their own at once: a person who comes out of a group or from behind an
+    # obstacle keeps their id, and their held box does not linger where they were
+    # (docs/tracker.md, "Identity across gaps"). 0 = never.
+    track_relink_frames: int = 50
     # Nuisance map (tracker/nuisance.py): per cell of ``nuisance_cell_px``, the share of
     # moving points that turn back within their window, decaying over
     # ``nuisance_memory_frames`` and shrunk while a cell has seen fewer than
@@ -163,9 +171,11 @@ class TrackerConfig:
             "foreground_width_px": (16, 100_000),
             "processing_width_px": (16, 100_000),
             "track_min_moving_frames": (1, 100_000),
+            "track_travel_frames": (0, 100_000),
             "motion_seed_frames": (0, 100_000),
             "points_per_blob": (1, 1000),
             "track_envelope_frames": (1, 1000),
+            "track_relink_frames": (0, 100_000),
             "nuisance_cell_px": (2, 10_000),
             "nuisance_memory_frames": (1, 10_000_000),
             "appearance_every_frames": (1, 100_000),

@@ -114,6 +114,15 @@ _STACKED_X_OVERLAP = 0.3
 _STACKED_REACH = 0.5
 # A tentative track's box is scored by the appearance check every this many frames.
 _TENTATIVE_LOOK_EVERY = 2
+# Relinking: a newly confirmed track takes over a lost one whose box (or path) is within
+# this fraction of the lost one's larger side of it, and whose height is within this
+# factor of its own.
+_RELINK_REACH = 0.75
+_RELINK_HEIGHT = 1.5
+# ... and which was heading the same way, within this many degrees (unless one of them
+# moves less than this many pixels a frame).
+_RELINK_ANGLE = 60.0
+_STANDSTILL = 0.2
 
 
 @dataclass
@@ -146,6 +155,11 @@ class _Track:
     look_sum: float = 0.0
     looks: int = 0
     next_look: int = 0
+    # The frames it was born in and last measured on its own, and its box then (for
+    # relinking).
+    born: int = 0
+    seen: int = 0
+    seen_box: Box = (0.0, 0.0, 0.0, 0.0)
 
 
 @dataclass(frozen=True)
@@ -286,6 +300,20 @@ def _moved_together(
     return diff <= max(_DUPLICATE_MOTION * max(math.hypot(*ma), math.hypot(*mb)), alpha_px)
 
 
+def _heading(t: _Track) -> tuple[float, float]:
+    """A track's mean velocity since it was born, pixels per frame."""
+    return (t.drift[0] / max(t.age, 1), t.drift[1] / max(t.age, 1))
+
+
+def _same_way(a: tuple[float, float], b: tuple[float, float]) -> bool:
+    """Whether velocities ``a`` and ``b`` (pixels per frame) head the same way, within
+    ``_RELINK_ANGLE``; either one at a standstill goes any way."""
+    na, nb = math.hypot(*a), math.hypot(*b)
+    if min(na, nb) < _STANDSTILL:
+        return True
+    return (a[0] * b[0] + a[1] * b[1]) / (na * nb) >= math.cos(math.radians(_RELINK_ANGLE))
+
+
 def _point_detections(
     point_blob: npt.NDArray[np.int32], xy: npt.NDArray[np.float32], dets: list[Detection]
 ) -> npt.NDArray[np.int32]:
@@ -321,9 +349,11 @@ class ObjectTracker:
         track survives without a detection; 0 = tau), ``min_object_area_fraction``
         (smallest detection that can be an object on its own), ``track_min_travel_fraction``
         and the ``nuisance_*`` settings (how far a track's points must have carried it from
-        where it was born before it is confirmed: something that sways in place never gets
-        far), the ``appearance_*`` settings (a track that looks like a person needs no
-        travel), ``track_partial_area`` and ``track_size_smoothing`` (:meth:`_observe`).
+        where it was born before it is confirmed, no sooner than ``track_travel_frames``
+        after its birth: something that sways in place never gets far for long), the
+        ``appearance_*`` settings (a track that looks like a person needs no travel),
+        ``track_relink_frames`` (:meth:`_relink`), ``track_partial_area`` and
+        ``track_size_smoothing`` (:meth:`_observe`).
     frame_height : rows of the frames, pixels (for the person scale).
     """
 
@@ -333,11 +363,16 @@ class ObjectTracker:
         self.max_lost = config.track_max_lost_frames or config.estimation_frames
         self.min_area_fraction = config.min_object_area_fraction
         self.min_travel_fraction = config.track_min_travel_fraction
+        self.travel_frames = config.track_travel_frames
         self.nuisance_travel_fraction = config.nuisance_travel_fraction
         self.nuisance_full_level = config.nuisance_full_level
         self.partial_area = config.track_partial_area
         self.size_smoothing = config.track_size_smoothing
         self.envelope = config.track_envelope_frames
+        self.relink_frames = config.track_relink_frames
+        # Confirmed tracks dropped while lost, with the frame they were dropped in: a new
+        # track on their path may take over their id (``_relink``).
+        self.ended: list[tuple[int, _Track]] = []
         self.scorer = PersonScorer() if config.appearance_check else None
         self.min_look = config.appearance_min_score
         self.look_every = config.appearance_every_frames
@@ -534,10 +569,14 @@ class ObjectTracker:
                 # stopped stays reported while the foreground still shows them.
                 t.frames_left = max(t.frames_left - 1, 0)
             if not t.confirmed and t.moving_frames >= self.min_moving_frames:
-                far = t.travel >= self._travel_needed(t, fr.obs.nuisance) * min(t.size)
+                # Travel counts once the track is ``travel_frames`` old: a sway carries its
+                # points as far as a walker in half its period, then back.
+                need = self._travel_needed(t, fr.obs.nuisance)
+                far = need <= 0 or (t.age >= self.travel_frames and t.travel >= need * min(t.size))
                 if far or (t.lost == 0 and self._looks_like_person(t, fr.obs.gray)):
                     t.confirmed = True
                     t.frames_left = self.tau
+                    self._relink(ti, fr)
 
     def _enveloped(self, t: _Track) -> Box:
         """This frame's reported box: its columns as they are, its rows the envelope of the
@@ -584,6 +623,44 @@ class ObjectTracker:
         t.look_sum += self.scorer.score(gray, t.box)
         t.looks += 1
         t.next_look = self.frame + every
+
+    def _relink(self, ti: int, fr: _Frame) -> None:
+        """Track ``ti``, just confirmed, takes over the id of the nearest lost, merged or
+        recently dropped track within reach (of where it is, or of where its heading since
+        birth has carried it since it was last measured), of a like height, heading the same
+        way, and not measured on its own since ``ti`` was born (two objects seen at once
+        are two). The other track is dropped, and its points not in ``ti``'s detection are
+        nobody's."""
+        if self.relink_frames <= 0:
+            return
+        t = self.tracks[ti]
+        c, h = boxes.centre(t.box), boxes.height(t.box)
+        found: tuple[float, _Track] | None = None
+        alive = [o for o in self.tracks if o.confirmed and (o.lost or o.merged)]
+        for o in alive + [o for _, o in self.ended]:
+            if o is t or o.gone or o.seen >= t.born:
+                continue
+            if not 1 / _RELINK_HEIGHT <= h / o.size[1] <= _RELINK_HEIGHT:
+                continue
+            if not _same_way(_heading(o), _heading(t)):
+                continue
+            vx, vy = _heading(o)
+            gap = self.frame - o.seen
+            d = min(
+                math.dist(c, boxes.centre(w))
+                for w in (o.box, boxes.shifted(o.seen_box, vx * gap, vy * gap))
+            )
+            if d <= _RELINK_REACH * max(o.size) and (found is None or d < found[0]):
+                found = (d, o)
+        if found is None:
+            return
+        o = found[1]
+        mine = fr.point_det == fr.assigned.get(ti, -2)
+        fr.out_track[(fr.out_track == o.id) & ~mine] = -1
+        fr.out_track[fr.out_track == t.id] = o.id
+        t.id = o.id
+        o.gone = True
+        self.ended = [(f, e) for f, e in self.ended if e is not o]
 
     def _travel_needed(self, t: _Track, nuisance: NuisanceMap | None) -> float:
         """How far (a fraction of its smaller side) ``t`` must travel to be confirmed."""
@@ -676,6 +753,8 @@ class ObjectTracker:
             if any(boxes.cover(d.box, o) >= _BIRTH_COVER for o in observed):
                 continue  # a piece of an object already tracked
             t = _Track(self.next_id, d.box, (boxes.width(d.box), boxes.height(d.box)))
+            t.born = t.seen = self.frame
+            t.seen_box = d.box
             self.next_id += 1
             members = (fr.point_det == di) & (fr.out_track < 0)
             t.moving = bool((members & moving).any())
@@ -759,6 +838,7 @@ class ObjectTracker:
                 self.suppressed += int(t.moving_frames >= self.min_moving_frames)
                 continue
             if t.confirmed and t.lost > 0 and (t.frames_left == 0 or t.lost > self.max_lost):
+                self.ended.append((self.frame, t))
                 continue
             if boxes.area(t.box) < _VISIBLE_FRACTION * t.size[0] * t.size[1]:
                 continue  # it left the frame
@@ -766,6 +846,7 @@ class ObjectTracker:
                 continue
             keep.append(t)
         self.tracks = keep
+        self.ended = [(f, t) for f, t in self.ended if self.frame - f < self.relink_frames]
 
     # -- one track -----------------------------------------------------------------------
 
@@ -776,6 +857,7 @@ class ObjectTracker:
         and the remembered size is more than one: the track held a group) or much larger
         while not alone (the box keeps its size inside it)."""
         t, pred = self.tracks[ti], fr.pred[ti]
+        t.seen = self.frame
         remembered = t.size[0] * t.size[1]
         kept = boxes.sized(boxes.centre(pred), t.size)
         held_group = self.scale.holds_one(box) and not self.scale.holds_one(kept)
@@ -794,6 +876,7 @@ class ObjectTracker:
             a = self.size_smoothing
             t.size = (a * t.size[0] + (1 - a) * w, a * t.size[1] + (1 - a) * h)
         self._follow(t, box, fr.flows[ti])
+        t.seen_box = t.box
 
     def _follow(self, t: _Track, box: Box, flow: tuple[float, float] | None) -> None:
         """Move the track to ``box``; its velocity from its points' flow when it has one,

@@ -206,3 +206,29 @@ def test_an_enveloped_box_stays_inside_the_frame() -> None:
             seen += 1
             assert 0 <= t.box[0] < t.box[2] <= 320 and 0 <= t.box[1] < t.box[3] <= 200, t.box
     assert seen > 10
+
+
+def _ids_before_and_after_a_pillar(relink_frames: int) -> tuple[set[int], set[int]]:
+    # One walker crosses the frame behind a pillar wider than the estimator bridges: about
+    # 20 frames hidden, tau = 10.
+    walker = SceneObject(1, (16, 40), ((20, -16.0, 80.0), (140, 304.0, 80.0)))
+    pillar = (140.0, 20.0, 180.0, 180.0)
+    scene = Scene(width=320, height=200, frames=140, objects=(walker,), occluders=(pillar,))
+    tracker = Tracker(TrackerConfig(track_relink_frames=relink_frames))
+    before: set[int] = set()
+    after: set[int] = set()
+    for i, frame in enumerate(scene):
+        ids = {t.id for t in tracker.step(frame).tracks}
+        if 50 <= i <= 60:
+            before |= ids
+        elif 110 <= i <= 120:
+            after |= ids
+    return before, after
+
+
+def test_a_walker_out_from_behind_a_pillar_keeps_their_id() -> None:
+    before, after = _ids_before_and_after_a_pillar(TrackerConfig().track_relink_frames)
+    assert len(before) == 1 and after == before, (before, after)
+    # Without relinking the same walker comes out as someone new: the test can fail.
+    before, after = _ids_before_and_after_a_pillar(0)
+    assert len(before) == 1 and len(after) == 1 and after != before, (before, after)
