@@ -5,10 +5,11 @@ are computed once; then, per frame, ``Tracker.step`` (timed on the first pass),
 ``Events.step`` alone (a stream without zones or lines), ``Analytics.update`` +
 ``Events.step`` with 4 zones and 2 lines across the picture, and the snapshot choice
 (``Events.snapshots_due``). Separately, a snapshot's grab (``Frame.bgr`` reduced to
-640 px, the default ``FLOWSENTRY_SNAPSHOT_MAX_PX``, from a BGR frame: the OpenCV path; PyAV converts from YUV) and its encoding, at
-768x576 and at 1920x1080 (PETS09 resized): the grab runs on the tracking thread (when a
-view is 10 % better than the picture kept), the encoding on the snapshot thread. Each row is the median over
-``--repeats`` rounds, with its ratio to the tracker in the same round.
+640 px, the default ``FLOWSENTRY_SNAPSHOT_MAX_PX``, from a BGR frame: the OpenCV path;
+PyAV converts from YUV) and its encoding, at 768x576 and at 1920x1080 (PETS09 resized):
+the grab runs on the tracking thread (when a view is 10 % better than the picture kept),
+the encoding on the snapshot thread. Each row is the median over ``--repeats`` rounds,
+with its ratio to the tracker in the same round.
 
 Usage: python benchmarks/events.py [--frames 300] [--repeats 5]
 """
@@ -27,8 +28,8 @@ import numpy as np
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 from service.events import Events, SnapshotDue  # noqa: E402
-from service.sources import Frame  # noqa: E402
 from service.model import WorkerTiming  # noqa: E402
+from service.sources import Frame  # noqa: E402
 from service.worker import encode_snapshot  # noqa: E402
 from service.zones import Analytics, Line, Zone  # noqa: E402
 from tracker import Track, Tracker, TrackerConfig  # noqa: E402
