@@ -16,6 +16,7 @@ from fastapi.responses import FileResponse, JSONResponse, Response
 from fastapi.staticfiles import StaticFiles
 from starlette.exceptions import HTTPException
 from starlette.routing import compile_path
+from starlette.types import ASGIApp, Message, Receive, Scope, Send
 
 import tracker
 
@@ -32,6 +33,23 @@ from .urls import redact_text
 log = logging.getLogger("flowsentry.app")
 
 STATIC_DIR = Path(__file__).parent / "static"
+
+# Every HTTP answer: no MIME sniffing, no referrer, never framed. The dashboard's pages also
+# get a content security policy: its own scripts and styles only (no inline ones), pictures
+# from itself or the blob: URLs it makes of snapshots, connections (fetch, the WebSocket)
+# to itself. FastAPI's /docs and /redoc pages load Swagger UI and ReDoc from a CDN with an
+# inline script, so they go without the policy.
+BASIC_HEADERS = (
+    (b"x-content-type-options", b"nosniff"),
+    (b"referrer-policy", b"no-referrer"),
+    (b"x-frame-options", b"DENY"),
+)
+CSP = (
+    "default-src 'self'; script-src 'self'; style-src 'self'; img-src 'self' blob: data:; "
+    "connect-src 'self'; object-src 'none'; base-uri 'none'; form-action 'self'; "
+    "frame-ancestors 'none'"
+)
+API_DOCS = ("/docs", "/redoc")
 
 DESCRIPTION = """Moving-object tracking on camera streams (sparse optical flow with a moving
 window and a memorized estimator). POST a stream URL, then read its tracks from the
@@ -80,6 +98,7 @@ def create_app(settings: Settings | None = None) -> FastAPI:
     app.include_router(events.router, dependencies=[Depends(require_key)])
     app.include_router(tickets.router, dependencies=[Depends(require_key)])
     app.include_router(ws.router)
+    app.add_middleware(SecurityHeaders)
     app.add_exception_handler(HTTPException, _http_error)
     app.add_exception_handler(StoreError, _store_error)
     app.add_exception_handler(RequestValidationError, _invalid)
@@ -93,6 +112,29 @@ def create_app(settings: Settings | None = None) -> FastAPI:
         return FileResponse(STATIC_DIR / "index.html")
 
     return app
+
+
+class SecurityHeaders:
+    """ASGI middleware adding :data:`BASIC_HEADERS` and, outside :data:`API_DOCS`, the
+    :data:`CSP` to every HTTP answer (streamed ones included; WebSockets untouched)."""
+
+    def __init__(self, app: ASGIApp) -> None:
+        self.app = app
+
+    async def __call__(self, scope: Scope, receive: Receive, send: Send) -> None:
+        if scope["type"] != "http":
+            await self.app(scope, receive, send)
+            return
+        extra = list(BASIC_HEADERS)
+        if not str(scope["path"]).startswith(API_DOCS):
+            extra.append((b"content-security-policy", CSP.encode()))
+
+        async def send_with_headers(message: Message) -> None:
+            if message["type"] == "http.response.start":
+                message = {**message, "headers": [*message.get("headers", []), *extra]}
+            await send(message)
+
+        await self.app(scope, receive, send_with_headers)
 
 
 async def _invalid(request: Request, exc: Exception) -> Response:

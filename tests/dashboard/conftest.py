@@ -3,6 +3,7 @@ cannot download browsers here), against the real service."""
 
 from __future__ import annotations
 
+import time
 from collections.abc import Iterator
 from pathlib import Path
 
@@ -47,12 +48,30 @@ def page(browser: Browser) -> Iterator[Page]:
     pg = ctx.new_page()
     errors: list[str] = []
     pg.on("pageerror", lambda e: errors.append(str(e)))
+    # The service's content security policy: anything the page does that it forbids is
+    # refused with a console error saying so.
+    pg.on(
+        "console",
+        lambda m: errors.append(m.text) if "Content Security Policy" in m.text else None,
+    )
     yield pg
     ctx.close()
-    assert not errors, f"JavaScript errors on the page: {errors}"
+    assert not errors, f"JavaScript errors or refusals on the page: {errors}"
 
 
 @pytest.fixture
 def artifacts() -> Path:
     ARTIFACTS.mkdir(parents=True, exist_ok=True)
     return ARTIFACTS
+
+
+def wait_js(page: Page, expression: str, timeout: float = 20000) -> None:
+    """Wait until ``expression`` is truthy in ``page`` (``timeout`` ms). Playwright's
+    ``wait_for_function`` compiles its predicate in the page with ``eval``, which the
+    dashboard's content security policy refuses (as it should); ``page.evaluate`` runs
+    through the browser's debugging protocol, outside the policy."""
+    deadline = time.monotonic() + timeout / 1000
+    while not page.evaluate(expression):
+        if time.monotonic() > deadline:
+            raise AssertionError(f"not true after {timeout / 1000:.0f} s: {expression}")
+        page.wait_for_timeout(100)

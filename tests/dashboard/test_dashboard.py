@@ -8,6 +8,7 @@ from pathlib import Path
 import pytest
 from playwright.sync_api import Browser, Page, expect
 
+from tests.dashboard.conftest import wait_js
 from tests.service.conftest import Broker, Server, wait_until
 from tracker import nuisance_scene
 
@@ -40,15 +41,15 @@ def test_lists_streams_and_draws_boxes(
     expect(row.locator(".badge")).to_have_text("running")
     expect(page.locator("#live-title")).to_have_text("yard")
     # The overlay draws the tracks of the WebSocket messages...
-    page.wait_for_function("window.flowsentry.overlay.drawn > 0", timeout=20000)
+    wait_js(page, "window.flowsentry.overlay.drawn > 0", timeout=20000)
     overlay = page.evaluate("window.flowsentry.overlay")
     assert overlay["drawn"] == overlay["tracks"] > 0
     # ...as real pixels in the box colours, over a live (not greyed) picture.
-    page.wait_for_function(f"({COUNT_BOX_PIXELS})().moving > 50", timeout=20000)
+    wait_js(page, f"({COUNT_BOX_PIXELS})().moving > 50", timeout=20000)
     expect(page.locator("#viewer")).not_to_have_class("viewer stale")
     expect(page.locator("#banner")).to_be_hidden()
     # The MJPEG preview is showing frames.
-    page.wait_for_function("document.getElementById('video').naturalWidth === 320", timeout=20000)
+    wait_js(page, "document.getElementById('video').naturalWidth === 320", timeout=20000)
     page.wait_for_timeout(1500)  # let the chart collect a few points
     page.screenshot(path=str(artifacts / "dashboard.png"))
 
@@ -95,7 +96,7 @@ def test_stream_that_goes_down_is_greyed(
     server = make_server()
     sid = server.http.post("/v1/streams", json={"url": "file:demo.mp4"}).json()["id"]
     page.goto(server.base + f"/#{sid}")
-    page.wait_for_function("window.flowsentry.overlay.frame_index > 0", timeout=20000)
+    wait_js(page, "window.flowsentry.overlay.frame_index > 0", timeout=20000)
     # The file ends (300 frames at 50 fps): the last picture must not look live.
     expect(page.locator("#banner")).to_contain_text("stopped", timeout=30000)
     expect(page.locator("#viewer")).to_have_class("viewer stale")
@@ -118,11 +119,11 @@ def test_api_key(make_server: Callable[..., Server], page: Page) -> None:
     page.click('#key-form button[type="submit"]')
     expect(page.locator(f'tr[data-id="{sid}"]')).to_be_visible()
     expect(page.locator("#notice")).to_be_hidden()
-    page.wait_for_function("window.flowsentry.overlay.drawn > 0", timeout=20000)
+    wait_js(page, "window.flowsentry.overlay.drawn > 0", timeout=20000)
     # The key is kept in the browser for the next visit.
     page.reload()
     expect(page.locator(f'tr[data-id="{sid}"]')).to_be_visible()
-    page.wait_for_function("window.flowsentry.overlay.drawn > 0", timeout=20000)
+    wait_js(page, "window.flowsentry.overlay.drawn > 0", timeout=20000)
     # The key never travels in a URL: the WebSocket and the preview carry a ticket.
     assert not [u for u in urls if "s3cret" in u], urls
     live = [u for u in urls if f"/v1/streams/{sid}/" in u]
@@ -140,7 +141,7 @@ def test_phone_screen(
     )
     page = ctx.new_page()
     page.goto(server.base + "/")
-    page.wait_for_function("window.flowsentry.overlay.drawn > 0", timeout=20000)
+    wait_js(page, "window.flowsentry.overlay.drawn > 0", timeout=20000)
     # Nothing wider than the screen: the live view fits and the page does not scroll sideways.
     assert page.evaluate("document.documentElement.scrollWidth") <= 390
     box = page.locator("#viewer").bounding_box()
@@ -175,10 +176,11 @@ def test_points_are_drawn_on_request(make_server: Callable[..., Server], page: P
     server = make_server()
     server.http.post("/v1/streams", json={"url": "synthetic://demo", "loop": True})
     page.goto(server.base + "/")
-    page.wait_for_function("window.flowsentry.overlay.drawn > 0", timeout=20000)
+    wait_js(page, "window.flowsentry.overlay.drawn > 0", timeout=20000)
     assert page.evaluate("window.flowsentry.state.lastFrame.points") is None
     page.check("#show-points")
-    page.wait_for_function(
+    wait_js(
+        page,
         "(window.flowsentry.state.lastFrame || {}).points && "
         "window.flowsentry.state.lastFrame.points.xy.length > 0",
         timeout=20000,
@@ -209,9 +211,9 @@ def test_zones_and_lines_are_drawn_with_occupancy_and_counts(
     server.http.post("/v1/streams", json=body)
     page.goto(server.base + "/")
     # Walker 1 stands in the zone, then crosses the gate: both show on the picture.
-    page.wait_for_function("window.flowsentry.overlay.labels.includes('stop: 1')", timeout=30000)
-    page.wait_for_function(
-        "window.flowsentry.overlay.labels.some(l => /^gate: in [1-9]/.test(l))", timeout=30000
+    wait_js(page, "window.flowsentry.overlay.labels.includes('stop: 1')", timeout=30000)
+    wait_js(
+        page, "window.flowsentry.overlay.labels.some(l => /^gate: in [1-9]/.test(l))", timeout=30000
     )
     pixels = page.evaluate(COUNT_SHAPE_PIXELS)
     assert pixels["zone"] > 100 and pixels["line"] > 50, pixels
@@ -235,7 +237,7 @@ def test_draw_a_zone_and_a_line_with_the_mouse(
         "id"
     ]
     page.goto(server.base + "/")
-    page.wait_for_function("window.flowsentry.overlay.drawn > 0", timeout=20000)
+    wait_js(page, "window.flowsentry.overlay.drawn > 0", timeout=20000)
     # A bow tie is refused by the service, and the page says why.
     page.click("#draw-zone")
     for x, y in ((0.1, 0.1), (0.5, 0.5), (0.5, 0.1), (0.1, 0.5)):
@@ -268,8 +270,8 @@ def test_draw_a_zone_and_a_line_with_the_mouse(
     assert line["name"] == "door" and line["inbound"] == "right"
     assert line["a"] == pytest.approx([0.7, 0.2], abs=0.01)
     assert line["b"] == pytest.approx([0.7, 0.8], abs=0.01)
-    page.wait_for_function(
-        "window.flowsentry.overlay.labels.some(l => l.startsWith('door: in'))", timeout=20000
+    wait_js(
+        page, "window.flowsentry.overlay.labels.some(l => l.startsWith('door: in'))", timeout=20000
     )
     # Removed from the list.
     page.locator('#shapes li[data-shape="bay"] button').click()
@@ -287,8 +289,9 @@ def test_the_events_list_shows_each_event_with_its_snapshot(
     page.goto(server.base + "/")
     page.fill("#api-key", "s3cret")
     page.click('#key-form button[type="submit"]')
-    page.wait_for_function("window.flowsentry.events.pictures > 0", timeout=30000)
-    page.wait_for_function(
+    wait_js(page, "window.flowsentry.events.pictures > 0", timeout=30000)
+    wait_js(
+        page,
         "[...document.querySelectorAll('#event-list img')].some(i => i.naturalWidth === 320)",
         timeout=20000,
     )
@@ -297,7 +300,8 @@ def test_the_events_list_shows_each_event_with_its_snapshot(
     expect(shown.first).to_contain_text("#")
     ids = page.eval_on_selector_all("#event-list li", "els => els.map(e => e.dataset.event)")
     assert set(ids) <= {e["id"] for e in stored} | set(ids[:2])  # newer ones may have come
-    page.wait_for_function(
+    wait_js(
+        page,
         "[...document.querySelectorAll('#event-list li')].some(li => "
         "/crossed gate in/.test(li.textContent))",
         timeout=30000,
@@ -331,9 +335,10 @@ def test_the_nuisance_map_is_shown_and_suggests_a_mask(
     ).json()["id"]
     wait_until(lambda: server.stream(sid)["counters"]["frames_processed"] >= 900, 90, "frames")
     page.goto(server.base + "/")
-    page.wait_for_function("window.flowsentry.overlay.drawn > 0", timeout=20000)
+    # The live view runs (frames arrive; on a tree alone there is no box to wait for).
+    wait_js(page, "window.flowsentry.overlay.frame_index > 0", timeout=20000)
     page.check("#show-nuisance")
-    page.wait_for_function("window.flowsentry.nuisance.pictures > 0", timeout=20000)
+    wait_js(page, "window.flowsentry.nuisance.pictures > 0", timeout=20000)
     expect(page.locator("#nuisance")).to_be_visible()
     page.click("#suggest-mask")
     expect(page.locator("#draw-form")).to_be_visible()

@@ -272,3 +272,22 @@ def test_schemathesis_finds_nothing(make_server: Callable[..., Server], tmp_path
     r = subprocess.run(cmd, capture_output=True, text=True, timeout=240, cwd=tmp_path)
     assert r.returncode == 0, r.stdout[-6000:] + r.stderr[-2000:]
     assert "passed" in r.stdout and " 0 passed" not in r.stdout
+
+
+def test_every_answer_carries_the_security_headers(server: Server) -> None:
+    sid = server.http.post("/v1/streams", json={"url": "synthetic://demo"}).json()["id"]
+    csp_paths = ["/", "/static/app.js", "/v1/streams", "/healthz", "/nope"]
+    for path in csp_paths:
+        r = server.http.get(path)
+        assert r.headers["x-content-type-options"] == "nosniff", path
+        assert r.headers["x-frame-options"] == "DENY", path
+        csp = r.headers["content-security-policy"]
+        assert "script-src 'self';" in csp and "frame-ancestors 'none'" in csp, path
+        assert "unsafe-inline" not in csp, path
+    # A streamed answer gets them too (the preview: read its first bytes only).
+    with server.http.stream("GET", f"/v1/streams/{sid}/preview.mjpg") as r:
+        assert r.status_code == 200 and "content-security-policy" in r.headers
+    # Swagger UI's page loads from a CDN with an inline script: no policy there.
+    r = server.http.get("/docs")
+    assert r.status_code == 200 and "content-security-policy" not in r.headers
+    assert r.headers["x-content-type-options"] == "nosniff"
