@@ -155,9 +155,7 @@ class _Track:
     look_sum: float = 0.0
     looks: int = 0
     next_look: int = 0
-    # The frames it was born in and last measured on its own, and its box then (for
-    # relinking).
-    born: int = 0
+    # The frame it was last measured on its own, and its box then (for relinking).
     seen: int = 0
     seen_box: Box = (0.0, 0.0, 0.0, 0.0)
 
@@ -635,16 +633,17 @@ class ObjectTracker:
             return
         t = self.tracks[ti]
         c, h = boxes.centre(t.box), boxes.height(t.box)
+        born, heading = self.frame - t.age, _heading(t)  # age: frames since its birth
         found: tuple[float, _Track] | None = None
         alive = [o for o in self.tracks if o.confirmed and (o.lost or o.merged)]
         for o in alive + [o for _, o in self.ended]:
-            if o is t or o.gone or o.seen >= t.born:
+            if o is t or o.gone or o.seen >= born:
                 continue
             if not 1 / _RELINK_HEIGHT <= h / o.size[1] <= _RELINK_HEIGHT:
                 continue
-            if not _same_way(_heading(o), _heading(t)):
-                continue
             vx, vy = _heading(o)
+            if not _same_way((vx, vy), heading):
+                continue
             gap = self.frame - o.seen
             d = min(
                 math.dist(c, boxes.centre(w))
@@ -753,7 +752,7 @@ class ObjectTracker:
             if any(boxes.cover(d.box, o) >= _BIRTH_COVER for o in observed):
                 continue  # a piece of an object already tracked
             t = _Track(self.next_id, d.box, (boxes.width(d.box), boxes.height(d.box)))
-            t.born = t.seen = self.frame
+            t.seen = self.frame
             t.seen_box = d.box
             self.next_id += 1
             members = (fr.point_det == di) & (fr.out_track < 0)

@@ -3,7 +3,6 @@ cannot download browsers here), against the real service."""
 
 from __future__ import annotations
 
-import time
 from collections.abc import Iterator
 from pathlib import Path
 
@@ -17,6 +16,7 @@ from tests.service.conftest import (  # noqa: F401  (fixtures shared with the se
     make_server,
     media_dir,
     mosquitto,
+    wait_until,
 )
 
 CHROMIUM = Path("/usr/bin/chromium")
@@ -70,8 +70,4 @@ def wait_js(page: Page, expression: str, timeout: float = 20000) -> None:
     ``wait_for_function`` compiles its predicate in the page with ``eval``, which the
     dashboard's content security policy refuses (as it should); ``page.evaluate`` runs
     through the browser's debugging protocol, outside the policy."""
-    deadline = time.monotonic() + timeout / 1000
-    while not page.evaluate(expression):
-        if time.monotonic() > deadline:
-            raise AssertionError(f"not true after {timeout / 1000:.0f} s: {expression}")
-        page.wait_for_timeout(100)
+    wait_until(lambda: page.evaluate(expression), timeout / 1000, expression)
