@@ -23,6 +23,7 @@ import tracker
 from .api import events, health, streams, tickets, ws
 from .api.deps import require_key
 from .hub import Hub
+from .lockout import Lockout
 from .manager import Manager
 from .metrics import Metrics
 from .settings import Settings
@@ -77,12 +78,19 @@ def create_app(settings: Settings | None = None) -> FastAPI:
         manager = Manager(settings, store, hub, metrics)
         metrics.bind(lambda: manager.streams, hub.count)
         metrics.bind_events(lambda: manager.recorder.dropped)
+        lockout = Lockout(settings.auth_max_failures)
+        metrics.bind_auth(lockout)
         if manager.mqtt is not None:
             metrics.bind_mqtt(manager.mqtt.status)
         settings.media_dir.mkdir(parents=True, exist_ok=True)
         await manager.start()
         try:
-            yield {"manager": manager, "settings": settings, "tickets": Tickets()}
+            yield {
+                "manager": manager,
+                "settings": settings,
+                "tickets": Tickets(),
+                "lockout": lockout,
+            }
         finally:
             await manager.shutdown()
             store.close()

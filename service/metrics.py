@@ -14,6 +14,7 @@ from prometheus_client import CollectorRegistry, Histogram, generate_latest
 from prometheus_client.core import CounterMetricFamily, GaugeMetricFamily, Metric
 from prometheus_client.registry import Collector
 
+from .lockout import Lockout
 from .model import State
 
 if TYPE_CHECKING:
@@ -104,6 +105,24 @@ class _EventsCollector(Collector):
         yield dropped
 
 
+class _AuthCollector(Collector):
+    def __init__(self, lockout: Lockout) -> None:
+        self.lockout = lockout
+
+    def collect(self) -> Iterable[Metric]:
+        failures = CounterMetricFamily(
+            "flowsentry_auth_failures", "Requests and WebSockets with a missing or wrong API key"
+        )
+        failures.add_metric([], self.lockout.failures)
+        yield failures
+        refused = CounterMetricFamily(
+            "flowsentry_auth_refused",
+            "Attempts refused (429) from addresses with too many failed authentications",
+        )
+        refused.add_metric([], self.lockout.refused)
+        yield refused
+
+
 class Metrics:
     def __init__(self) -> None:
         self.registry = CollectorRegistry()
@@ -127,6 +146,10 @@ class Metrics:
     def bind_events(self, dropped: Callable[[], int]) -> None:
         """The event states the recorder had to drop (service/recorder.py)."""
         self.registry.register(_EventsCollector(dropped))
+
+    def bind_auth(self, lockout: Lockout) -> None:
+        """Failed and refused authentications (service/lockout.py)."""
+        self.registry.register(_AuthCollector(lockout))
 
     def observe_latency(self, stream_id: str, ms: float) -> None:
         self.latency.labels(stream_id).observe(ms)

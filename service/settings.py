@@ -46,6 +46,9 @@ class Settings(BaseSettings):
     max_streams: int = Field(default=16, ge=1, le=1024)
     max_subscribers: int = Field(default=32, ge=1, le=10_000)
     subscriber_queue: int = Field(default=32, ge=1, le=10_000)
+    # Failed authentications per client address per minute before it is refused for the
+    # rest of that minute (service/lockout.py); 0: never.
+    auth_max_failures: int = Field(default=10, ge=0, le=1_000_000)
     # Hosts that network URLs may name (exact, or "*.example.com"); empty = any host.
     allowed_hosts: list[str] = Field(default_factory=list)
 

@@ -12,6 +12,7 @@ from typing import Annotated, cast
 from fastapi import Depends, HTTPException, status
 from starlette.requests import HTTPConnection
 
+from ..lockout import Lockout
 from ..manager import Manager
 from ..pool import StreamHandle
 from ..settings import Settings
@@ -28,6 +29,10 @@ def get_settings(conn: HTTPConnection) -> Settings:
 
 def get_tickets(conn: HTTPConnection) -> Tickets:
     return cast(Tickets, conn.state.tickets)
+
+
+def get_lockout(conn: HTTPConnection) -> Lockout:
+    return cast(Lockout, conn.state.lockout)
 
 
 ManagerDep = Annotated[Manager, Depends(get_manager)]
@@ -58,11 +63,35 @@ def key_ok(conn: HTTPConnection, settings: Settings) -> bool:
     return token is not None and hmac.compare_digest(token.encode(), expected)
 
 
+def authenticate(conn: HTTPConnection, settings: Settings) -> tuple[int, int] | None:
+    """:func:`key_ok`, refused while the client is locked out (:mod:`service.lockout`):
+    None when the connection may go on; else ``(401, 0)``, or ``(429, seconds to wait)``.
+    A failure counts towards the lockout, a success forgets the client's failures."""
+    if settings.api_key is None:
+        return None
+    lockout, client = get_lockout(conn), conn.client.host if conn.client else ""
+    wait = lockout.retry_after(client)
+    if wait is not None:
+        return status.HTTP_429_TOO_MANY_REQUESTS, wait
+    if key_ok(conn, settings):
+        lockout.succeeded(client)
+        return None
+    lockout.failed(client)
+    return status.HTTP_401_UNAUTHORIZED, 0
+
+
+def locked_out(wait: int) -> str:
+    return f"too many failed authentications from this address: try again in {wait} s"
+
+
 def require_key(conn: HTTPConnection, settings: SettingsDep) -> None:
-    if not key_ok(conn, settings):
-        raise HTTPException(
-            status.HTTP_401_UNAUTHORIZED, UNAUTHORIZED, headers={"WWW-Authenticate": "Bearer"}
-        )
+    refused = authenticate(conn, settings)
+    if refused is None:
+        return
+    code, wait = refused
+    if code == status.HTTP_429_TOO_MANY_REQUESTS:
+        raise HTTPException(code, locked_out(wait), headers={"Retry-After": str(wait)})
+    raise HTTPException(code, UNAUTHORIZED, headers={"WWW-Authenticate": "Bearer"})
 
 
 def get_stream(stream_id: str, manager: ManagerDep) -> StreamHandle:

@@ -20,6 +20,7 @@ EventKind = Literal[EVENT_KINDS]  # type: ignore[valid-type]
 EventId = Annotated[str, Path(pattern=r"^[A-Za-z0-9_-]{1,128}$")]
 _ERRORS: dict[int | str, dict[str, Any]] = {
     401: {"model": ErrorBody, "description": "Missing or wrong API key"},
+    429: {"model": ErrorBody, "description": "Too many failed authentications from this address"},
     503: {"model": ErrorBody, "description": "The event store cannot be read"},
 }
 _NO_EVENT: dict[int | str, dict[str, Any]] = {

@@ -12,7 +12,13 @@ router = APIRouter(tags=["auth"])
 
 @router.post(
     "/v1/ws-ticket",
-    responses={401: {"model": ErrorBody, "description": "Missing or wrong API key"}},
+    responses={
+        401: {"model": ErrorBody, "description": "Missing or wrong API key"},
+        429: {
+            "model": ErrorBody,
+            "description": "Too many failed authentications from this address",
+        },
+    },
 )
 async def ws_ticket(tickets: TicketsDep) -> Ticket:
     """A ticket that authenticates one WebSocket connection or one preview request, as

@@ -1,7 +1,8 @@
 """WebSocket: /v1/streams/{id}/ws, every frame's tracks, status changes and track events.
 
-Close codes: 4401 wrong or missing API key, 4404 no such stream, 4429 too many subscribers,
-1000 stream deleted, 1001 server shutting down.
+Close codes: 4401 wrong or missing API key, 4404 no such stream, 4429 too many subscribers
+(or too many failed authentications from this address: service/lockout.py), 1000 stream
+deleted, 1001 server shutting down.
 """
 
 from __future__ import annotations
@@ -14,7 +15,7 @@ from fastapi import APIRouter, Query, WebSocket, WebSocketDisconnect
 
 from ..hub import Subscriber
 from ..model import status_message
-from .deps import ManagerDep, SettingsDep, key_ok
+from .deps import ManagerDep, SettingsDep, authenticate, locked_out
 
 router = APIRouter(tags=["websocket"])
 
@@ -29,9 +30,15 @@ async def stream_ws(
     points: bool = Query(False),
 ) -> None:
     await websocket.accept()
-    if not key_ok(websocket, settings):
+    refused = authenticate(websocket, settings)
+    if refused is not None:
+        code, wait = refused
         await websocket.close(
-            4401, "missing or wrong API key (?ticket=... from POST /v1/ws-ticket)"
+            *(
+                (4429, locked_out(wait))
+                if code == 429
+                else (4401, "missing or wrong API key (?ticket=... from POST /v1/ws-ticket)")
+            )
         )
         return
     w = manager.streams.get(stream_id)

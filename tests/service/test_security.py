@@ -20,6 +20,7 @@ from starlette.routing import WebSocketRoute
 from websockets.exceptions import ConnectionClosed
 from websockets.sync.client import connect
 
+from service.lockout import Lockout
 from service.tickets import Tickets
 from service.urls import redact, redact_text
 
@@ -116,7 +117,7 @@ def _ws_close_code(url: str) -> int | None:
 
 
 def test_every_route_refuses_a_missing_or_wrong_key(make_server: Callable[..., Server]) -> None:
-    server = make_server(api_key=KEY)
+    server = make_server(api_key=KEY, auth_max_failures=0)  # hundreds of failures: no lockout
     sid = server.http.post("/v1/streams", json={"url": "synthetic://demo", "loop": True}).json()[
         "id"
     ]
@@ -262,7 +263,9 @@ def test_schemathesis_finds_nothing(make_server: Callable[..., Server], tmp_path
     response (its own tests are in test_rest.py), and the check that schema-valid bodies are
     accepted: the URL policy (allowed hosts, the media folder) cannot be written as a schema,
     so a valid-looking URL is rightly refused with 422."""
-    server = make_server(api_key=KEY, allowed_hosts=["127.0.0.1"], max_streams=8)
+    server = make_server(
+        api_key=KEY, allowed_hosts=["127.0.0.1"], max_streams=8, auth_max_failures=0
+    )
     server.http.post("/v1/streams", json={"url": "synthetic://demo", "loop": True})
     st = Path(sys.executable).parent / "st"
     cmd = [str(st), "run", server.base + "/openapi.json", "-H", f"Authorization: Bearer {KEY}"]
@@ -291,3 +294,48 @@ def test_every_answer_carries_the_security_headers(server: Server) -> None:
     r = server.http.get("/docs")
     assert r.status_code == 200 and "content-security-policy" not in r.headers
     assert r.headers["x-content-type-options"] == "nosniff"
+
+
+def test_lockout_counts_failures_per_address_within_the_window() -> None:
+    now = [0.0]
+    lock = Lockout(max_failures=3, window_s=60.0, clock=lambda: now[0])
+    for _ in range(3):
+        assert lock.retry_after("10.0.0.1") is None
+        lock.failed("10.0.0.1")
+        now[0] += 10.0
+    assert lock.retry_after("10.0.0.1") == 30  # the first failure leaves the window at 60 s
+    assert lock.retry_after("10.0.0.2") is None  # another address is not concerned
+    now[0] = 60.5
+    assert lock.retry_after("10.0.0.1") is None
+    lock.failed("10.0.0.1")
+    lock.succeeded("10.0.0.1")  # a success forgets the failures
+    lock.failed("10.0.0.1")
+    assert lock.retry_after("10.0.0.1") is None
+    assert (lock.failures, lock.refused) == (5, 1)
+    assert Lockout(max_failures=0).retry_after("x") is None
+
+
+def test_too_many_failed_authentications_are_refused_with_429(
+    make_server: Callable[..., Server],
+) -> None:
+    server = make_server(api_key=KEY, auth_max_failures=5)
+    sid = server.http.post("/v1/streams", json={"url": "synthetic://demo", "loop": True}).json()[
+        "id"
+    ]
+    anon = httpx.Client(base_url=server.base, timeout=10)
+    for _ in range(5):
+        assert anon.get("/v1/streams", headers={"Authorization": "Bearer no"}).status_code == 401
+    r = anon.get("/v1/streams", headers={"Authorization": "Bearer no"})
+    assert r.status_code == 429, r.text
+    assert 1 <= int(r.headers["retry-after"]) <= 60
+    assert "too many failed authentications" in r.json()["detail"]
+    # Locked out, the right key is refused too (guessing cannot go on), and so is the
+    # WebSocket; the probes and the scrape stay open.
+    assert server.http.get("/v1/streams").status_code == 429
+    url = f"{server.ws_base}/v1/streams/{sid}/ws?token={KEY}"
+    assert _ws_close_code(url) == 4429
+    metrics = anon.get("/metrics").text
+    assert "flowsentry_auth_failures_total 5.0" in metrics
+    assert "flowsentry_auth_refused_total 3.0" in metrics
+    assert anon.get("/healthz").status_code == 200
+    anon.close()
