@@ -1,11 +1,11 @@
-"""The figures behind five choices of docs/tracker.md, on the clips of the suite
+"""The figures behind six choices of docs/tracker.md, on the clips of the suite
 (``python -m tracker.eval suite``): the counting lines' dead band (tracker/counting.py),
 the rules against nuisance motion (a minimum travel, the appearance check:
 tracker/appearance.py, the nuisance map: tracker/nuisance.py),
-the shadow rule's ratio (tracker/foreground.py), the reported boxes' vertical envelope
-and the relinking memory (tracker/objects.py).
+the shadow rule's ratio (tracker/foreground.py), the reported boxes' vertical envelope,
+the relinking memory and a track's remembered size (tracker/objects.py).
 
-    .venv/bin/python benchmarks/choices.py [band] [rules] [shadow] [envelope] [relink]
+    .venv/bin/python benchmarks/choices.py [band] [rules] [shadow] [envelope] [relink] [sizes]
 
 1. The band: the tracker's defaults run once on every clip with ground-truth tracks (real
    clips, synthetic and random scenes); each band scored on the lines the ground truth
@@ -22,6 +22,9 @@ and the relinking memory (tracker/objects.py).
 5. The relinking memory (``track_relink_frames``): each value on the real clips, the
    synthetic scenes and the random scenes: IDF1, IoU-0.5 F, the counts' accuracy and the
    crossings matched one by one (their recall).
+6. The remembered size (``track_partial_area``, ``track_size_smoothing``): each setting on
+   the real clips, the synthetic street, the random scenes (mean, worst tenth, IDF1,
+   counts), CDnet (regions found) and the nuisance scenes with walkers.
 
 The data folder is $FLOWSENTRY_DATA (default ../shared/data). Prints markdown tables.
 """
@@ -268,7 +271,63 @@ def relink_table(names: list[str]) -> list[str]:
     return rows
 
 
-TABLES = ("band", "rules", "shadow", "envelope", "relink")
+SIZES: tuple[tuple[float, float], ...] = ((0.4, 0.5), (0.6, 0.5), (0.4, 0.8))
+
+
+def sizes_table(names: list[str]) -> list[str]:
+    """Per (partial area, size smoothing): IoU-0.5 F, IDF1 and counts per real clip, the
+    street's F, the random scenes' mean / worst tenth / IDF1 / counts, CDnet's regions
+    found and the walkers' mean F."""
+    jobs = [
+        (n, "proposed", (("track_partial_area", a), ("track_size_smoothing", s)), 0)
+        for n in names
+        for a, s in SIZES
+    ]
+    runs = {
+        (r["clip"], r["params"]["track_partial_area"], r["params"]["track_size_smoothing"]): r
+        for r in suite.run_jobs(jobs, 2, "sizes")
+    }
+    real = [n for n in names if n in ("MOT17-09", "PETS09-S2L1")]
+    rnd = [n for n in names if n in suite.RANDOM_SCENES]
+    cdnet = [n for n in names if n.startswith("CDnet")]
+    walkers = [n for n in names if n.endswith("+ walkers")]
+    rows = [
+        "| partial area, smoothing | "
+        + " | ".join(f"{n}: F, IDF1, counts" for n in real)
+        + " | street F | random: F mean, worst tenth, IDF1, counts | "
+        + " | ".join(f"{n} found" for n in cdnet)
+        + " | walkers: F mean |",
+        "|---" * (len(real) + len(cdnet) + 4) + "|",
+    ]
+
+    def score(n: str, key: tuple[float, float], what: str) -> float:
+        r = runs[(n, *key)]
+        if what == "counts":
+            return float(r["counting"]["accuracy"])
+        if what == "found":
+            return float(r["nuisance"]["found"])
+        s = r["scores"][0]
+        return float(s["iou50"]["f1"] if what == "f1" else s["idf1"])
+
+    for key in SIZES:
+        f1 = sorted(score(n, key, "f1") for n in rnd)
+        cells = [
+            f"{score(n, key, 'f1'):.3f}, {score(n, key, 'idf1'):.3f}, {score(n, key, 'counts'):.2f}"
+            for n in real
+        ]
+        cells.append(f"{score('synthetic street', key, 'f1'):.3f}")
+        cells.append(
+            f"{np.mean(f1):.3f}, {np.mean(f1[: max(len(f1) // 10, 1)]):.3f}, "
+            f"{np.mean([score(n, key, 'idf1') for n in rnd]):.3f}, "
+            f"{np.mean([score(n, key, 'counts') for n in rnd]):.2f}"
+        )
+        cells += [f"{score(n, key, 'found'):.2f}" for n in cdnet]
+        cells.append(f"{np.mean([score(n, key, 'f1') for n in walkers]):.3f}")
+        rows.append(f"| {key[0]:g}, {key[1]:g} | " + " | ".join(cells) + " |")
+    return rows
+
+
+TABLES = ("band", "rules", "shadow", "envelope", "relink", "sizes")
 
 
 def main() -> int:
@@ -283,6 +342,17 @@ def main() -> int:
         with_tracks = [c for c in clips if c.kind in ("real", "synthetic", "random")]
         names = suite.load(with_tracks, variants=())
         print("\n".join(relink_table(names)) + "\n")
+    if "sizes" in wanted:
+        kept = [
+            c
+            for c in clips
+            if c.kind in ("real", "random")
+            or c.cdnet
+            or c.name == "synthetic street"
+            or (c.kind == "nuisance" and "walkers" in c.name)
+        ]
+        names = suite.load(kept, variants=())
+        print("\n".join(sizes_table(names)) + "\n")
     if "band" in wanted:
         with_tracks = [c for c in clips if c.kind in ("real", "synthetic", "random")]
         names = suite.load(with_tracks, variants=())
