@@ -2,8 +2,8 @@
 (``FLOWSENTRY_AUTH_MAX_FAILURES``, 10; 0: never) within ``window_s`` is refused (``429``
 with ``Retry-After``, or WebSocket close 4429) until its oldest failure in the window is
 ``window_s`` old, whatever key it then presents, so an API key cannot be guessed at the
-speed of the network. A success forgets the client's failures. The totals are in ``/metrics`` (``flowsentry_auth_failures``,
-``flowsentry_auth_refused``).
+speed of the network. A success forgets the client's failures. The totals are in
+``/metrics`` (``flowsentry_auth_failures``, ``flowsentry_auth_refused``).
 
 The address is the connection's peer: behind a reverse proxy, every client shares the
 proxy's unless uvicorn is told to trust its ``X-Forwarded-For`` (``--proxy-headers``).
