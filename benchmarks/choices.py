@@ -339,40 +339,40 @@ def main() -> int:
     cv2.setNumThreads(1)
     clips = suite.discover(data_dir())
     if "relink" in wanted:
-        with_tracks = [c for c in clips if c.kind in ("real", "synthetic", "random")]
-        names = suite.load(with_tracks, variants=())
+        names = suite.load(_track_clips(clips), variants=())
         print("\n".join(relink_table(names)) + "\n")
     if "sizes" in wanted:
-        kept = [
-            c
-            for c in clips
-            if c.kind in ("real", "random")
-            or c.cdnet
-            or c.name == "synthetic street"
-            or (c.kind == "nuisance" and "walkers" in c.name)
-        ]
-        names = suite.load(kept, variants=())
+        names = suite.load(_box_clips(clips), variants=())
         print("\n".join(sizes_table(names)) + "\n")
     if "band" in wanted:
-        with_tracks = [c for c in clips if c.kind in ("real", "synthetic", "random")]
-        names = suite.load(with_tracks, variants=())
+        names = suite.load(_track_clips(clips), variants=())
         print("\n".join(band_table(names)) + "\n")
     if "rules" in wanted:
         rules_main(clips)
     if "shadow" in wanted:
         shadow_main(clips)
     if "envelope" in wanted:
-        kept = [
-            c
-            for c in clips
-            if c.kind in ("real", "random")
-            or c.cdnet
-            or c.name == "synthetic street"
-            or (c.kind == "nuisance" and "walkers" in c.name)
-        ]
-        names = suite.load(kept, variants=())
+        names = suite.load(_box_clips(clips), variants=())
         print("\n".join(envelope_table(names)) + "\n")
     return 0
+
+
+def _track_clips(clips: list[suite.SuiteClip]) -> list[suite.SuiteClip]:
+    """The clips with ground-truth tracks (the relinking and band tables')."""
+    return [c for c in clips if c.kind in ("real", "synthetic", "random")]
+
+
+def _box_clips(clips: list[suite.SuiteClip]) -> list[suite.SuiteClip]:
+    """The clips whose boxes the envelope and sizes tables score: real, random, CDnet,
+    the street and the nuisance scenes with walkers."""
+    return [
+        c
+        for c in clips
+        if c.kind in ("real", "random")
+        or c.cdnet
+        or c.name == "synthetic street"
+        or (c.kind == "nuisance" and "walkers" in c.name)
+    ]
 
 
 def rules_main(clips: list[suite.SuiteClip]) -> None:

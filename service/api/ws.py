@@ -11,7 +11,7 @@ import asyncio
 import contextlib
 import json
 
-from fastapi import APIRouter, Query, WebSocket, WebSocketDisconnect
+from fastapi import APIRouter, Query, WebSocket, WebSocketDisconnect, status
 
 from ..hub import Subscriber
 from ..model import status_message
@@ -36,7 +36,7 @@ async def stream_ws(
         await websocket.close(
             *(
                 (4429, locked_out(wait))
-                if code == 429
+                if code == status.HTTP_429_TOO_MANY_REQUESTS
                 else (4401, "missing or wrong API key (?ticket=... from POST /v1/ws-ticket)")
             )
         )
