@@ -50,7 +50,8 @@ unshare --mount --propagation private bash -euo pipefail -c '
   "${podman[@]}" run -d --name fs-smoke --network host --ulimit nofile=1024:1024 \
     --ulimit nproc=1024:1024 -e FLOWSENTRY_PORT='"$PORT"' '"$IMAGE"' >/dev/null
   status=0
-  python3 docker/smoke.py http://127.0.0.1:'"$PORT"' --timeout 300 || status=$?
+  python3 docker/smoke.py http://127.0.0.1:'"$PORT"' --timeout 300 \
+    --key-command "podman --storage-driver vfs exec fs-smoke cat /data/api_key" || status=$?
   echo "podman run -> smoke test done: $(( ($(date +%s%N) - t0) / 1000000 )) ms (under qemu if cross-arch)"
   "${podman[@]}" exec fs-smoke flowsentry --healthcheck && echo "HEALTHCHECK command: ok"
   "${podman[@]}" inspect fs-smoke --format "healthcheck in image: {{.Config.Healthcheck.Test}}"

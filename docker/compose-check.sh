@@ -4,9 +4,12 @@
 #   1. builds both images natively (the service from docker/Dockerfile, the camera simulator
 #      from docker/camera/Dockerfile) on the debootstrapped Debian base of build-local.sh,
 #   2. podman-compose up -d, the two containers on the compose network,
-#   3. docker/smoke.py: /healthz answers, the stream "camera simulator" is listed, and its
-#      WebSocket delivers frames with tracks (the tracker sees the simulated camera's ball),
-#   4. podman-compose down -v.
+#   3. docker/smoke.py: /healthz answers, the API refuses requests without the key the
+#      service generated in its data volume and takes them with it, the stream "camera
+#      simulator" is listed, and its WebSocket delivers frames with tracks (the tracker
+#      sees the simulated camera's ball),
+#   4. the service restarted: the same key, read from the volume, still works,
+#   5. podman-compose down -v.
 # Needs root. Prints the timings; its last output is in docs/docker.md.
 set -euo pipefail
 cd "$(dirname "$0")/.."
@@ -45,8 +48,14 @@ unshare --mount --propagation private bash -euo pipefail -c '
   t0=$(date +%s%N)
   "${compose[@]}" up -d --no-build
   status=0
-  python3 docker/smoke.py http://127.0.0.1:8000 --timeout 180 || status=$?
+  key_cmd="podman --storage-driver vfs exec flowsentry_flowsentry_1 cat /data/api_key"
+  python3 docker/smoke.py http://127.0.0.1:8000 --timeout 180 --key-command "$key_cmd" || status=$?
   echo "compose up -> detection over the WebSocket: $(( ($(date +%s%N) - t0) / 1000000 )) ms"
+  # The key was generated in the data volume: a restart keeps it (and does not print it).
+  key=$($key_cmd)
+  "${compose[@]}" restart flowsentry
+  python3 docker/smoke.py http://127.0.0.1:8000 --timeout 180 --key-command "$key_cmd" || status=$?
+  [ "$($key_cmd)" = "$key" ] && echo "API key kept across the restart" || status=1
   "${compose[@]}" ps
   "${compose[@]}" logs flowsentry 2>&1 | tail -5
   step() { printf "\n== %s (%(%H:%M:%S)T)\n" "$*" -1; }

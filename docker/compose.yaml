@@ -25,7 +25,9 @@ services:
       # Created on first start (the store is empty); later starts restore what is stored.
       FLOWSENTRY_STREAMS: '[{"url": "rtsp://camera:8554/test", "name": "camera simulator"}]'
       FLOWSENTRY_DEMO: "false"
-      # FLOWSENTRY_API_KEY: change-me
+      # The service generates its API key at the first start, in the data volume:
+      #   podman exec flowsentry_flowsentry_1 cat /data/api_key
+      # FLOWSENTRY_API_KEY: change-me   (or choose one)
     volumes:
       - data:/data
       - media:/media/flowsentry

@@ -2,7 +2,11 @@
 python3): /healthz answers, a stream is listed (the demo, or compose's camera simulator),
 and the first stream's WebSocket delivers frame messages with tracks.
 
-Usage: python3 docker/smoke.py http://127.0.0.1:18080 [--timeout 120]
+Usage: python3 docker/smoke.py http://127.0.0.1:18080 [--timeout 120] [--key-command CMD]
+
+The image binds 0.0.0.0, so the service requires an API key, generated at its first start
+in /data/api_key (docs/service.md, "Authentication"): ``--key-command`` is the command
+that prints it (``podman exec NAME cat /data/api_key``), run once /healthz answers.
 """
 
 from __future__ import annotations
@@ -11,31 +15,37 @@ import argparse
 import base64
 import json
 import os
+import shlex
 import socket
 import struct
+import subprocess
 import sys
 import time
+import urllib.error
 import urllib.request
 from collections.abc import Iterator
 from urllib.parse import urlsplit
 
 
-def get_json(url: str) -> object:
-    with urllib.request.urlopen(url, timeout=5) as r:
+def get_json(url: str, headers: dict[str, str] | None = None) -> object:
+    request = urllib.request.Request(url, headers=headers or {})
+    with urllib.request.urlopen(request, timeout=5) as r:
         return json.loads(r.read())
 
 
-def ws_messages(url: str, timeout_s: float) -> Iterator[str]:
+def ws_messages(url: str, timeout_s: float, headers: dict[str, str]) -> Iterator[str]:
     """Yield the text messages of a WebSocket (RFC 6455 client: handshake, unmasked
     server frames; enough for a smoke test)."""
     u = urlsplit(url)
     sock = socket.create_connection((u.hostname, u.port or 80), timeout=timeout_s)
     key = base64.b64encode(os.urandom(16)).decode()
     path = u.path + (f"?{u.query}" if u.query else "")
+    extra = "".join(f"{k}: {v}\r\n" for k, v in headers.items())
     sock.sendall(
         (
             f"GET {path} HTTP/1.1\r\nHost: {u.netloc}\r\nUpgrade: websocket\r\n"
-            f"Connection: Upgrade\r\nSec-WebSocket-Key: {key}\r\nSec-WebSocket-Version: 13\r\n\r\n"
+            f"Connection: Upgrade\r\nSec-WebSocket-Key: {key}\r\nSec-WebSocket-Version: 13\r\n"
+            f"{extra}\r\n"
         ).encode()
     )
     buf = b""
@@ -73,6 +83,7 @@ def main() -> int:
     ap = argparse.ArgumentParser()
     ap.add_argument("base")
     ap.add_argument("--timeout", type=float, default=120.0)
+    ap.add_argument("--key-command", help="a command that prints the service's API key")
     args = ap.parse_args()
     t0 = time.monotonic()
     while True:
@@ -86,14 +97,27 @@ def main() -> int:
             return 1
         time.sleep(0.5)
     print(f"healthz ok after {time.monotonic() - t0:.1f} s")
-    streams = get_json(args.base + "/v1/streams")["streams"]  # type: ignore[index]
+    headers = {}
+    if args.key_command:
+        key = subprocess.run(
+            shlex.split(args.key_command), capture_output=True, text=True, check=True
+        ).stdout.strip()
+        headers["Authorization"] = f"Bearer {key}"
+        print(f"API key read with {args.key_command!r} ({len(key)} characters)")
+        try:
+            get_json(args.base + "/v1/streams")
+            print("FAIL: /v1/streams answered without the API key", file=sys.stderr)
+            return 1
+        except urllib.error.HTTPError as e:
+            print(f"without the key /v1/streams answers {e.code}")
+    streams = get_json(args.base + "/v1/streams", headers)["streams"]  # type: ignore[index]
     print("streams:", [(s["name"], s["url"], s["state"]) for s in streams])
     if not streams:
         print("FAIL: no stream (the demo, or the one FLOWSENTRY_STREAMS names)", file=sys.stderr)
         return 1
     ws_url = args.base.replace("http://", "ws://") + f"/v1/streams/{streams[0]['id']}/ws"
     frames = with_tracks = 0
-    for text in ws_messages(ws_url, args.timeout):
+    for text in ws_messages(ws_url, args.timeout, headers):
         m = json.loads(text)
         if m["type"] == "frame":
             frames += 1

@@ -89,7 +89,7 @@ def main(argv: list[str] | None = None) -> int:
     except ValidationError as e:
         # Without the values: a bad API key or broker URL must not end up in a log.
         problems = "\n".join(
-            f"  {'.'.join(map(str, err['loc']))}: {err['msg']}" for err in e.errors()
+            f"  {'.'.join(map(str, err['loc'])) or 'settings'}: {err['msg']}" for err in e.errors()
         )
         print(
             f"flowsentry: invalid settings (FLOWSENTRY_* environment):\n{problems}", file=sys.stderr

@@ -20,6 +20,7 @@ from starlette.types import ASGIApp, Message, Receive, Scope, Send
 
 import tracker
 
+from . import apikey
 from .api import events, health, streams, tickets, ws
 from .api.deps import require_key
 from .hub import Hub
@@ -55,16 +56,22 @@ API_DOCS = ("/docs", "/redoc")
 DESCRIPTION = """Moving-object tracking on camera streams (sparse optical flow with a moving
 window and a memorized estimator). POST a stream URL, then read its tracks from the
 WebSocket `/v1/streams/{id}/ws` (message types `frame`, `status`, `event`, `lag`; see
-docs/service.md). When `FLOWSENTRY_API_KEY` is set, every `/v1` endpoint needs
-`Authorization: Bearer <key>`; where a browser cannot set a header (the WebSocket, the
-preview), a single-use `?ticket=` from `POST /v1/ws-ticket` (or the key as `?token=`)."""
+docs/service.md). Where the node requires an API key (`FLOWSENTRY_API_KEY`, or the one
+generated at the first start when it is bound to a non-loopback address), every `/v1`
+endpoint needs `Authorization: Bearer <key>`; where a browser cannot set a header (the
+WebSocket, the preview), a single-use `?ticket=` from `POST /v1/ws-ticket`."""
 
 
 def create_app(settings: Settings | None = None) -> FastAPI:
-    settings = settings or Settings()
+    configured = settings or Settings()
 
     @asynccontextmanager
     async def lifespan(app: FastAPI) -> AsyncIterator[dict[str, Any]]:
+        try:
+            settings = apikey.resolve(configured)
+        except apikey.KeyFileError as e:
+            log.error("%s", e)
+            raise
         store = Store(settings.db)
         metrics = Metrics()
         manager: Manager | None = None

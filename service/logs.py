@@ -26,11 +26,16 @@ def _clean(value: Any) -> Any:
 
 
 class Redact(logging.Filter):
-    """Rewrites a record's message and string arguments in place (uvicorn's access
-    formatter reads its fields from ``record.args`` by position, so they stay a tuple)."""
+    """Rewrites a record in place: its formatted message, or for uvicorn's access log (whose
+    formatter reads its fields from ``record.args`` by position, so they stay a tuple) its
+    message and string arguments one by one."""
 
     def filter(self, record: logging.LogRecord) -> bool:
-        if isinstance(record.msg, str):
+        if record.name != "uvicorn.access" and record.args:
+            # A secret can span the arguments (the websockets library's debug log writes a
+            # request header as "< %s: %s" % (name, value)): redact the formatted message.
+            record.msg, record.args = redact_text(record.getMessage()), None
+        elif isinstance(record.msg, str):
             record.msg = redact_text(record.msg)
         if isinstance(record.args, tuple):
             record.args = tuple(_clean(a) for a in record.args)

@@ -13,7 +13,7 @@ import socket
 from pathlib import Path
 from typing import Any, Literal
 
-from pydantic import Field, SecretStr, field_validator
+from pydantic import Field, SecretStr, field_validator, model_validator
 from pydantic_settings import BaseSettings, SettingsConfigDict
 
 from tracker import TrackerConfig
@@ -27,7 +27,8 @@ def default_data_dir() -> Path:
 
 class Settings(BaseSettings):
     """Every knob of the service. Environment: ``FLOWSENTRY_<NAME>`` (case-insensitive);
-    ``FLOWSENTRY_TRACKER`` and ``FLOWSENTRY_ALLOWED_HOSTS`` take JSON."""
+    ``FLOWSENTRY_TRACKER``, ``FLOWSENTRY_ALLOWED_HOSTS`` and ``FLOWSENTRY_ALLOWED_ORIGINS``
+    take JSON."""
 
     model_config = SettingsConfigDict(env_prefix="FLOWSENTRY_", extra="ignore")
 
@@ -36,6 +37,9 @@ class Settings(BaseSettings):
     db: Path = Field(default_factory=lambda: default_data_dir() / "streams.db")
     media_dir: Path = Field(default_factory=lambda: default_data_dir() / "media")
     api_key: SecretStr | None = None
+    # "auto": a key is required where one is set, or where the service is bound to a
+    # non-loopback address (generated at the first start: service/apikey.py); "off": never.
+    auth: Literal["auto", "off"] = "auto"
     demo: bool = True
     # Streams to create when the store is empty (first start of a deployment): a JSON list
     # of POST /v1/streams bodies. Later starts restore what is stored instead.
@@ -49,6 +53,9 @@ class Settings(BaseSettings):
     # Failed authentications per client address per minute before it is refused for the
     # rest of that minute (service/lockout.py); 0: never.
     auth_max_failures: int = Field(default=10, ge=0, le=1_000_000)
+    # Origins (scheme://host[:port]) of other sites' pages allowed to open the WebSocket;
+    # the service's own pages and clients that send no Origin always may.
+    allowed_origins: list[str] = Field(default_factory=list)
     # Hosts that network URLs may name (exact, or "*.example.com"); empty = any host.
     allowed_hosts: list[str] = Field(default_factory=list)
 
@@ -145,6 +152,25 @@ class Settings(BaseSettings):
     @classmethod
     def _key_not_blank(cls, v: SecretStr | None) -> SecretStr | None:
         return None if v is None or not v.get_secret_value() else v
+
+    @field_validator("allowed_origins")
+    @classmethod
+    def _origins_valid(cls, v: list[str]) -> list[str]:
+        out = []
+        for origin in v:
+            o = origin.strip().rstrip("/").lower()
+            if not re.fullmatch(r"https?://[^/?#\s]+", o):
+                raise ValueError(f"expected scheme://host[:port], got {origin!r}")
+            out.append(o)
+        return out
+
+    @model_validator(mode="after")
+    def _auth_consistent(self) -> Settings:
+        if self.auth == "off" and self.api_key is not None:
+            raise ValueError(
+                "FLOWSENTRY_AUTH=off and FLOWSENTRY_API_KEY are both set: unset one of them"
+            )
+        return self
 
     @property
     def snapshot_dir(self) -> Path:

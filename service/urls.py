@@ -61,8 +61,15 @@ _SECRET_QUERY = re.compile(
 _URL_PASSWORD = re.compile(r"(?i)\b([a-z][a-z0-9+.-]*://[^\s/:@\"']*):[^\s/@\"']*@")
 
 
+# A credential header as uvicorn's debug log writes a WebSocket upgrade's request headers
+# ("< authorization: Bearer KEY").
+_AUTH_HEADER = re.compile(r"(?i)\b((?:proxy-)?authorization:\s*(?:[a-z]+\s+)?)\S+")
+
+
 def redact_text(text: str) -> str:
-    """``text`` with every URL password and credential query value replaced by ``***``."""
+    """``text`` with every URL password, credential query value and ``Authorization``
+    header value replaced by ``***``."""
+    text = _AUTH_HEADER.sub(r"\1***", text)
     text = _SECRET_QUERY.sub(r"\1***", text)
     return _URL_PASSWORD.sub(r"\1:***@", text)
 

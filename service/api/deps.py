@@ -41,14 +41,15 @@ TicketsDep = Annotated[Tickets, Depends(get_tickets)]
 
 UNAUTHORIZED = (
     "missing or wrong API key: send 'Authorization: Bearer <FLOWSENTRY_API_KEY>', "
-    "or ?ticket=<a ticket from POST /v1/ws-ticket> (or ?token=<key>) where headers cannot be set"
+    "or ?ticket=<a ticket from POST /v1/ws-ticket> where headers cannot be set"
 )
 
 
 def key_ok(conn: HTTPConnection, settings: Settings) -> bool:
     """True if no key is configured or the connection presents it: ``Authorization: Bearer
     KEY``; for browsers, which cannot set headers on a WebSocket or an ``<img>``, a
-    single-use ``?ticket=`` (:mod:`service.tickets`) or the key itself as ``?token=``."""
+    single-use ``?ticket=`` (:mod:`service.tickets`). The key itself is never taken from a
+    URL (URLs end up in proxies' logs and browsers' histories)."""
     if settings.api_key is None:
         return True
     expected = settings.api_key.get_secret_value().encode()
@@ -57,10 +58,22 @@ def key_ok(conn: HTTPConnection, settings: Settings) -> bool:
     if scheme.lower() == "bearer" and hmac.compare_digest(given.strip().encode(), expected):
         return True
     ticket = conn.query_params.get("ticket")
-    if ticket is not None and get_tickets(conn).redeem(ticket):
+    return ticket is not None and get_tickets(conn).redeem(ticket)
+
+
+def origin_ok(conn: HTTPConnection, settings: Settings) -> bool:
+    """A WebSocket upgrade comes from this service's own pages or from no browser: no
+    ``Origin`` header (programs), an origin whose host and port are the request's
+    ``Host``, or one listed in ``FLOWSENTRY_ALLOWED_ORIGINS``. Browsers send any page's
+    origin with an upgrade, and no CORS rule stops a page on another site from opening a
+    WebSocket to a node that needs no key (loopback, ``FLOWSENTRY_AUTH=off``)."""
+    origin = conn.headers.get("origin")
+    if origin is None:
         return True
-    token = conn.query_params.get("token")
-    return token is not None and hmac.compare_digest(token.encode(), expected)
+    if origin.rstrip("/").lower() in settings.allowed_origins:
+        return True
+    _, sep, rest = origin.partition("://")
+    return bool(sep) and rest.rstrip("/").lower() == conn.headers.get("host", "").lower()
 
 
 def authenticate(conn: HTTPConnection, settings: Settings) -> tuple[int, int] | None:

@@ -1,6 +1,7 @@
 """WebSocket: /v1/streams/{id}/ws, every frame's tracks, status changes and track events.
 
-Close codes: 4401 wrong or missing API key, 4404 no such stream, 4429 too many subscribers
+Close codes: 4401 wrong or missing API key, 4403 a browser page from another origin
+(``FLOWSENTRY_ALLOWED_ORIGINS``), 4404 no such stream, 4429 too many subscribers
 (or too many failed authentications from this address: service/lockout.py), 1000 stream
 deleted, 1001 server shutting down.
 """
@@ -15,7 +16,7 @@ from fastapi import APIRouter, Query, WebSocket, WebSocketDisconnect, status
 
 from ..hub import Subscriber
 from ..model import status_message
-from .deps import ManagerDep, SettingsDep, authenticate, locked_out
+from .deps import ManagerDep, SettingsDep, authenticate, locked_out, origin_ok
 
 router = APIRouter(tags=["websocket"])
 
@@ -30,6 +31,10 @@ async def stream_ws(
     points: bool = Query(False),
 ) -> None:
     await websocket.accept()
+    if not origin_ok(websocket, settings):
+        origin = websocket.headers.get("origin", "")[:200]
+        await websocket.close(4403, f"origin {origin} not allowed (FLOWSENTRY_ALLOWED_ORIGINS)")
+        return
     refused = authenticate(websocket, settings)
     if refused is not None:
         code, wait = refused

@@ -54,6 +54,12 @@ async function api(path, options = {}) {
       "This service requires an API key: enter it above.");
     throw new Error("unauthorized");
   }
+  if (r.status === 429 && r.headers.get("Retry-After")) {
+    // Too many failed authentications from this address (service/lockout.py).
+    notice("Too many wrong API keys from this address: try again in " +
+      r.headers.get("Retry-After") + " s.");
+    throw new Error("locked out");
+  }
   return r;
 }
 
@@ -251,6 +257,7 @@ async function connect(id) {
         "This service requires an API key: enter it above.");
       return;
     }
+    if (ev.code === 4429 || ev.code === 4403) { notice(ev.reason); return; }
     if (ev.code === 4404 || ev.code === 1000) return;  // stream gone
     setTimeout(() => { if (state.selected === id && !state.ws) connect(id); }, 1000);
   };

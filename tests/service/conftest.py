@@ -76,7 +76,10 @@ class Server:
     def __post_init__(self) -> None:
         self.ws_base = self.base.replace("http://", "ws://")
 
-    def ws(self, path: str, **kw: Any) -> ClientConnection:
+    def ws(self, path: str, auth: bool = False, **kw: Any) -> ClientConnection:
+        """A WebSocket to ``path``; ``auth``: with the API key's header, as the HTTP client."""
+        if auth and "authorization" in self.http.headers:
+            kw["additional_headers"] = {"Authorization": self.http.headers["authorization"]}
         return connect(self.ws_base + path, open_timeout=10, **kw)
 
     def stream(self, sid: str) -> dict[str, Any]:

@@ -59,6 +59,10 @@ OPEN_PATHS = {"/healthz", "/readyz", "/metrics"}  # probes and scrapers: no key,
             "https://h/v?X-Amz-Signature=***&X-Amz-Date=1",
         ),
         ("http://h/x?monkey=1&keyframe=2", "http://h/x?monkey=1&keyframe=2"),
+        # request headers as uvicorn's debug log writes them
+        ("< authorization: Bearer K", "< authorization: Bearer ***"),
+        ("Proxy-Authorization: Basic dTpw", "Proxy-Authorization: Basic ***"),
+        ("no authorization needed", "no authorization needed"),
     ],
 )
 def test_redact_text(text: str, expected: str) -> None:
@@ -150,7 +154,7 @@ def test_every_route_refuses_a_missing_or_wrong_key(make_server: Callable[..., S
     assert "/v1/streams/{stream_id}/ws" in ws_paths
     for path in ws_paths:
         url = server.ws_base + path.replace("{stream_id}", sid)
-        for query in ("", "?token=wrong", f"?ticket={spent}"):
+        for query in ("", "?token=wrong", f"?token={KEY}", f"?ticket={spent}"):
             assert _ws_close_code(url + query) == 4401, (path, query)
         ticket = server.http.post("/v1/ws-ticket").json()["ticket"]
         assert _ws_close_code(f"{url}?ticket={ticket}") is None  # accepted, streaming
@@ -160,7 +164,8 @@ def test_every_route_refuses_a_missing_or_wrong_key(make_server: Callable[..., S
 
 def test_no_secret_reaches_the_log(env: dict[str, str], closed_port: int) -> None:
     """The real service, logging at debug level, driven through every operation of its
-    spec and its WebSocket with the key in the URL (as old clients do), then with tickets."""
+    spec and its WebSocket with the key in a header, then with tickets; an old client that
+    still puts the key in the URL is refused, and its request is logged without it."""
     password = "pw-Xy9Vq"
     env.update(FLOWSENTRY_API_KEY=KEY, FLOWSENTRY_LOG_LEVEL="debug", FLOWSENTRY_DEMO="1")
     p = Proc(env)
@@ -171,9 +176,11 @@ def test_no_secret_reaches_the_log(env: dict[str, str], closed_port: int) -> Non
             answers.append(r.read().decode(errors="replace"))
 
     try:
+        bearer = {"Authorization": f"Bearer {KEY}"}
         http = httpx.Client(
-            base_url=p.base, timeout=10, params={"token": KEY}, event_hooks={"response": [keep]}
+            base_url=p.base, timeout=10, headers=bearer, event_hooks={"response": [keep]}
         )
+        assert httpx.get(f"{p.base}/v1/streams", params={"token": KEY}).status_code == 401
         cam = http.post(
             "/v1/streams", json={"url": f"rtsp://admin:{password}@127.0.0.1:{closed_port}/s"}
         ).json()
@@ -185,13 +192,17 @@ def test_no_secret_reaches_the_log(env: dict[str, str], closed_port: int) -> Non
             sid = r.json()["id"]
             assert "pwd=***" in r.json()["url"], r.text
             wait_until(lambda sid=sid: http.get(f"/v1/streams/{sid}").json()["detail"], 20)
-            with connect(f"ws://127.0.0.1:{p.port}/v1/streams/{sid}/ws?token={KEY}") as ws:
+            with connect(
+                f"ws://127.0.0.1:{p.port}/v1/streams/{sid}/ws", additional_headers=bearer
+            ) as ws:
                 answers += [json.dumps(m) for m in collect(ws, lambda m: m["type"] == "status")]
         # A body that fails validation is not echoed back with the password in it.
         for bad in ({"url": cgi, "loop": "yes"}, [cgi], {"url": cgi + "x" * 4096}):
             assert http.post("/v1/streams", json=bad).status_code == 422
         demo = next(s for s in http.get("/v1/streams").json()["streams"] if s["name"] == "demo")
-        with connect(f"ws://127.0.0.1:{p.port}/v1/streams/{demo['id']}/ws?token={KEY}") as ws:
+        with connect(
+            f"ws://127.0.0.1:{p.port}/v1/streams/{demo['id']}/ws", additional_headers=bearer
+        ) as ws:
             collect(ws, lambda m: m["type"] == "frame")
         ticket = http.post("/v1/ws-ticket").json()["ticket"]
         with connect(f"ws://127.0.0.1:{p.port}/v1/streams/{demo['id']}/ws?ticket={ticket}") as ws:
@@ -332,10 +343,100 @@ def test_too_many_failed_authentications_are_refused_with_429(
     # Locked out, the right key is refused too (guessing cannot go on), and so is the
     # WebSocket; the probes and the scrape stay open.
     assert server.http.get("/v1/streams").status_code == 429
-    url = f"{server.ws_base}/v1/streams/{sid}/ws?token={KEY}"
-    assert _ws_close_code(url) == 4429
+    with (
+        server.ws(f"/v1/streams/{sid}/ws", auth=True) as ws,
+        pytest.raises(ConnectionClosed) as closed,
+    ):
+        ws.recv(timeout=10)
+    assert closed.value.rcvd is not None and closed.value.rcvd.code == 4429
     metrics = anon.get("/metrics").text
     assert "flowsentry_auth_failures_total 5.0" in metrics
     assert "flowsentry_auth_refused_total 3.0" in metrics
     assert anon.get("/healthz").status_code == 200
     anon.close()
+
+
+def test_a_node_bound_beyond_loopback_generates_its_key_once(
+    env: dict[str, str], tmp_path: Path
+) -> None:
+    """The image's case (FLOWSENTRY_HOST=0.0.0.0, no key set): the real service generates
+    a key, stores it 0600 beside the store, prints it once, requires it, and reads the same
+    key again after a restart without printing it."""
+    env.update(FLOWSENTRY_HOST="0.0.0.0", FLOWSENTRY_DEMO="0")
+    path = tmp_path / "state" / "api_key"
+    p = Proc(env)
+    try:
+        key = path.read_text().strip()
+        assert len(key) >= 40 and oct(path.stat().st_mode & 0o777) == "0o600"
+        assert httpx.get(f"{p.base}/v1/streams").status_code == 401
+        bearer = {"Authorization": f"Bearer {key}"}
+        assert httpx.get(f"{p.base}/v1/streams", headers=bearer).status_code == 200
+        assert httpx.get(f"{p.base}/healthz").status_code == 200  # the probes stay open
+    finally:
+        first = p.stop()
+    assert first.count(key) == 1 and f"cat {path}" in first, first
+    p = Proc(env)
+    try:
+        assert httpx.get(f"{p.base}/v1/streams", headers=bearer).status_code == 200
+        assert httpx.get(f"{p.base}/v1/streams").status_code == 401
+    finally:
+        second = p.stop()
+    assert key not in second and f"read from {path}" in second, second
+    assert path.read_text().strip() == key
+
+
+def test_auth_off_is_an_explicit_logged_choice(env: dict[str, str], tmp_path: Path) -> None:
+    env.update(FLOWSENTRY_HOST="0.0.0.0", FLOWSENTRY_DEMO="0", FLOWSENTRY_AUTH="off")
+    p = Proc(env)
+    try:
+        assert httpx.get(f"{p.base}/v1/streams").status_code == 200
+    finally:
+        out = p.stop()
+    assert "authentication is off (FLOWSENTRY_AUTH=off)" in out
+    assert not (tmp_path / "state" / "api_key").exists()
+    # Both an opt-out and a key: refused at start-up, the key's value not repeated.
+    env.update(FLOWSENTRY_API_KEY=KEY)
+    r = subprocess.run(
+        [sys.executable, "-m", "service"], env=env, capture_output=True, text=True, timeout=60
+    )
+    assert r.returncode == 2 and "FLOWSENTRY_AUTH=off and FLOWSENTRY_API_KEY" in r.stderr
+    assert KEY not in r.stderr
+
+
+def test_a_broken_key_file_stops_the_start_with_its_reason(
+    env: dict[str, str], tmp_path: Path
+) -> None:
+    (tmp_path / "state").mkdir()
+    (tmp_path / "state" / "api_key").write_text("\n")
+    env.update(FLOWSENTRY_HOST="0.0.0.0", FLOWSENTRY_DEMO="0")
+    r = subprocess.run(
+        [sys.executable, "-m", "service"], env=env, capture_output=True, text=True, timeout=60
+    )
+    assert r.returncode != 0
+    assert "api_key is empty: delete it to have a new key generated" in r.stdout + r.stderr
+
+
+def test_a_page_from_another_origin_cannot_open_the_websocket(
+    make_server: Callable[..., Server],
+) -> None:
+    """On an open node (loopback) any web page the user visits could otherwise read the
+    cameras' tracks through the user's browser: the upgrade's Origin decides."""
+    server = make_server(allowed_origins=["http://dashboard.example:8080"])
+    sid = server.http.post("/v1/streams", json={"url": "synthetic://demo", "loop": True}).json()[
+        "id"
+    ]
+    url = f"{server.ws_base}/v1/streams/{sid}/ws"
+    for origin, code in (
+        ("http://evil.example", 4403),
+        (server.base.replace("127.0.0.1", "localhost"), 4403),  # another host name
+        (server.base, None),  # the dashboard served by this node
+        ("http://dashboard.example:8080", None),  # configured
+    ):
+        with connect(url, open_timeout=10, origin=origin) as ws:  # type: ignore[arg-type]
+            try:
+                ws.recv(timeout=10)
+                got = None
+            except ConnectionClosed as e:
+                got = e.rcvd.code if e.rcvd else -1
+        assert got == code, origin
+    assert _ws_close_code(url) is None  # a program sends no Origin

@@ -117,19 +117,19 @@ def test_close_codes(make_server: Callable[..., Server]) -> None:
         "id"
     ]
 
-    def close_of(path: str) -> tuple[int, str]:
-        with server.ws(path) as ws, pytest.raises(ConnectionClosed):
+    def close_of(path: str, auth: bool = False) -> tuple[int, str]:
+        with server.ws(path, auth) as ws, pytest.raises(ConnectionClosed):
             while True:
                 ws.recv(timeout=5)
         assert ws.close_code is not None
         return ws.close_code, ws.close_reason or ""
 
     assert close_of(f"/v1/streams/{sid}/ws")[0] == 4401
-    assert close_of(f"/v1/streams/{sid}/ws?token=wrong")[0] == 4401
-    assert close_of("/v1/streams/nope/ws?token=k3y")[0] == 4404
-    with server.ws(f"/v1/streams/{sid}/ws?token=k3y") as ws:
+    assert close_of(f"/v1/streams/{sid}/ws?token=k3y")[0] == 4401  # never the key in a URL
+    assert close_of("/v1/streams/nope/ws", auth=True)[0] == 4404
+    with server.ws(f"/v1/streams/{sid}/ws", auth=True) as ws:
         assert json.loads(ws.recv(timeout=5))["type"] == "status"
-        assert close_of(f"/v1/streams/{sid}/ws?token=k3y")[0] == 4429
+        assert close_of(f"/v1/streams/{sid}/ws", auth=True)[0] == 4429
         assert server.http.delete(f"/v1/streams/{sid}").status_code == 204
         with pytest.raises(ConnectionClosed):
             while True:
