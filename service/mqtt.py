@@ -12,7 +12,10 @@ Topics (``P`` = ``FLOWSENTRY_MQTT_PREFIX``, ``N`` = ``FLOWSENTRY_NODE_ID``; docs
 - ``P/N/stats``: every few seconds, each stream's state, rates and track count;
 - ``homeassistant/sensor/flowsentry_N_<key>/config``: Home Assistant MQTT discovery, one
   sensor per stream state, zone occupancy and line direction, grouped as the node's
-  device (retained), so they show up in Home Assistant with no custom integration.
+  device, with the software that made them as its ``origin`` (retained), so they show up
+  in Home Assistant with no custom integration; sent again whenever Home Assistant
+  announces itself on ``homeassistant/status`` (``online``: its birth message, after a
+  restart that may have lost them).
 
 The broker going away never stalls tracking: publishing only queues (at most
 ``queue_limit`` events not yet acknowledged by the broker; an event beyond that is dropped
@@ -36,8 +39,12 @@ from urllib.parse import unquote, urlsplit
 import paho.mqtt.client as mqtt
 from paho.mqtt.enums import CallbackAPIVersion
 
+from tracker import __version__
+
 log = logging.getLogger("flowsentry.mqtt")
 HA_PREFIX = "homeassistant"  # Home Assistant's default discovery prefix
+HA_STATUS = f"{HA_PREFIX}/status"  # where Home Assistant publishes its birth message
+ORIGIN = {"name": "flowsentry", "sw_version": __version__}  # discovery's "origin"
 
 
 def parse_url(url: str) -> tuple[str, int, bool, str | None, str | None]:
@@ -96,6 +103,7 @@ class MqttBridge:
         c.on_connect = self._on_connect
         c.on_publish = self._on_publish
         c.on_disconnect = self._on_disconnect
+        c.message_callback_add(HA_STATUS, self._on_ha_status)
         self.client = c
 
     def start(self) -> None:
@@ -157,7 +165,9 @@ class MqttBridge:
                 "identifiers": [f"flowsentry_{self.node}"],
                 "name": f"flowsentry {self.node}",
                 "manufacturer": "flowsentry",
+                "sw_version": __version__,
             },
+            "origin": ORIGIN,
         }
         if template is not None:
             config["value_template"] = template
@@ -207,10 +217,21 @@ class MqttBridge:
         self.connected = True
         log.info("MQTT connected to %s:%d", self.host, self.port)
         client.publish(f"{self.base}/available", "online", qos=1, retain=True)
+        client.subscribe(HA_STATUS, qos=1)
+        self._send_retained(client)
+
+    def _send_retained(self, client: mqtt.Client, prefix: str = "") -> None:
+        """Every kept value (under ``prefix``) published again, retained."""
         with self._lock:
-            retained = list(self._retained.items())
+            retained = [(t, p) for t, p in self._retained.items() if t.startswith(prefix)]
         for topic, payload in retained:
             client.publish(topic, payload, qos=1, retain=True)
+
+    def _on_ha_status(self, client: mqtt.Client, userdata: Any, msg: Any) -> None:
+        """Home Assistant's birth message: it (re)started, send it the discovery again."""
+        if msg.payload == b"online":
+            log.info("Home Assistant is online: discovery sent again")
+            self._send_retained(client, f"{HA_PREFIX}/")
 
     def _on_disconnect(
         self, client: mqtt.Client, userdata: Any, flags: Any, reason: Any, props: Any

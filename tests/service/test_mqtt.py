@@ -65,6 +65,16 @@ def test_a_node_publishes_states_zones_lines_and_events(
     gate_in = json.loads(ha.wait(f"{sensors}_gate_in/config"))
     assert gate_in["state_topic"] == f"{base}/lines/gate" and "in" in gate_in["value_template"]
     assert gate_in["device"]["identifiers"] == ["flowsentry_node-a"]
+    assert gate_in["origin"]["name"] == "flowsentry" and gate_in["origin"]["sw_version"]
+    # Home Assistant's birth message (it restarted): the node sends its discovery again.
+    topics = {t for t, _ in ha.all if t.endswith("/config")}
+
+    def configs() -> int:
+        return sum(t.endswith("/config") for t, _ in list(ha.all))
+
+    seen = configs()
+    sub.client.publish("homeassistant/status", "online", qos=1)
+    wait_until(lambda: configs() >= seen + len(topics), 20, "the discovery sent again")
     ha.close()
     server.stop()  # a clean stop says offline (the broker's last will says it otherwise)
     sub.wait("flowsentry/node-a/available", lambda v: v == "offline")
