@@ -39,12 +39,12 @@ from urllib.parse import unquote, urlsplit
 import paho.mqtt.client as mqtt
 from paho.mqtt.enums import CallbackAPIVersion
 
-from tracker import __version__
+import tracker
 
 log = logging.getLogger("flowsentry.mqtt")
 HA_PREFIX = "homeassistant"  # Home Assistant's default discovery prefix
 HA_STATUS = f"{HA_PREFIX}/status"  # where Home Assistant publishes its birth message
-ORIGIN = {"name": "flowsentry", "sw_version": __version__}  # discovery's "origin"
+ORIGIN = {"name": "flowsentry", "sw_version": tracker.__version__}  # discovery's "origin"
 
 
 def parse_url(url: str) -> tuple[str, int, bool, str | None, str | None]:
@@ -165,7 +165,7 @@ class MqttBridge:
                 "identifiers": [f"flowsentry_{self.node}"],
                 "name": f"flowsentry {self.node}",
                 "manufacturer": "flowsentry",
-                "sw_version": __version__,
+                "sw_version": tracker.__version__,
             },
             "origin": ORIGIN,
         }

@@ -189,7 +189,8 @@ def test_auth(make_server: Callable[..., Server]) -> None:
     assert "FLOWSENTRY_API_KEY" in r.json()["detail"]
     assert anon.get("/v1/streams", headers={"Authorization": "Bearer nope"}).status_code == 401
     assert anon.post("/v1/streams", json={"url": "synthetic://demo"}).status_code == 401
-    assert anon.get("/v1/streams", params={"token": "k3y"}).status_code == 200
+    # The key is never taken from a URL (proxies' logs, browsers' histories).
+    assert anon.get("/v1/streams", params={"token": "k3y"}).status_code == 401
     assert server.http.get("/v1/streams").status_code == 200  # Authorization: Bearer k3y
     assert server.http.post("/v1/streams", json={"url": "synthetic://demo"}).status_code == 201
     for path in ("/healthz", "/readyz", "/metrics"):
