@@ -32,7 +32,7 @@ CLIPS = ("PETS09-S2L1", "MOT17-09", "synthetic street")
 CHOSEN_VARIANTS = tuple(v for v in VARIANTS if v.clip == "MOT17-09")
 
 
-def _setting(text: str) -> tuple[str, Any]:
+def setting(text: str) -> tuple[str, Any]:
     name, _, value = text.partition("=")
     if name not in TrackerConfig().to_dict() or not value:
         raise argparse.ArgumentTypeError(
@@ -44,7 +44,7 @@ def _setting(text: str) -> tuple[str, Any]:
 def main() -> int:
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     ap.add_argument("--starts", type=int, default=8, help="start frames 0 .. N-1 (>= 1)")
-    ap.add_argument("--set", type=_setting, action="append", default=[], dest="changes")
+    ap.add_argument("--set", type=setting, action="append", default=[], dest="changes")
     args = ap.parse_args()
     if args.starts < 1:
         ap.error("--starts must be >= 1")

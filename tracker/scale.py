@@ -26,11 +26,13 @@ from . import boxes
 from .types import Box
 
 # Samples kept: the newest of each track, of the newest tracks (so that a few long-lived
-# tracks do not decide the line alone), and what the model needs before it is used.
+# tracks do not decide the line alone), and what the model needs before it is used: three
+# tracks (two ripples on water agree as well as two people: docs/tracker.md, "The person
+# scale at a cold start"), and samples enough for the fit.
 _PER_TRACK = 8
 _MAX_TRACKS = 50
-_MIN_SAMPLES = 30
-_MIN_TRACKS = 5
+_MIN_SAMPLES = 16
+_MIN_TRACKS = 3
 # The model is used once its samples lie this close to the line (median relative residual
 # of the kept samples), and until they spread beyond the second value.
 _MAX_SPREAD = (0.15, 0.2)

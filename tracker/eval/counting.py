@@ -50,7 +50,7 @@ def tracks_of(per_frame: Mapping[int, Sequence[tuple[int, Box]]]) -> Tracks:
 TRUTH_BAND = 0.04
 
 
-def _truth(line: Line) -> Line:
+def truth_line(line: Line) -> Line:
     return dataclasses.replace(line, band=TRUTH_BAND)
 
 
@@ -63,7 +63,7 @@ def auto_lines(truth: Tracks, width: int, height: int) -> list[Line]:
         for v in GRID:
             a, b = ((v, 0.0), (v, 1.0)) if kind == "v" else ((0.0, v), (1.0, v))
             line = Line(f"{kind}{int(round(v * 100))}", a, b)
-            c = count_tracks(truth, _truth(line), width, height)
+            c = count_tracks(truth, truth_line(line), width, height)
             key = (c.into + c.out, -abs(v - 0.5))
             if best is None or key > best[:2]:
                 best = (key[0], key[1], line)
@@ -100,7 +100,7 @@ def score(
     per_line = []
     err = total = hits = counted = 0
     for line in lines:
-        t = count_tracks(truth, _truth(line), width, height)
+        t = count_tracks(truth, truth_line(line), width, height)
         p = count_tracks(pred, line, width, height)
         err += abs(t.into - p.into) + abs(t.out - p.out)
         total += t.into + t.out
