@@ -44,24 +44,14 @@ Window = tuple[str, tuple[tuple[str, Any], ...], int, int]  # clip, params, firs
 
 
 def _missed_at(truth: counting.Tracks, pred: counting.Tracks, lines: list[Any], wh: Any) -> Any:
-    """The frames of the true crossings no crossing of the tracker's pairs off with
-    (:func:`tracker.eval.counting.matched`'s rule, nearest first), and of those it does."""
+    """The frames of the true crossings that no crossing of the tracker's pairs off with
+    (:func:`tracker.eval.counting.pairs`), and of those that one does."""
     missed, found = [], []
     for line in lines:
         t = count_tracks(truth, counting.truth_line(line), *wh)
-        p = count_tracks(pred, line, *wh)
-        used: set[int] = set()
-        for tf, _, tw in t.events:
-            near = [
-                (abs(pf - tf), j)
-                for j, (pf, _, pw) in enumerate(p.events)
-                if pw == tw and abs(pf - tf) <= counting.MATCH_FRAMES and j not in used
-            ]
-            if near:
-                used.add(min(near)[1])
-                found.append(tf)
-            else:
-                missed.append(tf)
+        paired = counting.pairs(t, count_tracks(pred, line, *wh))
+        for i, (frame, _, _) in enumerate(t.events):
+            (found if i in paired else missed).append(frame)
     return missed, found
 
 

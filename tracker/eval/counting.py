@@ -72,11 +72,9 @@ def auto_lines(truth: Tracks, width: int, height: int) -> list[Line]:
     return out
 
 
-def matched(truth: Counts, pred: Counts, within: int = MATCH_FRAMES) -> int:
-    """How many of the tracker's crossings of a line pair off one-to-one with a true one
-    in the same direction at most ``within`` frames apart (nearest first). The accuracy
-    nets errors out (a missed crossing and a false one in the same direction cancel);
-    this does not."""
+def pairs(truth: Counts, pred: Counts, within: int = MATCH_FRAMES) -> set[int]:
+    """The indices of ``truth.events`` that one of the tracker's crossings pairs off with,
+    one-to-one: same direction, at most ``within`` frames apart, nearest first."""
     gaps = sorted(
         (abs(pf - tf), i, j)
         for i, (tf, _, tw) in enumerate(truth.events)
@@ -89,7 +87,14 @@ def matched(truth: Counts, pred: Counts, within: int = MATCH_FRAMES) -> int:
         if i not in used_t and j not in used_p:
             used_t.add(i)
             used_p.add(j)
-    return len(used_t)
+    return used_t
+
+
+def matched(truth: Counts, pred: Counts, within: int = MATCH_FRAMES) -> int:
+    """How many of the tracker's crossings of a line pair off one-to-one with a true one
+    (:func:`pairs`). The accuracy nets errors out (a missed crossing and a false one in the
+    same direction cancel); this does not."""
+    return len(pairs(truth, pred, within))
 
 
 def score(
