@@ -75,6 +75,10 @@ def ws_messages(url: str, timeout_s: float, headers: dict[str, str]) -> Iterator
         payload = need(length)
         if b0 & 0x0F == 0x8:
             return
+        if b0 & 0x0F == 0x9:  # ping: answer (uvicorn closes a client that does not, 40 s)
+            mask = os.urandom(4)
+            masked = bytes(c ^ mask[i % 4] for i, c in enumerate(payload))
+            sock.sendall(bytes([0x8A, 0x80 | len(payload)]) + mask + masked)
         if b0 & 0x0F == 0x1:
             yield payload.decode()
 
