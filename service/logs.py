@@ -12,6 +12,7 @@ through here.
 
 from __future__ import annotations
 
+import contextlib
 import logging
 import sys
 from typing import Any
@@ -31,10 +32,16 @@ class Redact(logging.Filter):
     message and string arguments one by one."""
 
     def filter(self, record: logging.LogRecord) -> bool:
+        formatted = None
         if record.name != "uvicorn.access" and record.args:
             # A secret can span the arguments (the websockets library's debug log writes a
             # request header as "< %s: %s" % (name, value)): redact the formatted message.
-            record.msg, record.args = redact_text(record.getMessage()), None
+            # A call whose arguments do not fit its format is left to the handler, which
+            # reports it as it would have.
+            with contextlib.suppress(TypeError, ValueError):
+                formatted = record.getMessage()
+        if formatted is not None:
+            record.msg, record.args = redact_text(formatted), None
         elif isinstance(record.msg, str):
             record.msg = redact_text(record.msg)
         if isinstance(record.args, tuple):

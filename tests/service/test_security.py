@@ -6,6 +6,7 @@ browsers get single-use tickets, and Schemathesis finds nothing against the real
 from __future__ import annotations
 
 import json
+import logging
 import subprocess
 import sys
 from collections.abc import Callable, Iterable
@@ -21,6 +22,7 @@ from websockets.exceptions import ConnectionClosed
 from websockets.sync.client import connect
 
 from service.lockout import Lockout
+from service.logs import Redact
 from service.tickets import Tickets
 from service.urls import redact, redact_text
 
@@ -69,6 +71,22 @@ def test_redact_text(text: str, expected: str) -> None:
     assert redact_text(text) == expected
     if "://" in text and " " not in text:
         assert redact(text) == expected  # one rule for URLs shown and texts logged
+
+
+def test_a_header_split_over_log_arguments_is_redacted() -> None:
+    """The websockets library logs a request header as ("< %s: %s", name, value)."""
+    record = logging.LogRecord(
+        "uvicorn.error",
+        logging.DEBUG,
+        __file__,
+        1,
+        "< %s: %s",
+        ("authorization", f"Bearer {KEY}"),
+        None,
+    )
+    assert Redact().filter(record) and record.getMessage() == "< authorization: Bearer ***"
+    bad = logging.LogRecord("x", logging.INFO, __file__, 1, "bad %d", ("x",), None)
+    assert Redact().filter(bad) and (bad.msg, bad.args) == ("bad %d", ("x",))  # left as it was
 
 
 def test_redact_keeps_what_is_not_a_secret() -> None:
