@@ -7,7 +7,7 @@ The manager and the settings live in the lifespan state (``request.state``), set
 from __future__ import annotations
 
 import hmac
-from typing import Annotated, cast
+from typing import Annotated, Any, cast
 
 from fastapi import Depends, HTTPException, status
 from starlette.requests import HTTPConnection
@@ -15,6 +15,7 @@ from starlette.requests import HTTPConnection
 from ..lockout import Lockout
 from ..manager import Manager
 from ..pool import StreamHandle
+from ..schemas import ErrorBody
 from ..settings import Settings
 from ..tickets import Tickets
 
@@ -38,6 +39,12 @@ def get_lockout(conn: HTTPConnection) -> Lockout:
 ManagerDep = Annotated[Manager, Depends(get_manager)]
 SettingsDep = Annotated[Settings, Depends(get_settings)]
 TicketsDep = Annotated[Tickets, Depends(get_tickets)]
+
+# The answers of :func:`require_key`, for the OpenAPI document of every route it guards.
+AUTH_ERRORS: dict[int | str, dict[str, Any]] = {
+    401: {"model": ErrorBody, "description": "Missing or wrong API key"},
+    429: {"model": ErrorBody, "description": "Too many failed authentications from this address"},
+}
 
 UNAUTHORIZED = (
     "missing or wrong API key: send 'Authorization: Bearer <FLOWSENTRY_API_KEY>', "

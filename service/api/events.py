@@ -12,15 +12,14 @@ from fastapi.responses import Response
 from ..model import EVENT_KINDS, Event
 from ..schemas import ErrorBody, EventPage, ValidationErrorBody
 from ..store import EventQuery
-from .deps import ManagerDep
+from .deps import AUTH_ERRORS, ManagerDep
 
 router = APIRouter(prefix="/v1/events", tags=["events"])
 
 EventKind = Literal[EVENT_KINDS]  # type: ignore[valid-type]
 EventId = Annotated[str, Path(pattern=r"^[A-Za-z0-9_-]{1,128}$")]
 _ERRORS: dict[int | str, dict[str, Any]] = {
-    401: {"model": ErrorBody, "description": "Missing or wrong API key"},
-    429: {"model": ErrorBody, "description": "Too many failed authentications from this address"},
+    **AUTH_ERRORS,
     503: {"model": ErrorBody, "description": "The event store cannot be read"},
 }
 _NO_EVENT: dict[int | str, dict[str, Any]] = {

@@ -32,14 +32,13 @@ from ..schemas import (
 )
 from ..urls import UrlError, redact
 from ..zones import polygon_problem
-from .deps import ManagerDep, SettingsDep, StreamDep
+from .deps import AUTH_ERRORS, ManagerDep, SettingsDep, StreamDep
 
 router = APIRouter(prefix="/v1/streams", tags=["streams"])
 
 _ERRORS: dict[int | str, dict[str, Any]] = {
-    401: {"model": ErrorBody, "description": "Missing or wrong API key"},
+    **AUTH_ERRORS,
     404: {"model": ErrorBody, "description": "No such stream"},
-    429: {"model": ErrorBody, "description": "Too many failed authentications from this address"},
 }
 # The operations that write the store (service/app.py turns StoreError into this answer).
 _STORE_ERROR: dict[int | str, dict[str, Any]] = {

@@ -4,21 +4,15 @@ from __future__ import annotations
 
 from fastapi import APIRouter
 
-from ..schemas import ErrorBody, Ticket
-from .deps import TicketsDep
+from ..schemas import Ticket
+from .deps import AUTH_ERRORS, TicketsDep
 
 router = APIRouter(tags=["auth"])
 
 
 @router.post(
     "/v1/ws-ticket",
-    responses={
-        401: {"model": ErrorBody, "description": "Missing or wrong API key"},
-        429: {
-            "model": ErrorBody,
-            "description": "Too many failed authentications from this address",
-        },
-    },
+    responses=AUTH_ERRORS,
 )
 async def ws_ticket(tickets: TicketsDep) -> Ticket:
     """A ticket that authenticates one WebSocket connection or one preview request, as
