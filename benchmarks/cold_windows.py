@@ -30,14 +30,12 @@ import cv2
 import numpy as np
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
-from benchmarks.start_spread import CHOSEN_VARIANTS, CLIPS, setting  # noqa: E402
-from tracker import TrackerConfig  # noqa: E402
+from benchmarks.start_spread import CHOSEN_VARIANTS, prepare, setting  # noqa: E402
 from tracker.counting import count_tracks  # noqa: E402
 from tracker.eval import counting  # noqa: E402
 from tracker.eval.metrics import TrackedBox, evaluate  # noqa: E402
-from tracker.eval.paths import data_dir  # noqa: E402
 from tracker.eval.runner import make_method, pool_map  # noqa: E402
-from tracker.eval.suite import discover, load, row_clips  # noqa: E402
+from tracker.eval.suite import row_clips  # noqa: E402
 
 SECOND_BINS = (0, 1, 2, 3, 5)  # the missed crossings by second of the window: [0, 1), ...
 Window = tuple[str, tuple[tuple[str, Any], ...], int, int]  # clip, params, first, frames
@@ -137,14 +135,10 @@ def main() -> int:
     args = ap.parse_args()
     if args.seconds <= 1 or args.windows < 1:
         ap.error("--seconds must be > 1 and --windows >= 1")
-    TrackerConfig().replace(**dict(args.changes))  # validated before anything runs
-    cv2.setNumThreads(1)
     t0 = time.perf_counter()
-    clips = [c for c in discover(data_dir()) if c.name in CLIPS]
-    names = load(clips, CHOSEN_VARIANTS)
+    clips, names, configs = prepare(args.changes)
     fps = {c.name: c.fps for c in clips}
     fps.update({v.label: fps[v.clip] / v.step for v in CHOSEN_VARIANTS if v.clip in fps})
-    configs = [()] + ([tuple(args.changes)] if args.changes else [])
     jobs: list[Window] = []
     for n in names:
         length = int(round(args.seconds * fps[n]))

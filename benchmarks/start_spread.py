@@ -26,7 +26,7 @@ import numpy as np
 
 from tracker import TrackerConfig
 from tracker.eval.paths import data_dir
-from tracker.eval.suite import VARIANTS, Job, discover, load, run_jobs
+from tracker.eval.suite import VARIANTS, Job, SuiteClip, discover, load, run_jobs
 
 CLIPS = ("PETS09-S2L1", "MOT17-09", "synthetic street")
 CHOSEN_VARIANTS = tuple(v for v in VARIANTS if v.clip == "MOT17-09")
@@ -38,7 +38,31 @@ def setting(text: str) -> tuple[str, Any]:
         raise argparse.ArgumentTypeError(
             f"expected name=value with a TrackerConfig field, got {text!r}"
         )
-    return name, ast.literal_eval(value)
+    try:
+        parsed = ast.literal_eval(value)
+    except (ValueError, SyntaxError) as e:
+        raise argparse.ArgumentTypeError(
+            f"{text!r}: the value must be a Python literal (4, 0.5, True, 'shi-tomasi')"
+        ) from e
+    try:
+        TrackerConfig().replace(**{name: parsed})
+    except (ValueError, TypeError) as e:
+        raise argparse.ArgumentTypeError(str(e)) from e
+    return name, parsed
+
+
+Configs = list[tuple[tuple[str, Any], ...]]
+
+
+def prepare(changes: list[tuple[str, Any]]) -> tuple[list[SuiteClip], list[str], Configs]:
+    """The changes validated, OpenCV single-threaded (before the workers fork), the clips
+    and the MOT17-09 variants loaded; their row names and the configurations to run (the
+    defaults, then the changed one)."""
+    TrackerConfig().replace(**dict(changes))  # validated before anything runs
+    cv2.setNumThreads(1)
+    clips = [c for c in discover(data_dir()) if c.name in CLIPS]
+    names = load(clips, CHOSEN_VARIANTS)
+    return clips, names, [()] + ([tuple(changes)] if changes else [])
 
 
 def main() -> int:
@@ -48,12 +72,8 @@ def main() -> int:
     args = ap.parse_args()
     if args.starts < 1:
         ap.error("--starts must be >= 1")
-    TrackerConfig().replace(**dict(args.changes))  # validated before anything runs
-    cv2.setNumThreads(1)
     t0 = time.perf_counter()
-    clips = [c for c in discover(data_dir()) if c.name in CLIPS]
-    names = load(clips, CHOSEN_VARIANTS)
-    configs = [()] + ([tuple(args.changes)] if args.changes else [])
+    _, names, configs = prepare(args.changes)
     jobs: list[Job] = [
         (n, "proposed", params, s) for n in names for params in configs for s in range(args.starts)
     ]
