@@ -1,11 +1,12 @@
-"""The figures behind six choices of docs/tracker.md, on the clips of the suite
+"""The figures behind seven choices of docs/tracker.md, on the clips of the suite
 (``python -m tracker.eval suite``): the counting lines' dead band (tracker/counting.py),
 the rules against nuisance motion (a minimum travel, the appearance check:
 tracker/appearance.py, the nuisance map: tracker/nuisance.py),
 the shadow rule's ratio (tracker/foreground.py), the reported boxes' vertical envelope,
-the relinking memory and a track's remembered size (tracker/objects.py).
+the relinking memory, a track's remembered size and the stay rule (tracker/objects.py).
 
     .venv/bin/python benchmarks/choices.py [band] [rules] [shadow] [envelope] [relink] [sizes]
+        [stay]
 
 1. The band: the tracker's defaults run once on every clip with ground-truth tracks (real
    clips, synthetic and random scenes); each band scored on the lines the ground truth
@@ -25,6 +26,8 @@ the relinking memory and a track's remembered size (tracker/objects.py).
 6. The remembered size (``track_partial_area``, ``track_size_smoothing``): each setting on
    the real clips, the synthetic street, the random scenes (mean, worst tenth, IDF1,
    counts), CDnet (regions found) and the nuisance scenes with walkers.
+7. The stay rule (``track_stay_ratio``): each ratio on the same clips as 6, with the
+   false tracks of the nuisance scenes with walkers.
 
 The data folder is $FLOWSENTRY_DATA (default ../shared/data). Prints markdown tables.
 """
@@ -275,45 +278,53 @@ def relink_table(names: list[str]) -> list[str]:
     return rows
 
 
-SIZES: tuple[tuple[float, float], ...] = ((0.4, 0.5), (0.6, 0.5), (0.4, 0.8))
+# Settings compared on the box clips: a label and the TrackerConfig changes.
+Settings = tuple[tuple[str, dict[str, Any]], ...]
+SIZES: Settings = (
+    ("0.4, 0.5", {"track_partial_area": 0.4, "track_size_smoothing": 0.5}),
+    ("0.6, 0.5", {"track_partial_area": 0.6, "track_size_smoothing": 0.5}),
+    ("0.4, 0.8", {"track_partial_area": 0.4, "track_size_smoothing": 0.8}),
+)
+STAYS: Settings = (("0 (off)", {"track_stay_ratio": 0.0}),) + tuple(
+    (f"{v:g}", {"track_stay_ratio": v}) for v in (0.3, 0.5, 0.7)
+)
 
 
-def sizes_table(names: list[str]) -> list[str]:
-    """Per (partial area, size smoothing): IoU-0.5 F, IDF1 and counts per real clip, the
-    street's F, the random scenes' mean / worst tenth / IDF1 / counts, CDnet's regions
-    found and the walkers' mean F."""
+def settings_table(names: list[str], settings: Settings, head: str, tag: str) -> list[str]:
+    """Per setting: IoU-0.5 F, IDF1 and counts per real clip, the street's F, the random
+    scenes' mean / worst tenth / IDF1 / counts, CDnet's regions found and the walkers'
+    mean F and false tracks (those of the nuisance scenes with walkers, summed)."""
     jobs: list[suite.Job] = [
-        (n, "proposed", (("track_partial_area", a), ("track_size_smoothing", s)), 0)
-        for n in names
-        for a, s in SIZES
+        (n, "proposed", tuple(sorted(changes.items())), 0) for n in names for _, changes in settings
     ]
+    label = {tuple(sorted(changes.items())): key for key, changes in settings}
     runs = {
-        (r["clip"], r["params"]["track_partial_area"], r["params"]["track_size_smoothing"]): r
-        for r in suite.run_jobs(jobs, 2, "sizes")
+        (r["clip"], label[tuple(sorted(r["params"].items()))]): r
+        for r in suite.run_jobs(jobs, 2, tag)
     }
     real = [n for n in names if n in ("MOT17-09", "PETS09-S2L1")]
     rnd = [n for n in names if n in suite.RANDOM_SCENES]
     cdnet = [n for n in names if n.startswith("CDnet")]
     walkers = [n for n in names if n.endswith("+ walkers")]
     rows = [
-        "| partial area, smoothing | "
+        f"| {head} | "
         + " | ".join(f"{n}: F, IDF1, counts" for n in real)
         + " | street F | random: F mean, worst tenth, IDF1, counts | "
         + " | ".join(f"{n} found" for n in cdnet)
-        + " | walkers: F mean |",
+        + " | walkers: F mean, false tracks |",
         "|---" * (len(real) + len(cdnet) + 4) + "|",
     ]
 
-    def score(n: str, key: tuple[float, float], what: str) -> float:
-        r = runs[(n, *key)]
+    def score(n: str, key: str, what: str) -> float:
+        r = runs[(n, key)]
         if what == "counts":
             return float(r["counting"]["accuracy"])
-        if what == "found":
-            return float(r["nuisance"]["found"])
+        if what in ("found", "false_tracks"):
+            return float(r["nuisance"][what])
         s = r["scores"][0]
         return float(s["iou50"]["f1"] if what == "f1" else s["idf1"])
 
-    for key in SIZES:
+    for key, _ in settings:
         f1 = sorted(score(n, key, "f1") for n in rnd)
         cells = [
             f"{score(n, key, 'f1'):.3f}, {score(n, key, 'idf1'):.3f}, {score(n, key, 'counts'):.2f}"
@@ -326,12 +337,15 @@ def sizes_table(names: list[str]) -> list[str]:
             f"{np.mean([score(n, key, 'counts') for n in rnd]):.2f}"
         )
         cells += [f"{score(n, key, 'found'):.2f}" for n in cdnet]
-        cells.append(f"{np.mean([score(n, key, 'f1') for n in walkers]):.3f}")
-        rows.append(f"| {key[0]:g}, {key[1]:g} | " + " | ".join(cells) + " |")
+        cells.append(
+            f"{np.mean([score(n, key, 'f1') for n in walkers]):.3f}, "
+            f"{sum(score(n, key, 'false_tracks') for n in walkers):.0f}"
+        )
+        rows.append(f"| {key} | " + " | ".join(cells) + " |")
     return rows
 
 
-TABLES = ("band", "rules", "shadow", "envelope", "relink", "sizes")
+TABLES = ("band", "rules", "shadow", "envelope", "relink", "sizes", "stay")
 
 
 def main() -> int:
@@ -345,9 +359,13 @@ def main() -> int:
     if "relink" in wanted:
         names = suite.load(_track_clips(clips), variants=())
         print("\n".join(relink_table(names)) + "\n")
-    if "sizes" in wanted:
-        names = suite.load(_box_clips(clips), variants=())
-        print("\n".join(sizes_table(names)) + "\n")
+    for table, settings, head in (
+        ("sizes", SIZES, "partial area, smoothing"),
+        ("stay", STAYS, "stay ratio"),
+    ):
+        if table in wanted:
+            names = suite.load(_box_clips(clips), variants=())
+            print("\n".join(settings_table(names, settings, head, table)) + "\n")
     if "band" in wanted:
         names = suite.load(_track_clips(clips), variants=())
         print("\n".join(band_table(names)) + "\n")

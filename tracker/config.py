@@ -130,6 +130,11 @@ class TrackerConfig:
     # moved on with the track (1 = this frame's box as it is): feet and heads in and out of
     # the foreground do not make the box jump (docs/tracker.md, "The box's envelope").
     track_envelope_frames: int = 4
+    # A track seen standing (stopped, still in the foreground) that the foreground then
+    # lets go of stays while its box looks more like it did when it stopped than like the
+    # background there: mean |now - then| < this x mean |now - background| (0 = off: the
+    # estimator's tau alone; docs/tracker.md, "Staying").
+    track_stay_ratio: float = 0.3
     # A track confirmed near where a lost track was (or a lost track's path leads, for up
     # to this many frames after it was dropped) takes over its id, unless the two were both
     # seen on their own at once: a person who comes out of a group or from behind an
@@ -218,6 +223,7 @@ class TrackerConfig:
             "track_min_travel_fraction": (0.0, 100.0, True),
             "track_partial_area": (0.0, 1.0, True),
             "track_size_smoothing": (0.0, 1.0, True),
+            "track_stay_ratio": (0.0, 1.0, True),
             "nuisance_prior_points": (0.0, 1e9, True),
             "nuisance_travel_fraction": (0.0, 100.0, True),
             "nuisance_full_level": (0.0, 1.0, False),

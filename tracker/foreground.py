@@ -241,6 +241,7 @@ class Foreground:
         # pixels (current = background shifted by it), and the last aligned frame.
         self._offset = (0, 0)
         self._ref: npt.NDArray[np.uint8] | None = None
+        self._last: npt.NDArray[np.uint8] | None = None  # the last frame, aligned
         self._bg_ref: npt.NDArray[np.uint8] | None = None
         self._bg_ref_at = 0
         self.factor: float = 1.0  # processed pixels per working pixel
@@ -315,6 +316,7 @@ class Foreground:
         self.factor = f
         aligned = self._shift(small, self._offset, inverse=True)
         self._ref = aligned[::2, ::2]
+        self._last = aligned
         if self._model is None:
             self._model = SigmaDelta(aligned, shadow_ratio=self.shadow_ratio)
             mask = np.zeros(aligned.shape, np.uint8)
@@ -442,6 +444,22 @@ class Foreground:
         wanted[np.asarray(indices, np.intp) + 1] = 1
         mask: npt.NDArray[np.uint8] = wanted[blob]
         return mask, (float((c1 + ox) * f), float((r1 + oy) * f)), f
+
+    def patches(self, box: Box) -> tuple[npt.NDArray[np.uint8], npt.NDArray[np.uint8]] | None:
+        """The last frame's and the background model's pixels inside ``box`` (frame
+        pixels), at working resolution, both in the background's coordinates (None: no
+        model yet, or the box is outside it)."""
+        if self._model is None or self._last is None:
+            return None
+        f, (ox, oy) = self.factor, self._offset
+        h, w = self._last.shape
+        c1 = min(max(int(box[0] // f) - ox, 0), w)
+        r1 = min(max(int(box[1] // f) - oy, 0), h)
+        c2 = min(max(int(-(-box[2] // f)) - ox, c1), w)
+        r2 = min(max(int(-(-box[3] // f)) - oy, r1), h)
+        if c2 <= c1 or r2 <= r1:
+            return None
+        return self._last[r1:r2, c1:c2], self._model.mean[r1:r2, c1:c2]
 
     def blob_of(self, xy: npt.NDArray[np.float32]) -> npt.NDArray[np.int32]:
         """(N,) int32: index into :attr:`blobs` of the blob under each point (N, 2), -1 none."""

@@ -33,7 +33,11 @@ Per frame, :meth:`ObjectTracker.update` runs these stages in order:
 6. **Estimator.** A track's ``frames_left`` is eq. (4) at track level: tau while one of its
    points is moving, counted down otherwise, but not while a track that has moved for tau
    frames is still seen standing in its own detection (a person who stopped stays reported
-   while the foreground shows them). A track is confirmed once it has been seen moving in
+   while the foreground shows them), nor, after that, while its box still looks more like
+   it did when it was seen standing than like the background there (the stay rule,
+   ``track_stay_ratio``: the background model lets a standing person go within seconds;
+   the track stays in that box until the person walks on or the background is back). A
+   track is confirmed once it has been seen moving in
    ``min_moving_frames`` frames (a detection whose points never move, such as a ghost, is
    not an object) and its points have carried it a fraction of its size from where it was
    born (a swaying branch's flow cancels out), or, sooner, once its box looks like a
@@ -47,12 +51,14 @@ Per frame, :meth:`ObjectTracker.update` runs these stages in order:
    (:class:`tracker.scale.PersonScale`) what an upright object looks like at their row.
 10. **Report.** A confirmed track is reported while it moves or ``frames_left > 0`` (held
     only once it has moved for tau frames); without a detection, only while the estimator
-    holds at least two of its points; and only with a box plausible for a person at its row.
+    holds at least two of its points or the stay rule keeps it; and only with a box
+    plausible for a person at its row.
 """
 
 from __future__ import annotations
 
 import math
+from collections.abc import Callable
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -123,6 +129,12 @@ _RELINK_HEIGHT = 1.5
 # moves less than this many pixels a frame).
 _RELINK_ANGLE = 60.0
 _STANDSTILL = 0.2
+# The stay rule remembers a track's box once it moves less than this fraction of its
+# height a frame (it stopped, rather than went out of sight).
+_STILL_SPEED = 0.01
+
+Patches = Callable[[Box], tuple[npt.NDArray[np.uint8], npt.NDArray[np.uint8]] | None]
+"""A box's pixels in the current frame and in the background model."""
 
 
 @dataclass
@@ -158,6 +170,10 @@ class _Track:
     # The frame it was last measured on its own, and its box then (for relinking).
     seen: int = 0
     seen_box: Box = (0.0, 0.0, 0.0, 0.0)
+    # The stay rule (``track_stay_ratio``, :meth:`ObjectTracker._stays`): its box when it
+    # stopped, the frame's and the background's pixels in it then, and whether it stays.
+    template: tuple[Box, npt.NDArray[np.uint8], npt.NDArray[np.uint8]] | None = None
+    staying: bool = False
 
 
 @dataclass(frozen=True)
@@ -180,6 +196,8 @@ class Observations:
     alpha_px : the moving-window threshold for this frame size, pixels.
     nuisance : where points sway rather than travel (None: nowhere known).
     gray : the frame itself (for the appearance check; None: not scored).
+    patches : a box's pixels in the frame and in the background model (for the stay rule;
+        None: not used), :meth:`tracker.foreground.Foreground.patches`.
     """
 
     blobs: list[Blob]
@@ -196,6 +214,7 @@ class Observations:
     alpha_px: float
     nuisance: NuisanceMap | None = None
     gray: npt.NDArray[np.uint8] | None = None
+    patches: Patches | None = None
 
 
 @dataclass
@@ -354,7 +373,7 @@ class ObjectTracker:
         that sways in place never gets far for long), the
         ``appearance_*`` settings (a track that looks like a person needs no travel),
         ``track_relink_frames`` (:meth:`_relink`), ``track_partial_area`` and
-        ``track_size_smoothing`` (:meth:`_observe`).
+        ``track_size_smoothing`` (:meth:`_observe`), ``track_stay_ratio`` (:meth:`_stays`).
     frame_height : rows of the frames, pixels (for the person scale).
     """
 
@@ -371,6 +390,7 @@ class ObjectTracker:
         self.partial_area = config.track_partial_area
         self.size_smoothing = config.track_size_smoothing
         self.envelope = config.track_envelope_frames
+        self.stay_ratio = config.track_stay_ratio
         self.relink_frames = config.track_relink_frames
         # Confirmed tracks dropped while lost, with the frame they were dropped in: a new
         # track on their path may take over their id (``_relink``).
@@ -464,7 +484,7 @@ class ObjectTracker:
         cam = None if fr.obs.camera is None else fr.obs.camera.tolist()
         fr.flows = _group_medians(fr.index, fr.obs.reported, fr.obs.flow, len(self.tracks))
         for t, flow in zip(self.tracks, fr.flows, strict=True):
-            dx, dy = flow if flow is not None else t.velocity
+            dx, dy = flow if flow is not None else (0.0, 0.0) if t.staying else t.velocity
             fr.pred.append(boxes.shifted(boxes.warp_centre(t.box, cam), dx, dy))
             if flow is not None or t.n_points == 0:
                 # Without points of its own (a plain surface LK cannot follow), the box's
@@ -577,10 +597,18 @@ class ObjectTracker:
             t.moving_frames += int(t.moving and t.lost == 0)
             if t.moving:
                 t.frames_left = self.tau
-            elif not (t.lost == 0 and not t.merged and t.moving_frames >= self.tau and t.n_points):
+                t.template, t.staying = None, False
+            else:
+                seen = t.lost == 0 and not t.merged and t.moving_frames >= self.tau and t.n_points
+                still = math.hypot(*t.velocity) <= _STILL_SPEED * boxes.height(t.box)
+                if t.template is None and seen and still and t.confirmed:
+                    t.template = self._template(t, fr.obs)
                 # The countdown runs once the track is no longer seen standing: a person who
-                # stopped stays reported while the foreground still shows them.
-                t.frames_left = max(t.frames_left - 1, 0)
+                # stopped stays reported while the foreground still shows them, and then
+                # while their box still looks like them (the stay rule).
+                t.staying = t.lost > 0 and not t.merged and self._stays(t, fr.obs)
+                if not (seen or t.staying):
+                    t.frames_left = max(t.frames_left - 1, 0)
             if not t.confirmed and t.moving_frames >= self.min_moving_frames:
                 # Travel counts once the track is ``travel_frames`` old: a sway carries its
                 # points as far as a walker in half its period, then back.
@@ -590,6 +618,37 @@ class ObjectTracker:
                     t.confirmed = True
                     t.frames_left = self.tau
                     self._relink(ti, fr)
+
+    def _template(
+        self, t: _Track, obs: Observations
+    ) -> tuple[Box, npt.NDArray[np.uint8], npt.NDArray[np.uint8]] | None:
+        """``t``'s box now, with copies of the frame's and the background's pixels in it
+        (None: the stay rule is off, or nothing there)."""
+        if self.stay_ratio <= 0 or obs.patches is None:
+            return None
+        p = obs.patches(t.box)
+        return None if p is None else (t.box, p[0].copy(), p[1].copy())
+
+    def _stays(self, t: _Track, obs: Observations) -> bool:
+        """The stay rule: whether the box ``t`` stopped in looks more like it did then
+        than like the background there, by ``track_stay_ratio`` (a person standing still
+        is still there; where they left, the background is back). If so, the track is
+        held in that box."""
+        if t.template is None or obs.patches is None:
+            return False
+        box, then, backdrop = t.template
+        p = obs.patches(box)
+        if p is None:
+            return False
+        # The same box: the same pixels, give or take the edge of the frame.
+        h, w = min(p[0].shape[0], then.shape[0]), min(p[0].shape[1], then.shape[1])
+        now = p[0][:h, :w].astype(np.int16)
+        d_then = float(np.abs(now - then[:h, :w]).mean())
+        d_background = float(np.abs(now - backdrop[:h, :w]).mean())
+        if d_then >= self.stay_ratio * d_background:
+            return False
+        t.box = box
+        return True
 
     def _enveloped(self, t: _Track) -> Box:
         """This frame's reported box: its columns as they are, its rows the envelope of the
@@ -811,7 +870,7 @@ class ObjectTracker:
         held = t.frames_left > 0 and t.moving_frames >= self.tau
         if not (t.moving or held):
             return False
-        if t.lost and t.n_points < _LOST_MIN_POINTS:
+        if t.lost and t.n_points < _LOST_MIN_POINTS and not t.staying:
             return False
         return self._plausible(t.box, wh)
 
@@ -851,7 +910,8 @@ class ObjectTracker:
             if not t.confirmed and t.lost > _TENTATIVE_MAX_LOST:
                 self.suppressed += int(t.moving_frames >= self.min_moving_frames)
                 continue
-            if t.confirmed and t.lost > 0 and (t.frames_left == 0 or t.lost > self.max_lost):
+            lost_long = t.lost > self.max_lost and not t.staying
+            if t.confirmed and t.lost > 0 and (t.frames_left == 0 or lost_long):
                 self.ended.append((self.frame, t))
                 continue
             if boxes.area(t.box) < _VISIBLE_FRACTION * t.size[0] * t.size[1]:

@@ -111,11 +111,11 @@ def test_stopped_object_stays_reported_while_seen_then_goes() -> None:
     # The estimator (eq. 4 at track level) holds a track that stopped, and its countdown
     # does not run while the foreground still shows it standing; once the background model
     # has absorbed it (its points, held tau frames by the point estimator, expired by then),
-    # the track goes.
+    # the track goes (the paper's estimator alone: without the stay rule).
     tau = 12
     obj = SceneObject(1, (16, 40), ((0, 20.0, 60.0), (40, 180.0, 60.0)))  # stops at frame 40
     scene = Scene(width=320, height=200, frames=200, objects=(obj,))
-    cfg = TrackerConfig(estimation_frames=tau, window_frames=10)
+    cfg = TrackerConfig(estimation_frames=tau, window_frames=10, track_stay_ratio=0.0)
     tracker = Tracker(cfg)
     states = []
     for frame in scene:
@@ -129,6 +129,40 @@ def test_stopped_object_stays_reported_while_seen_then_goes() -> None:
     for k in range(last_moving + 1, gone):
         assert states[k] == [("estimated", tau)], (k, states[k])
     assert all(s == [] for s in states[gone:]), "reported again after it was let go"
+
+
+def _stop_and_go(stay_ratio: float) -> tuple[Scene, list[list[tuple[float, ...]]]]:
+    # Walks in, stands from frame 40 to 160 (long past the background model's absorption),
+    # walks on and out of view at frame 230.
+    obj = SceneObject(
+        1, (16, 40), ((0, 20.0, 60.0), (40, 150.0, 60.0), (160, 150.0, 60.0), (230, 330.0, 60.0))
+    )
+    scene = Scene(width=320, height=200, frames=280, objects=(obj,))
+    tracker = Tracker(TrackerConfig(track_stay_ratio=stay_ratio))
+    return scene, [[t.box for t in tracker.step(frame).tracks] for frame in scene]
+
+
+def _iou(a: tuple[float, ...], b: tuple[float, ...]) -> float:
+    w = max(0.0, min(a[2], b[2]) - max(a[0], b[0]))
+    h = max(0.0, min(a[3], b[3]) - max(a[1], b[1]))
+    inter = w * h
+    return inter / ((a[2] - a[0]) * (a[3] - a[1]) + (b[2] - b[0]) * (b[3] - b[1]) - inter)
+
+
+def test_stay_rule_keeps_a_standing_object_and_lets_its_place_go() -> None:
+    # Without the rule the track goes once the background model has let the object go;
+    # with it, the box stays on the object while it stands, and nothing stays behind on
+    # the place it left.
+    scene, plain = _stop_and_go(0.0)
+    _, staying = _stop_and_go(0.5)
+    standing = range(100, 160)
+    assert not all(plain[i] for i in standing), "the plain estimator held it all along"
+    for i in standing:
+        truth = scene.ground_truth(i)[0].box
+        assert len(staying[i]) == 1 and _iou(staying[i][0], truth) >= 0.5, (i, staying[i])
+    place = scene.ground_truth(150)[0].box
+    for i in range(200, 280):
+        assert all(_iou(b, place) < 0.1 for b in staying[i]), (i, staying[i])
 
 
 def test_occluded_object_keeps_its_id() -> None:
