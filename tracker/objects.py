@@ -373,7 +373,8 @@ class ObjectTracker:
         that sways in place never gets far for long), the
         ``appearance_*`` settings (a track that looks like a person needs no travel),
         ``track_relink_frames`` (:meth:`_relink`), ``track_partial_area`` and
-        ``track_size_smoothing`` (:meth:`_observe`), ``track_stay_ratio`` (:meth:`_stays`).
+        ``track_size_smoothing`` (:meth:`_observe`), ``track_stay_ratio`` (:meth:`_stays`),
+        ``track_merge_velocity_frames`` (a merged track's velocity).
     frame_height : rows of the frames, pixels (for the person scale).
     """
 
@@ -391,6 +392,7 @@ class ObjectTracker:
         self.size_smoothing = config.track_size_smoothing
         self.envelope = config.track_envelope_frames
         self.stay_ratio = config.track_stay_ratio
+        self.merge_velocity_frames = config.track_merge_velocity_frames
         self.relink_frames = config.track_relink_frames
         # Confirmed tracks dropped while lost, with the frame they were dropped in: a new
         # track on their path may take over their id (``_relink``).
@@ -582,7 +584,10 @@ class ObjectTracker:
             elif t.merged:
                 region = fr.dets[di if di >= 0 else fr.merged_into[ti]].box
                 inside = boxes.clamp_centre_into(fr.pred[ti], t.size, region)
+                v = t.velocity
                 self._follow(t, inside, fr.flows[ti])
+                if 0 < t.merged_frames <= self.merge_velocity_frames:
+                    t.velocity = v  # its own, not the shared detection's
                 by_own[ti] = 1
                 t.lost = 0
             else:

@@ -50,8 +50,13 @@ def test_frames_carry_the_trackers_boxes(server: Server, demo_video: Path) -> No
     assert m["stream_id"] == sid and (m["width"], m["height"]) == (320, 240)
     assert isinstance(m["ts"], float) and abs(m["ts"] - time.time()) < 60
     assert m["latency_ms"] >= 0 and set(m["global_motion"]) >= {"dx", "dy", "valid"}
+    # In order; a frame the client was too slow for may be dropped (not real time, the
+    # worker outruns it), and then a lag message reports it.
     seqs = [f["seq"] for f in frames]
-    assert seqs == list(range(seqs[0], seqs[0] + len(seqs)))
+    assert seqs == sorted(set(seqs))
+    missing = seqs[-1] - seqs[0] + 1 - len(seqs)
+    reported = sum(m["dropped"] for m in msgs if m["type"] == "lag")
+    assert missing <= reported, (missing, reported)
 
     # Exactly what the library computes on the same decoded frames.
     offline = _offline_boxes(demo_video)

@@ -7,9 +7,11 @@ import numpy as np
 import pytest
 
 from tracker import Tracker, TrackerConfig
+from tracker.counting import Line, count_tracks
+from tracker.eval import counting
 from tracker.foreground import Foreground
 from tracker.objects import ObjectTracker, _Track
-from tracker.synth import Scene, SceneObject
+from tracker.synth import Scene, SceneObject, street_scene
 
 
 def _shift_matrix(dx: float, dy: float) -> np.ndarray:
@@ -232,3 +234,17 @@ def test_a_walker_out_from_behind_a_pillar_keeps_their_id() -> None:
     # Without relinking the same walker comes out as someone new: the test can fail.
     before, after = _ids_before_and_after_a_pillar(0)
     assert len(before) == 1 and len(after) == 1 and after != before, (before, after)
+
+
+def test_walkers_meeting_at_a_line_cross_it_with_their_own_velocity() -> None:
+    # On the street two walkers meet at x = 0.5 going opposite ways. With a merged
+    # track's velocity kept (track_merge_velocity_frames), each comes out of the merge on
+    # its own side with its own id, and the line counts what the truth counts.
+    scene = street_scene()
+    tracker = Tracker(TrackerConfig(track_merge_velocity_frames=10))
+    seen = {i: [(t.id, t.box) for t in tracker.step(f).tracks] for i, f in enumerate(scene)}
+    truth = counting.tracks_of({i: [(g.id, g.box) for g in scene.ground_truth(i)] for i in seen})
+    line = Line("v50", (0.5, 0.0), (0.5, 1.0))
+    want = count_tracks(truth, counting.truth_line(line), scene.width, scene.height)
+    got = count_tracks(counting.tracks_of(seen), line, scene.width, scene.height)
+    assert (got.into, got.out) == (want.into, want.out) == (4, 2), (got.events, want.events)
