@@ -5,13 +5,14 @@ from __future__ import annotations
 
 import os
 import signal
+import sys
 import threading
 import time
 from collections.abc import Callable
 
 from service.sources import _OptionsGate
 
-from .conftest import RtspServer, Server, collect, wait_until, worker_pids
+from .conftest import RtspServer, Server, _accepts, collect, wait_until, worker_pids
 
 
 def test_rtsp_reconnects_after_server_restart(
@@ -109,7 +110,22 @@ def test_tcp_and_udp_cameras_side_by_side(server: Server, rtsp: Callable[..., Rt
         for t in ("udp", "tcp", "udp", "tcp")
     ]
     for sid in ids:
-        server.wait_state(sid, "running", timeout_s=40)
+        try:
+            server.wait_state(sid, "running", timeout_s=40)
+        except AssertionError:
+            # About 1 run in 30 the test camera (gst-rtsp-server) stops accepting after
+            # its first client and every stream sees "connection refused". That is the fixture's
+            # failure, not the service's: restart the camera on its port and the streams
+            # must reconnect and run (their reconnect is the service's own behaviour).
+            if _accepts(cam.port):
+                raise
+            print(
+                f"RTSP camera refuses connections (exit {cam.proc.poll()}); restarted",
+                file=sys.stderr,
+            )
+            cam.kill()
+            cam = rtsp(cam.port)
+            server.wait_state(sid, "running", timeout_s=40)
     assert [server.stream(s)["rtsp_transport"] for s in ids] == ["udp", "tcp", "udp", "tcp"]
 
 
