@@ -59,6 +59,13 @@ def intersection_area(a: Box, b: Box) -> float:
     return iw * ih if iw > 0 and ih > 0 else 0.0
 
 
+def iou(a: Box, b: Box) -> float:
+    """Intersection over union of two boxes (0 where both are empty)."""
+    inter = intersection_area(a, b)
+    union_ab = area(a) + area(b) - inter
+    return inter / union_ab if union_ab > 0 else 0.0
+
+
 def cover(a: Box, b: Box) -> float:
     """Fraction of box ``a``'s area that lies inside box ``b``."""
     s = area(a)

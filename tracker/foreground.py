@@ -67,6 +67,21 @@ _COVERED_FRAMES = 255
 _ISOLATED = np.array([[1], [0], [1]], np.uint8)  # a pixel's vertical neighbours
 
 
+def _cells(
+    box: Box, f: float, origin: tuple[int, int], shape: tuple[int, ...]
+) -> tuple[int, int, int, int]:
+    """The columns and rows ``(c1, r1, c2, r2)`` (end exclusive) of an image of ``shape``
+    whose top-left pixel is working pixel ``origin`` that cover ``box`` (frame pixels, ``f``
+    of them per working pixel), clamped into the image."""
+    h, w = shape[:2]
+    ox, oy = origin
+    c1 = min(max(int(box[0] // f) - ox, 0), w)
+    r1 = min(max(int(box[1] // f) - oy, 0), h)
+    c2 = min(max(int(-(-box[2] // f)) - ox, c1), w)
+    r2 = min(max(int(-(-box[3] // f)) - oy, r1), h)
+    return c1, r1, c2, r2
+
+
 def _close_vertically(
     mask: npt.NDArray[np.uint8], rect: tuple[int, int, int, int], k: int
 ) -> tuple[npt.NDArray[np.uint8], tuple[int, int]]:
@@ -432,13 +447,8 @@ class Foreground:
         """The 0/1 mask of the blobs ``indices`` (into :attr:`blobs`) inside ``box`` (frame
         pixels), at working resolution; the frame position of its top-left pixel; and the
         frame pixels per mask pixel."""
-        f = self.factor
-        h, w = self.labels.shape
-        ox, oy = self._origin
-        c1 = min(max(int(box[0] // f) - ox, 0), w)
-        r1 = min(max(int(box[1] // f) - oy, 0), h)
-        c2 = min(max(int(-(-box[2] // f)) - ox, c1), w)
-        r2 = min(max(int(-(-box[3] // f)) - oy, r1), h)
+        f, (ox, oy) = self.factor, self._origin
+        c1, r1, c2, r2 = _cells(box, f, self._origin, self.labels.shape)
         blob = self._remap[self.labels[r1:r2, c1:c2]]
         wanted = np.zeros(len(self.blobs) + 1, np.uint8)
         wanted[np.asarray(indices, np.intp) + 1] = 1
@@ -451,12 +461,7 @@ class Foreground:
         model yet, or the box is outside it)."""
         if self._model is None or self._last is None:
             return None
-        f, (ox, oy) = self.factor, self._offset
-        h, w = self._last.shape
-        c1 = min(max(int(box[0] // f) - ox, 0), w)
-        r1 = min(max(int(box[1] // f) - oy, 0), h)
-        c2 = min(max(int(-(-box[2] // f)) - ox, c1), w)
-        r2 = min(max(int(-(-box[3] // f)) - oy, r1), h)
+        c1, r1, c2, r2 = _cells(box, self.factor, self._offset, self._last.shape)
         if c2 <= c1 or r2 <= r1:
             return None
         return self._last[r1:r2, c1:c2], self._model.mean[r1:r2, c1:c2]

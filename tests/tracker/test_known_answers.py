@@ -6,7 +6,7 @@ import cv2
 import numpy as np
 import pytest
 
-from tracker import Tracker, TrackerConfig
+from tracker import Box, Tracker, TrackerConfig, boxes
 from tracker.estimator import update_estimator
 from tracker.flow import track_points
 from tracker.synth import Scene, SceneObject
@@ -131,7 +131,7 @@ def test_stopped_object_stays_reported_while_seen_then_goes() -> None:
     assert all(s == [] for s in states[gone:]), "reported again after it was let go"
 
 
-def _stop_and_go(stay_ratio: float) -> tuple[Scene, list[list[tuple[float, ...]]]]:
+def _stop_and_go(stay_ratio: float) -> tuple[Scene, list[list[Box]]]:
     # Walks in, stands from frame 40 to 160 (long past the background model's absorption),
     # walks on and out of view at frame 230.
     obj = SceneObject(
@@ -140,13 +140,6 @@ def _stop_and_go(stay_ratio: float) -> tuple[Scene, list[list[tuple[float, ...]]
     scene = Scene(width=320, height=200, frames=280, objects=(obj,))
     tracker = Tracker(TrackerConfig(track_stay_ratio=stay_ratio))
     return scene, [[t.box for t in tracker.step(frame).tracks] for frame in scene]
-
-
-def _iou(a: tuple[float, ...], b: tuple[float, ...]) -> float:
-    w = max(0.0, min(a[2], b[2]) - max(a[0], b[0]))
-    h = max(0.0, min(a[3], b[3]) - max(a[1], b[1]))
-    inter = w * h
-    return inter / ((a[2] - a[0]) * (a[3] - a[1]) + (b[2] - b[0]) * (b[3] - b[1]) - inter)
 
 
 def test_stay_rule_keeps_a_standing_object_and_lets_its_place_go() -> None:
@@ -159,10 +152,10 @@ def test_stay_rule_keeps_a_standing_object_and_lets_its_place_go() -> None:
     assert not all(plain[i] for i in standing), "the plain estimator held it all along"
     for i in standing:
         truth = scene.ground_truth(i)[0].box
-        assert len(staying[i]) == 1 and _iou(staying[i][0], truth) >= 0.5, (i, staying[i])
+        assert len(staying[i]) == 1 and boxes.iou(staying[i][0], truth) >= 0.5, (i, staying[i])
     place = scene.ground_truth(150)[0].box
     for i in range(200, 280):
-        assert all(_iou(b, place) < 0.1 for b in staying[i]), (i, staying[i])
+        assert all(boxes.iou(b, place) < 0.1 for b in staying[i]), (i, staying[i])
 
 
 def test_occluded_object_keeps_its_id() -> None:

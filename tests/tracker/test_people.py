@@ -137,10 +137,6 @@ def test_two_people_in_one_blob_become_two_detections() -> None:
     assert len(detect(m2.blobs(), _learned(), m2.mask_of, (320, 240))) == 1
 
 
-def _iou(a: Box, b: Box) -> float:
-    return float(boxes.iou_matrix(np.array([a], float), np.array([b], float))[0, 0])
-
-
 def test_a_large_walker_is_one_track_with_one_box() -> None:
     # 130 px tall in a 240 px frame: head, torso and swinging legs each with their own
     # contrast, so the background model sees it in pieces.
@@ -155,7 +151,7 @@ def test_a_large_walker_is_one_track_with_one_box() -> None:
         gt = scene.ground_truth(i)[0].box
         on = [t for t in r.tracks if boxes.intersection_area(t.box, gt) > 0]
         assert len(on) == 1, (i, r.tracks)
-        assert _iou(on[0].box, gt) >= 0.5, (i, on[0].box, gt)
+        assert boxes.iou(on[0].box, gt) >= 0.5, (i, on[0].box, gt)
         ids.add(on[0].id)
     assert len(ids) == 1
 
@@ -170,7 +166,7 @@ def test_a_walker_in_view_at_the_first_frame_is_reported_within_a_second() -> No
     for i, frame in enumerate(scene):
         r = tracker.step(frame)
         gt = scene.ground_truth(i)[0].box
-        if any(_iou(t.box, gt) >= 0.5 for t in r.tracks):
+        if any(boxes.iou(t.box, gt) >= 0.5 for t in r.tracks):
             first = i
             break
     assert first is not None and first <= 25, first
@@ -179,7 +175,7 @@ def test_a_walker_in_view_at_the_first_frame_is_reported_within_a_second() -> No
     for i in range(first + 1, len(scene)):
         r = tracker.step(scene.frame(i))
         if i >= 40:
-            assert not any(_iou(t.box, start) >= 0.3 for t in r.tracks), (i, r.tracks)
+            assert not any(boxes.iou(t.box, start) >= 0.3 for t in r.tracks), (i, r.tracks)
 
 
 def _pair_scene(gap: float) -> Scene:
@@ -215,8 +211,8 @@ def test_two_walkers_side_by_side_are_two() -> None:
         if not inside:
             continue
         checked += 1
-        matched = [max((_iou(t.box, g.box) for t in r.tracks), default=0.0) for g in pair]
+        matched = [max((boxes.iou(t.box, g.box) for t in r.tracks), default=0.0) for g in pair]
         assert min(matched) >= 0.5, (i, r.tracks, [g.box for g in pair])
-        owners = {t.id for g in pair for t in r.tracks if _iou(t.box, g.box) >= 0.5}
+        owners = {t.id for g in pair for t in r.tracks if boxes.iou(t.box, g.box) >= 0.5}
         assert len(owners) == 2, (i, r.tracks)
     assert checked > 40
