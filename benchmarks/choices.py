@@ -1,12 +1,13 @@
-"""The figures behind seven choices of docs/tracker.md, on the clips of the suite
+"""The figures behind eight choices of docs/tracker.md, on the clips of the suite
 (``python -m tracker.eval suite``): the counting lines' dead band (tracker/counting.py),
 the rules against nuisance motion (a minimum travel, the appearance check:
 tracker/appearance.py, the nuisance map: tracker/nuisance.py),
 the shadow rule's ratio (tracker/foreground.py), the reported boxes' vertical envelope,
-the relinking memory, a track's remembered size and the stay rule (tracker/objects.py).
+the relinking memory, a track's remembered size, the stay rule and a merged track's kept
+velocity (tracker/objects.py).
 
     .venv/bin/python benchmarks/choices.py [band] [rules] [shadow] [envelope] [relink] [sizes]
-        [stay]
+        [stay] [merge]
 
 1. The band: the tracker's defaults run once on every clip with ground-truth tracks (real
    clips, synthetic and random scenes); each band scored on the lines the ground truth
@@ -28,6 +29,8 @@ the relinking memory, a track's remembered size and the stay rule (tracker/objec
    counts), CDnet (regions found) and the nuisance scenes with walkers.
 7. The stay rule (``track_stay_ratio``): each ratio on the same clips as 6, with the
    false tracks of the nuisance scenes with walkers.
+8. A merged track's kept velocity (``track_merge_velocity_frames``): each memory on the
+   same clips as 6.
 
 The data folder is $FLOWSENTRY_DATA (default ../shared/data). Prints markdown tables.
 """
@@ -288,6 +291,10 @@ SIZES: Settings = (
 STAYS: Settings = (("0 (off)", {"track_stay_ratio": 0.0}),) + tuple(
     (f"{v:g}", {"track_stay_ratio": v}) for v in (0.3, 0.5, 0.7)
 )
+MERGES: Settings = tuple(
+    (f"{k}" + (" (off)" if k == 0 else ""), {"track_merge_velocity_frames": k})
+    for k in (0, 5, 10, 20)
+)
 
 
 def settings_table(names: list[str], settings: Settings, head: str, tag: str) -> list[str]:
@@ -345,7 +352,7 @@ def settings_table(names: list[str], settings: Settings, head: str, tag: str) ->
     return rows
 
 
-TABLES = ("band", "rules", "shadow", "envelope", "relink", "sizes", "stay")
+TABLES = ("band", "rules", "shadow", "envelope", "relink", "sizes", "stay", "merge")
 
 
 def main() -> int:
@@ -362,6 +369,7 @@ def main() -> int:
     for table, settings, head in (
         ("sizes", SIZES, "partial area, smoothing"),
         ("stay", STAYS, "stay ratio"),
+        ("merge", MERGES, "merge velocity frames"),
     ):
         if table in wanted:
             names = suite.load(_box_clips(clips), variants=())

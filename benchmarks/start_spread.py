@@ -9,7 +9,7 @@ enough of them to move its IoU-0.5 F by a few hundredths. A single run per clip 
 cannot tell two settings apart when they differ by less. This runs the suite's real clips,
 the MOT17-09 variants (10 fps, 640x360) and the synthetic street scene from each of the
 first ``--starts`` frames, cold, and prints per clip the mean, spread and range of IoU-0.5 F
-and the mean hit F, for the defaults and, with ``--set``, for a changed configuration (the
+and the mean hit F and IDF1, for the defaults and, with ``--set``, for a changed configuration (the
 same start frames: a paired comparison). Clips are read from $FLOWSENTRY_DATA.
 """
 
@@ -78,14 +78,17 @@ def main() -> int:
         (n, "proposed", params, s) for n in names for params in configs for s in range(args.starts)
     ]
     runs = run_jobs(jobs, 2, "start frames")
-    print(f"IoU-0.5 F over start frames 0-{args.starts - 1} (mean ± sd, min-max), hit F mean\n")
+    print(
+        f"IoU-0.5 F over start frames 0-{args.starts - 1} (mean ± sd, min-max), hit F and "
+        "IDF1 means\n"
+    )
     header = "| clip | defaults |" + (
         f" {dict(args.changes)} | difference |" if args.changes else ""
     )
     print(header)
     print("|---|---|" + ("---|---|" if args.changes else ""))
     for n in names:
-        cells, means = [], []
+        cells, means, idf1s = [], [], []
         for params in configs:
             sel = sorted(
                 (r["start"], r["scores"][0])
@@ -94,12 +97,17 @@ def main() -> int:
             )
             iou = np.array([s["iou50"]["f1"] for _, s in sel])
             hit = np.mean([s["hit"]["f1"] for _, s in sel])
+            idf1 = np.array([s["idf1"] for _, s in sel])
             means.append(iou)
+            idf1s.append(idf1)
             spread = f"{iou.mean():.3f} ± {iou.std():.3f} ({iou.min():.3f}-{iou.max():.3f})"
-            cells.append(f"{spread}, hit {hit:.3f}")
+            cells.append(f"{spread}, hit {hit:.3f}, IDF1 {idf1.mean():.3f}")
         if args.changes:
-            d = means[1] - means[0]
-            cells.append(f"{d.mean():+.3f} (better at {int((d > 0).sum())} of {len(d)} starts)")
+            d, di = means[1] - means[0], idf1s[1] - idf1s[0]
+            cells.append(
+                f"{d.mean():+.3f} (better at {int((d > 0).sum())} of {len(d)} starts); "
+                f"IDF1 {di.mean():+.3f} (better at {int((di > 0).sum())})"
+            )
         print(f"| {n} | " + " | ".join(cells) + " |")
     print(f"\n({time.perf_counter() - t0:.0f} s)", file=sys.stderr)
     return 0

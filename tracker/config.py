@@ -135,10 +135,11 @@ class TrackerConfig:
     # background there: mean |now - then| < this x mean |now - background| (0 = off: the
     # estimator's tau alone; docs/tracker.md, "Staying").
     track_stay_ratio: float = 0.3
-    # A track inside another object's detection keeps the velocity it had when it went in
-    # for up to this many frames (0 = off: its velocity follows its box clamped into the
-    # shared detection; docs/tracker.md, "Identity across gaps").
-    track_merge_velocity_frames: int = 0
+    # A track inside another object's detection while the two move against each other (two
+    # people crossing) keeps the velocity it had when it went in, for up to this many
+    # frames (0 = off: its velocity follows its box clamped into the shared detection;
+    # docs/tracker.md, "Identity across gaps").
+    track_merge_velocity_frames: int = 10
     # A track confirmed near where a lost track was (or a lost track's path leads, for up
     # to this many frames after it was dropped) takes over its id, unless the two were both
     # seen on their own at once: a person who comes out of a group or from behind an

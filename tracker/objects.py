@@ -556,6 +556,20 @@ class ObjectTracker:
             if best >= 0:
                 fr.extra.setdefault(best, []).append(di)
 
+    def _crossing_merges(self, fr: _Frame) -> set[int]:
+        """The tracks inside another object's detection that move against that object:
+        their velocities before this frame point apart (two people crossing; people who
+        walk together move alike, and the shared detection's motion is theirs too)."""
+        if self.merge_velocity_frames <= 0:
+            return set()
+        owner = {d: t for t, d in fr.assigned.items()}
+        out = set()
+        for ti, di in fr.merged_into.items():
+            u, v = self.tracks[owner[di]].velocity, self.tracks[ti].velocity
+            if u[0] * v[0] + u[1] * v[1] < 0:
+                out.add(ti)
+        return out
+
     def _observe_all(self, fr: _Frame) -> None:
         """Stages 5-6: every track moved to what was seen of it, its estimator stepped."""
         merged_dets = set(fr.merged_into.values())
@@ -566,6 +580,7 @@ class ObjectTracker:
         # for points in no detection); by_own[k]: whether track k counts its own points.
         by_det = np.full(nd + 1, -1, np.intp)
         by_own = np.zeros(len(self.tracks) + 1, np.int8)  # 0 no, 1 if in a det, 2 if reported
+        crossing = self._crossing_merges(fr)
         for ti, t in enumerate(self.tracks):
             t.age += 1
             di = fr.assigned.get(ti, -1)
@@ -586,8 +601,8 @@ class ObjectTracker:
                 inside = boxes.clamp_centre_into(fr.pred[ti], t.size, region)
                 v = t.velocity
                 self._follow(t, inside, fr.flows[ti])
-                if 0 < t.merged_frames <= self.merge_velocity_frames:
-                    t.velocity = v  # its own, not the shared detection's
+                if ti in crossing and t.merged_frames <= self.merge_velocity_frames:
+                    t.velocity = v  # its own, not the other object's
                 by_own[ti] = 1
                 t.lost = 0
             else:

@@ -236,15 +236,25 @@ def test_a_walker_out_from_behind_a_pillar_keeps_their_id() -> None:
     assert len(before) == 1 and len(after) == 1 and after != before, (before, after)
 
 
-def test_walkers_meeting_at_a_line_cross_it_with_their_own_velocity() -> None:
-    # On the street two walkers meet at x = 0.5 going opposite ways. With a merged
-    # track's velocity kept (track_merge_velocity_frames), each comes out of the merge on
-    # its own side with its own id, and the line counts what the truth counts.
+def _street_counts(merge_velocity_frames: int) -> tuple[tuple[int, int], tuple[int, int]]:
+    """The street's v50 line counted on the tracker's tracks and on the truth (in, out)."""
     scene = street_scene()
-    tracker = Tracker(TrackerConfig(track_merge_velocity_frames=10))
+    tracker = Tracker(TrackerConfig(track_merge_velocity_frames=merge_velocity_frames))
     seen = {i: [(t.id, t.box) for t in tracker.step(f).tracks] for i, f in enumerate(scene)}
     truth = counting.tracks_of({i: [(g.id, g.box) for g in scene.ground_truth(i)] for i in seen})
     line = Line("v50", (0.5, 0.0), (0.5, 1.0))
     want = count_tracks(truth, counting.truth_line(line), scene.width, scene.height)
     got = count_tracks(counting.tracks_of(seen), line, scene.width, scene.height)
-    assert (got.into, got.out) == (want.into, want.out) == (4, 2), (got.events, want.events)
+    return (got.into, got.out), (want.into, want.out)
+
+
+def test_walkers_meeting_at_a_line_cross_it_with_their_own_velocity() -> None:
+    # On the street two walkers meet at x = 0.5 going opposite ways. With a merged
+    # track's velocity kept while the two move against each other (the default
+    # track_merge_velocity_frames), each comes out of the merge on its own side with its
+    # own id, and the line counts what the truth counts.
+    got, want = _street_counts(TrackerConfig().track_merge_velocity_frames)
+    assert got == want == (4, 2), (got, want)
+    # Off, the merged track learns the other walker's motion and turns back with it.
+    got, want = _street_counts(0)
+    assert got != want, (got, want)
