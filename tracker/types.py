@@ -139,3 +139,18 @@ class FrameResult:
     @property
     def boxes(self) -> list[Box]:
         return [t.box for t in self.tracks]
+
+    @property
+    def xyxy(self) -> npt.NDArray[np.float64]:
+        """The tracks' boxes as one read-only ``(N, 4)`` array of ``x1, y1, x2, y2``, in
+        the order of :attr:`tracks` (for callers that work in numpy)."""
+        out = np.array([t.box for t in self.tracks], np.float64).reshape(len(self.tracks), 4)
+        out.setflags(write=False)
+        return out
+
+    @property
+    def track_ids(self) -> npt.NDArray[np.int64]:
+        """The tracks' ids as one read-only ``(N,)`` array, in the order of :attr:`xyxy`."""
+        out = np.array([t.id for t in self.tracks], np.int64)
+        out.setflags(write=False)
+        return out

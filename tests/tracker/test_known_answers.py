@@ -82,6 +82,11 @@ def test_walking_object_is_tracked_with_one_stable_id() -> None:
             for t in r.tracks:  # plain Python values (they go to JSON as they are)
                 assert {type(t.id), type(t.n_points), type(t.age)} == {int}
                 assert {type(v) for v in t.box} == {float}
+            # The same tracks as arrays, in the same order, read-only.
+            assert r.xyxy.shape == (len(r.tracks), 4) and r.track_ids.shape == (len(r.tracks),)
+            assert r.xyxy.tolist() == [list(t.box) for t in r.tracks]
+            assert r.track_ids.tolist() == [t.id for t in r.tracks]
+            assert not (r.xyxy.flags.writeable or r.track_ids.flags.writeable)
     assert hits >= 40
     assert len(set(ids)) == 1
 
@@ -214,6 +219,7 @@ def test_single_frame_and_reset() -> None:
 def test_results_do_not_alias_internal_buffers() -> None:
     tracker = Tracker()
     r = tracker.step(texture(60, 80))
+    assert r.xyxy.shape == (0, 4) and r.track_ids.shape == (0,)  # no track yet
     with pytest.raises(ValueError):
         r.points.xy[0, 0] = 5.0
     xy = r.points.xy.copy()
