@@ -29,8 +29,8 @@ import numpy as np
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 from service.events import Events, SnapshotDue  # noqa: E402
+from service.frames import Frame  # noqa: E402
 from service.model import WorkerTiming  # noqa: E402
-from service.sources import Frame  # noqa: E402
 from service.worker import encode_snapshot  # noqa: E402
 from service.zones import Analytics, Line, Zone  # noqa: E402
 from tracker import Track, Tracker, TrackerConfig  # noqa: E402

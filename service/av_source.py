@@ -5,7 +5,7 @@ then turns to gray and reduces to ~384 px: at 1080p most of the per-frame cost
 (``benchmarks/decode.py``). Here the decoder's YUV output is reduced and converted to luma
 at the processing size in one swscale call (area averaging, like the tracker's own
 reduction), and colour is made only when a snapshot or the preview asks for it
-(:meth:`service.sources.Frame.bgr`, from the last frame, at their own rate).
+(:meth:`service.frames.Frame.bgr`, from the last frame, at their own rate).
 
 Deadlines: FFmpeg's open and read timeouts (``av.open(timeout=(open, read))``), so a hung
 server cannot block a read. RTSP over TCP or UDP is an option of the open
@@ -32,7 +32,7 @@ from av.video.reformatter import VideoReformatter
 
 from tracker import TrackerConfig, reduced_size
 
-from .sources import Frame, SourceError
+from .frames import Frame, SourceError
 from .urls import ParsedUrl
 
 log = logging.getLogger("flowsentry.sources")

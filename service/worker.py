@@ -30,8 +30,9 @@ import numpy.typing as npt
 from tracker import FrameResult, NuisancePicture, Tracker, TrackerConfig, reduced_size
 
 from .events import Events, SnapshotDue
+from .frames import Frame, Source, SourceError
 from .model import State, StreamSpec, WorkerTiming, running_mean, status_message
-from .sources import Frame, Pacer, Source, SourceError, make_source
+from .sources import Pacer, make_source
 from .urls import ParsedUrl, redact, redact_text
 from .zones import Analytics
 

@@ -13,7 +13,7 @@ import numpy as np
 import pytest
 
 from service.av_source import AvSource
-from service.sources import Frame, SourceError
+from service.frames import Frame, SourceError
 from tracker import TrackerConfig, demo_scene
 
 from .conftest import Server, wait_until
