@@ -9,8 +9,9 @@ enough of them to move its IoU-0.5 F by a few hundredths. A single run per clip 
 cannot tell two settings apart when they differ by less. This runs the suite's real clips,
 the MOT17-09 variants (10 fps, 640x360) and the synthetic street scene from each of the
 first ``--starts`` frames, cold, and prints per clip the mean, spread and range of IoU-0.5 F
-and the mean hit F and IDF1, for the defaults and, with ``--set``, for a changed configuration (the
-same start frames: a paired comparison). Clips are read from $FLOWSENTRY_DATA.
+and the mean hit F and IDF1, for the defaults and, with ``--set``, for a changed
+configuration (the same start frames: a paired comparison). Clips are read from
+$FLOWSENTRY_DATA.
 """
 
 from __future__ import annotations

@@ -374,7 +374,8 @@ class ObjectTracker:
         ``appearance_*`` settings (a track that looks like a person needs no travel),
         ``track_relink_frames`` (:meth:`_relink`), ``track_partial_area`` and
         ``track_size_smoothing`` (:meth:`_observe`), ``track_stay_ratio`` (:meth:`_stays`),
-        ``track_merge_velocity_frames`` (a merged track's velocity).
+        ``track_merge_velocity_frames`` (:meth:`_crossing_merges`: a crossing track keeps its
+        velocity).
     frame_height : rows of the frames, pixels (for the person scale).
     """
 
