@@ -135,6 +135,9 @@ _STILL_SPEED = 0.01
 
 Patches = Callable[[Box], tuple[npt.NDArray[np.uint8], npt.NDArray[np.uint8]] | None]
 """A box's pixels in the current frame and in the background model."""
+Template = tuple[Box, npt.NDArray[np.uint8], npt.NDArray[np.uint8]]
+"""The stay rule's memory of a track: its box when it stopped, the frame's and the
+background's pixels in it then."""
 
 
 @dataclass
@@ -172,7 +175,7 @@ class _Track:
     seen_box: Box = (0.0, 0.0, 0.0, 0.0)
     # The stay rule (``track_stay_ratio``, :meth:`ObjectTracker._stays`): its box when it
     # stopped, the frame's and the background's pixels in it then, and whether it stays.
-    template: tuple[Box, npt.NDArray[np.uint8], npt.NDArray[np.uint8]] | None = None
+    template: Template | None = None
     staying: bool = False
 
 
@@ -640,9 +643,7 @@ class ObjectTracker:
                     t.frames_left = self.tau
                     self._relink(ti, fr)
 
-    def _template(
-        self, t: _Track, obs: Observations
-    ) -> tuple[Box, npt.NDArray[np.uint8], npt.NDArray[np.uint8]] | None:
+    def _template(self, t: _Track, obs: Observations) -> Template | None:
         """``t``'s box now, with copies of the frame's and the background's pixels in it
         (None: the stay rule is off, or nothing there)."""
         if self.stay_ratio <= 0 or obs.patches is None:

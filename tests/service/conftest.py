@@ -320,7 +320,7 @@ def start_rtsp(port: int = 0, size: str = "320x240", tries: int = 3) -> RtspServ
         )
         assert proc.stdout is not None
         line = proc.stdout.readline()
-        if line.startswith("PORT ") and _accepts(int(line.split()[1])):
+        if line.startswith("PORT ") and accepts(int(line.split()[1])):
             return RtspServer(int(line.split()[1]), proc)
         proc.kill()
         proc.wait(10)
@@ -330,7 +330,7 @@ def start_rtsp(port: int = 0, size: str = "320x240", tries: int = 3) -> RtspServ
     pytest.fail(f"RTSP server did not start in {tries} tries: {problems}")
 
 
-def _accepts(port: int) -> bool:
+def accepts(port: int) -> bool:
     try:
         with socket.create_connection(("127.0.0.1", port), timeout=5):
             return True
@@ -504,7 +504,7 @@ def start_mosquitto(
         proc = subprocess.Popen(["mosquitto", "-c", str(conf)], stdout=log, stderr=log)
 
         def up(proc: subprocess.Popen[bytes] = proc, p: int = p) -> bool:
-            return proc.poll() is not None or _accepts(p)
+            return proc.poll() is not None or accepts(p)
 
         wait_until(up, 10, "mosquitto to listen")
         if proc.poll() is None:

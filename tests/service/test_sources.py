@@ -12,7 +12,7 @@ from collections.abc import Callable
 
 from service.sources import _OptionsGate
 
-from .conftest import RtspServer, Server, _accepts, collect, wait_until, worker_pids
+from .conftest import RtspServer, Server, accepts, collect, wait_until, worker_pids
 
 
 def test_rtsp_reconnects_after_server_restart(
@@ -117,7 +117,7 @@ def test_tcp_and_udp_cameras_side_by_side(server: Server, rtsp: Callable[..., Rt
             # its first client and every stream sees "connection refused". That is the fixture's
             # failure, not the service's: restart the camera on its port and the streams
             # must reconnect and run (their reconnect is the service's own behaviour).
-            if _accepts(cam.port):
+            if accepts(cam.port):
                 raise
             print(
                 f"RTSP camera refuses connections (exit {cam.proc.poll()}); restarted",
