@@ -37,7 +37,11 @@ def main() -> None:
         f"! x264enc tune=zerolatency speed-preset=ultrafast key-int-max={args.fps} "
         f"! rtph264pay name=pay0 pt=96 config-interval=1 )"
     )
-    factory.set_shared(True)
+    # Each client gets its own pipeline. Shared media aborted the server about once in 15
+    # starts of four clients at once, two over UDP and two over TCP (Debian 12's
+    # gst-rtsp-server: "rtsp-media.c:2766:gst_rtsp_media_get_rates: assertion failed";
+    # CI, 2026-12-21); unshared, 43 such starts in a row ran clean.
+    factory.set_shared(False)
     server.get_mount_points().add_factory("/test", factory)
     if server.attach(None) == 0:
         sys.exit("rtsp_server: could not bind")

@@ -113,10 +113,11 @@ def test_tcp_and_udp_cameras_side_by_side(server: Server, rtsp: Callable[..., Rt
         try:
             server.wait_state(sid, "running", timeout_s=40)
         except AssertionError:
-            # About 1 run in 30 the test camera (gst-rtsp-server) stops accepting after
-            # its first client and every stream sees "connection refused". That is the fixture's
-            # failure, not the service's: restart the camera on its port and the streams
-            # must reconnect and run (their reconnect is the service's own behaviour).
+            # The test camera (gst-rtsp-server) used to abort about once in 15 such starts
+            # (shared media; docker/camera/rtsp_camera.py now serves each client its own)
+            # and every stream saw "connection refused". Should the camera die again, that
+            # is the fixture's failure, not the service's: restart it on its port and the
+            # streams must reconnect and run (their reconnect is the service's own).
             if accepts(cam.port):
                 raise
             print(
