@@ -1,13 +1,13 @@
-"""The figures behind eight choices of docs/tracker.md, on the clips of the suite
+"""The figures behind nine choices of docs/tracker.md, on the clips of the suite
 (``python -m tracker.eval suite``): the counting lines' dead band (tracker/counting.py),
 the rules against nuisance motion (a minimum travel, the appearance check:
 tracker/appearance.py, the nuisance map: tracker/nuisance.py),
 the shadow rule's ratio (tracker/foreground.py), the reported boxes' vertical envelope,
 the relinking memory, a track's remembered size, the stay rule and a merged track's kept
-velocity (tracker/objects.py).
+velocity (tracker/objects.py), the global gain divided out (tracker/foreground.py).
 
     .venv/bin/python benchmarks/choices.py [band] [rules] [shadow] [envelope] [relink] [sizes]
-        [stay] [merge]
+        [stay] [merge] [gain]
 
 1. The band: the tracker's defaults run once on every clip with ground-truth tracks (real
    clips, synthetic and random scenes); each band scored on the lines the ground truth
@@ -31,6 +31,7 @@ velocity (tracker/objects.py).
    false tracks of the nuisance scenes with walkers.
 8. A merged track's kept velocity (``track_merge_velocity_frames``): each memory on the
    same clips as 6.
+9. The global gain (``foreground_gain_compensation``): off and on, on the same clips as 6.
 
 The data folder is $FLOWSENTRY_DATA (default ../shared/data). Prints markdown tables.
 """
@@ -295,6 +296,10 @@ MERGES: Settings = tuple(
     (f"{k}" + (" (off)" if k == 0 else ""), {"track_merge_velocity_frames": k})
     for k in (0, 5, 10, 20)
 )
+GAINS: Settings = (
+    ("off", {"foreground_gain_compensation": False}),
+    ("on (default)", {"foreground_gain_compensation": True}),
+)
 
 
 def settings_table(names: list[str], settings: Settings, head: str, tag: str) -> list[str]:
@@ -352,7 +357,7 @@ def settings_table(names: list[str], settings: Settings, head: str, tag: str) ->
     return rows
 
 
-TABLES = ("band", "rules", "shadow", "envelope", "relink", "sizes", "stay", "merge")
+TABLES = ("band", "rules", "shadow", "envelope", "relink", "sizes", "stay", "merge", "gain")
 
 
 def main() -> int:
@@ -370,6 +375,7 @@ def main() -> int:
         ("sizes", SIZES, "partial area, smoothing"),
         ("stay", STAYS, "stay ratio"),
         ("merge", MERGES, "merge velocity frames"),
+        ("gain", GAINS, "global gain divided out"),
     ):
         if table in wanted:
             names = suite.load(_box_clips(clips), variants=())

@@ -9,9 +9,9 @@ enough of them to move its IoU-0.5 F by a few hundredths. A single run per clip 
 cannot tell two settings apart when they differ by less. This runs the suite's real clips,
 the MOT17-09 variants (10 fps, 640x360) and the synthetic street scene from each of the
 first ``--starts`` frames, cold, and prints per clip the mean, spread and range of IoU-0.5 F
-and the mean hit F and IDF1, for the defaults and, with ``--set``, for a changed
-configuration (the same start frames: a paired comparison). Clips are read from
-$FLOWSENTRY_DATA.
+and the mean hit F, IDF1 and line counts' accuracy, for the defaults and, with ``--set``,
+for a changed configuration (the same start frames: a paired comparison). Clips are read
+from $FLOWSENTRY_DATA.
 """
 
 from __future__ import annotations
@@ -66,6 +66,12 @@ def prepare(changes: list[tuple[str, Any]]) -> tuple[list[SuiteClip], list[str],
     return clips, names, [()] + ([tuple(changes)] if changes else [])
 
 
+def _accuracy(run: dict[str, Any]) -> float:
+    """A run's line counts' accuracy (NaN where its clip has no crossings)."""
+    acc = run.get("counting", {}).get("accuracy")
+    return float("nan") if acc is None else float(acc)
+
+
 def main() -> int:
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     ap.add_argument("--starts", type=int, default=8, help="start frames 0 .. N-1 (>= 1)")
@@ -80,8 +86,8 @@ def main() -> int:
     ]
     runs = run_jobs(jobs, 2, "start frames")
     print(
-        f"IoU-0.5 F over start frames 0-{args.starts - 1} (mean ± sd, min-max), hit F and "
-        "IDF1 means\n"
+        f"IoU-0.5 F over start frames 0-{args.starts - 1} (mean ± sd, min-max), hit F, "
+        "IDF1 and counts (line counts' accuracy) means\n"
     )
     header = "| clip | defaults |" + (
         f" {dict(args.changes)} | difference |" if args.changes else ""
@@ -89,7 +95,7 @@ def main() -> int:
     print(header)
     print("|---|---|" + ("---|---|" if args.changes else ""))
     for n in names:
-        cells, means, idf1s = [], [], []
+        cells, means, idf1s, counts = [], [], [], []
         for params in configs:
             sel = sorted(
                 (r["start"], r["scores"][0])
@@ -99,15 +105,26 @@ def main() -> int:
             iou = np.array([s["iou50"]["f1"] for _, s in sel])
             hit = np.mean([s["hit"]["f1"] for _, s in sel])
             idf1 = np.array([s["idf1"] for _, s in sel])
+            count = np.array(
+                [
+                    _accuracy(r)
+                    for r in runs
+                    if r["clip"] == n and tuple(r["params"].items()) == params
+                ]
+            )
             means.append(iou)
             idf1s.append(idf1)
+            counts.append(count)
             spread = f"{iou.mean():.3f} ± {iou.std():.3f} ({iou.min():.3f}-{iou.max():.3f})"
-            cells.append(f"{spread}, hit {hit:.3f}, IDF1 {idf1.mean():.3f}")
+            cells.append(
+                f"{spread}, hit {hit:.3f}, IDF1 {idf1.mean():.3f}, counts {count.mean():.2f}"
+            )
         if args.changes:
             d, di = means[1] - means[0], idf1s[1] - idf1s[0]
             cells.append(
                 f"{d.mean():+.3f} (better at {int((d > 0).sum())} of {len(d)} starts); "
-                f"IDF1 {di.mean():+.3f} (better at {int((di > 0).sum())})"
+                f"IDF1 {di.mean():+.3f} (better at {int((di > 0).sum())}); "
+                f"counts {counts[1].mean() - counts[0].mean():+.2f}"
             )
         print(f"| {n} | " + " | ".join(cells) + " |")
     print(f"\n({time.perf_counter() - t0:.0f} s)", file=sys.stderr)

@@ -73,6 +73,11 @@ class TrackerConfig:
     # foreground (tracker/foreground.py; MOG2's tau). Higher values keep more dark clothes
     # and legs and more dark foliage: docs/tracker.md, "Shadows".
     foreground_shadow_ratio: float = 0.5
+    # The frame's global gain against the background image (a flickering light, a camera's
+    # automatic exposure) is measured every frame and divided out before the subtraction,
+    # so that a light a few per cent brighter does not turn every bright pixel into
+    # foreground (tracker/foreground.py; docs/tracker.md, "Global gain").
+    foreground_gain_compensation: bool = True
     min_object_area_fraction: float = 6e-4
     # Nor can a detection more than this many times taller than it is wide, or wider than
     # it is tall, where this is set (it may still join one): ripples stacked by the

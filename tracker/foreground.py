@@ -29,6 +29,13 @@ tracked points by how well the frame then matches the background image), and the
 shifted forward again, so a vibrating camera does not paint edges into the mask. When the
 offset grows beyond ``max_drift_fraction`` of the width (a camera that pans), the model
 restarts from the current frame.
+
+Global gain (``gain_compensation``): a light that flickers or a camera's automatic exposure
+scales every pixel by a few per cent at once, which on a bright or textured scene turns
+most of the frame into foreground, in pieces too small and scattered for the flood guard.
+Each aligned frame's gain against the background image is measured on a sparse grid of
+pixels (the median of their ratios, then the median again of those within a few per cent
+of it, so that objects in view do not pull it) and divided out before the comparison.
 """
 
 from __future__ import annotations
@@ -65,6 +72,15 @@ _ABSORB_FRACTION = 0.2
 # countdown starts at 255).
 _COVERED_FRAMES = 255
 _ISOLATED = np.array([[1], [0], [1]], np.uint8)  # a pixel's vertical neighbours
+# Global gain: measured on every this many working pixels (each way) whose background is at
+# least this bright; the second median keeps the ratios within this fraction of the first;
+# a gain within this fraction of 1 is left alone (sensor noise), one beyond the bounds is
+# no gain (a scene that changed altogether: the flood guard's case).
+_GAIN_GRID = 8
+_GAIN_DARK = 24
+_GAIN_TRIM = 0.05
+_GAIN_MIN = 0.01
+_GAIN_BOUNDS = (0.6, 1.6)
 
 
 def _cells(
@@ -230,6 +246,8 @@ class Foreground:
     shadow_ratio : a pixel darker than the background down to this fraction of it is a
         shadow, not foreground (:class:`SigmaDelta`; 1: no shadow rule, every darker pixel
         stays foreground; 0: every darker pixel is a shadow).
+    gain_compensation : divide the frame's global gain against the background out before
+        the comparison (the module docstring).
     """
 
     def __init__(
@@ -239,9 +257,11 @@ class Foreground:
         min_area_fraction: float = 1e-4,
         max_drift_fraction: float = 0.05,
         shadow_ratio: float = 0.5,
+        gain_compensation: bool = True,
     ) -> None:
         self.work_width = work_width
         self.shadow_ratio = shadow_ratio
+        self.gain_compensation = gain_compensation
         self.close_fraction = close_fraction
         self.min_area_fraction = min_area_fraction
         self.max_drift_fraction = max_drift_fraction
@@ -318,6 +338,29 @@ class Foreground:
         )
         return out
 
+    def _ungained(
+        self, img: npt.NDArray[np.uint8], background: npt.NDArray[np.uint8]
+    ) -> npt.NDArray[np.uint8]:
+        """``img`` with its global gain against ``background`` divided out (the module
+        docstring); ``img`` itself where there is none to speak of."""
+        if not self.gain_compensation:
+            return img
+        g = _GAIN_GRID
+        ref = background[g // 2 :: g, g // 2 :: g].astype(np.float32)
+        now = img[g // 2 :: g, g // 2 :: g].astype(np.float32)
+        lit = ref >= _GAIN_DARK
+        if np.count_nonzero(lit) < 16:
+            return img
+        ratio = now[lit] / ref[lit]
+        gain = float(np.median(ratio))
+        near = ratio[np.abs(ratio - gain) <= _GAIN_TRIM * gain]
+        if len(near):
+            gain = float(np.median(near))
+        if abs(gain - 1.0) < _GAIN_MIN or not _GAIN_BOUNDS[0] <= gain <= _GAIN_BOUNDS[1]:
+            return img
+        out: npt.NDArray[np.uint8] = cv2.convertScaleAbs(img, alpha=1.0 / gain)
+        return out
+
     @property
     def ready(self) -> bool:
         """False until the model has seen a frame before the current one."""
@@ -331,12 +374,14 @@ class Foreground:
         self.factor = f
         aligned = self._shift(small, self._offset, inverse=True)
         self._ref = aligned[::2, ::2]
-        self._last = aligned
         if self._model is None:
+            self._last = aligned
             self._model = SigmaDelta(aligned, shadow_ratio=self.shadow_ratio)
             mask = np.zeros(aligned.shape, np.uint8)
         else:
-            mask = self._model.apply(aligned)
+            # Under the background's light: the frame the stay rule's patches compare too.
+            self._last = self._ungained(aligned, self._model.mean)
+            mask = self._model.apply(self._last)
         self._frames += 1
         self.flooded = self.ready and cv2.countNonZero(mask) > _FLOOD_FRACTION * mask.size
         # An upright person's head, torso and legs contrast differently with the background

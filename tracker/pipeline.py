@@ -149,6 +149,7 @@ class Tracker:
             cfg.foreground_width_px,
             cfg.foreground_close_fraction,
             shadow_ratio=cfg.foreground_shadow_ratio,
+            gain_compensation=cfg.foreground_gain_compensation,
         )
         self._next_point_id = 0
         self._since_reset = 0

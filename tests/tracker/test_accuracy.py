@@ -21,7 +21,7 @@ TOL = 0.03
 # tolerance there, still far below what a real regression costs.
 TOL_MOT = 0.045
 HIT_STREET, IOU_STREET = 0.860, 0.823
-HIT_MOT, IOU_MOT = 0.707, 0.576
+HIT_MOT, IOU_MOT = 0.717, 0.623
 
 
 def test_demo_scene_accuracy() -> None:

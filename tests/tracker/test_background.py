@@ -114,3 +114,35 @@ def test_vertical_closing_on_the_foreground_part_equals_the_whole_frame_closing(
         got = np.zeros_like(mask)
         got[y0 : y0 + part.shape[0], x0 : x0 + part.shape[1]] = part
         assert np.array_equal(got, want), f"trial {trial}, k {k}"
+
+
+def _flickered(bg: np.ndarray, t: int) -> np.ndarray:
+    """``bg`` lit by a light whose gain swings 6 % either way (a failing tube)."""
+    gain = 1.0 + 0.06 * np.sin(2 * np.pi * t / 8)
+    return np.clip(bg.astype(np.float32) * gain, 0, 255).astype(np.uint8)
+
+
+def _flicker_masks(gain_compensation: bool) -> tuple[float, float]:
+    """The largest share of an empty flickering frame that comes out foreground, and the
+    share of a square (an object passing under the same light) that does."""
+    from tracker.foreground import Foreground
+
+    bg = np.clip(_texture().astype(np.float32) + 60, 0, 255).astype(np.uint8)  # a bright scene
+    fg = Foreground(W, gain_compensation=gain_compensation)
+    for _ in range(30):  # a steady light first: the model's spread settles
+        fg.update(bg, None)
+    empty = 0.0
+    for t in range(1, 12):  # then it flickers
+        fg.update(_flickered(bg, t), None)
+        empty = max(empty, sum(b.area for b in fg.blobs) / (H * W))
+    fg.update(_flickered(_with_square(bg, 60, value=20), 2), None)
+    square = sum(b.area for b in fg.blobs if b.box[0] >= 55 and b.box[2] <= 85) / (40 * 20)
+    return empty, square
+
+
+def test_a_flickering_light_is_divided_out_and_objects_under_it_stay_foreground() -> None:
+    empty, square = _flicker_masks(gain_compensation=True)
+    assert empty < 0.01
+    assert square > 0.9
+    # Without the compensation the same light turns much of the frame into foreground.
+    assert _flicker_masks(gain_compensation=False)[0] > 0.1

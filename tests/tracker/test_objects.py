@@ -134,18 +134,20 @@ def test_lighting_step_keeps_the_walker(step: float) -> None:
                 assert kept and kept[0].box[0] < g[2] and g[0] < kept[0].box[2], (i, r.tracks)
 
 
-def test_gradual_brightening_that_floods_the_mask_is_flagged() -> None:
+@pytest.mark.parametrize("gain_compensation", [False, True])
+def test_gradual_brightening_that_floods_the_mask_is_flagged(gain_compensation: bool) -> None:
     # +20 gray levels in one frame: under the brightness-step threshold (25), but most of
-    # the frame turns "foreground"; the guard flags it instead of making tracks of it.
+    # the frame turns "foreground"; the guard flags it instead of making tracks of it. With
+    # the global gain divided out (the default) the mask does not flood: no flag is needed.
     scene = Scene(width=320, height=200, frames=60, lighting_steps=((40, 20.0),))
-    tracker = Tracker(TrackerConfig())
+    tracker = Tracker(TrackerConfig(foreground_gain_compensation=gain_compensation))
     flagged = []
     for i, frame in enumerate(scene):
         r = tracker.step(frame)
         assert r.tracks == (), i
         if r.flags:
             flagged.append((i, r.flags))
-    assert flagged == [(40, ("lighting_change",))]
+    assert flagged == ([] if gain_compensation else [(40, ("lighting_change",))])
 
 
 def test_greedy_assignment_takes_the_best_free_pair_first() -> None:

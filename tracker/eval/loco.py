@@ -40,6 +40,7 @@ GRID: dict[str, tuple[Any, ...]] = {
     "min_object_area_fraction": (2e-4, 4e-4, 6e-4, 8e-4),
     "processing_width_px": (320, 384, 480),
     "foreground_close_fraction": (0.025, 0.035, 0.05, 0.07),
+    "foreground_gain_compensation": (False, True),
 }
 
 
