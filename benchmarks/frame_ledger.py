@@ -1,0 +1,223 @@
+"""Where a served frame's time goes: ms per frame of every stage from the decoder to the
+text a WebSocket subscriber is sent, for one stream and for several at once (issue #26).
+
+    .venv/bin/python benchmarks/frame_ledger.py [--size 384x288] [--frames 300]
+        [--streams 1,8] [--points]
+
+Each stream is the service's own ``Worker`` (service/worker.py: its reader and tracker
+threads) on PETS09 transcoded to H.264 (benchmarks/clips.py), not paced (``realtime:
+false``: as fast as it goes, no frame lost), with one zone and one counting line, and
+publishing as a worker process does: each message goes over a real ``multiprocessing``
+pipe as the pool's ``Published`` report (pickled, written; read, unpickled on the other
+end, service/pool.py), and there a ``Hub`` (service/hub.py) with one subscriber
+(``--points``: one that asked for the points) turns it into the JSON text the API would
+send. Not covered: the event loop's hand-over (``call_soon_threadsafe``) and the WebSocket
+write itself (``benchmarks/service_streams.py`` measures the whole service end to end).
+
+Each stage is timed by wrapping the function that implements it, in CPU time of the thread
+that runs it (``time.thread_time``: the reader and the tracker threads share the GIL, and
+wall time would count one's waits in the other's stages); per frame tracked (decoding and
+reformatting: per frame read). "frame message" is what the worker's ``_emit`` spends beside
+the zones, the events and the hand-over (the message's dictionary). "receiving end" is
+the CPU time of the thread that reads the pipe and feeds the hub, per frame: the API
+process's share without the event loop and the socket. The last rows: the worker's stages
+summed, and its process's CPU time per frame without the receiving thread (decoding and
+swscale run threads of their own, which the per-thread rows do not see). With
+``--streams N`` the N streams run in N processes at once (as the pool spreads streams over
+its worker processes), each timed as above; a row is the mean over the streams. PETS09 is read from
+$FLOWSENTRY_DATA.
+"""
+
+from __future__ import annotations
+
+import argparse
+import collections
+import multiprocessing as mp
+import sys
+import tempfile
+import threading
+import time
+from multiprocessing.connection import Connection
+from pathlib import Path
+from typing import Any
+
+import cv2
+
+sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
+from benchmarks.clips import parse_size, pets_h264  # noqa: E402
+from service.av_source import AvSource  # noqa: E402
+from service.events import Events  # noqa: E402
+from service.hub import Hub, Subscriber  # noqa: E402
+from service.model import StreamSpec, WorkerTiming  # noqa: E402
+from service.pool import Published  # noqa: E402
+from service.urls import check_url  # noqa: E402
+from service.worker import Worker  # noqa: E402
+from service.zones import Analytics  # noqa: E402
+from tracker import Tracker, TrackerConfig  # noqa: E402
+
+DECODE, REFORMAT = "decode (PyAV, software)", "reformat (gray, processing size)"
+TRACK, ZONES, EVENTS = "tracker step", "zones and lines", "events"
+EMIT, SEND = "frame message", "hand-over: pickle + pipe write"
+RECV, HUB = "hand-over: pipe read + unpickle", "hub: JSON for one subscriber"
+RECEIVER = "receiving end, CPU per frame"
+PROCESS = "worker's process CPU per frame, all its threads (FFmpeg's and swscale's too)"
+ROWS = (DECODE, REFORMAT, TRACK, ZONES, EVENTS, EMIT, SEND, RECV, HUB)
+ZONE = {"name": "left half", "points": [[0.0, 0.0], [0.5, 0.0], [0.5, 1.0], [0.0, 1.0]]}
+LINE = {"name": "middle", "a": [0.5, 0.0], "b": [0.5, 1.0]}
+
+
+class Ledger:
+    """Seconds and calls per stage label."""
+
+    def __init__(self) -> None:
+        self.seconds: collections.defaultdict[str, float] = collections.defaultdict(float)
+        self.calls: collections.Counter[str] = collections.Counter()
+
+    def wrap(self, owner: Any, name: str, label: str) -> None:
+        """Time every call of ``owner.name`` under ``label``."""
+        fn = getattr(owner, name)
+
+        def timed(*args: Any, **kwargs: Any) -> Any:
+            t0 = time.thread_time()
+            try:
+                return fn(*args, **kwargs)
+            finally:
+                self.seconds[label] += time.thread_time() - t0
+                self.calls[label] += 1
+
+        setattr(owner, name, timed)
+
+
+def one_stream(video: str, frames: int, points: bool) -> dict[str, float]:
+    """One stream's ledger: ms per frame per stage, its frames and wall seconds."""
+    cv2.setNumThreads(1)  # as each worker process's tracker runs
+    ledger = Ledger()
+    ledger.wrap(AvSource, "_read_picture", DECODE)
+    ledger.wrap(AvSource, "_frame", REFORMAT)
+    ledger.wrap(Tracker, "step", TRACK)
+    ledger.wrap(Analytics, "update", ZONES)
+    ledger.wrap(Events, "step", EVENTS)
+    ledger.wrap(Worker, "_emit", EMIT)  # its total; the parts above are taken out below
+    ledger.wrap(Hub, "publish", HUB)
+    recv_end, send_end = mp.Pipe(duplex=False)
+    hub = Hub()
+    sub = Subscriber(maxlen=10_000, points=points)
+    hub.subscribe("ledger", sub)
+    cpu = [0.0]
+    done = threading.Event()
+
+    def receive(conn: Connection) -> None:
+        t0 = time.thread_time()
+        while True:
+            report = conn.recv()
+            if report is None:
+                break
+            hub.publish(report.stream_id, report.message)
+            sub.queue.clear()  # the socket's part is not measured here
+        cpu[0] = time.thread_time() - t0
+        done.set()
+
+    def publish(msg: dict[str, Any]) -> None:
+        t0 = time.thread_time()
+        send_end.send(Published("ledger", msg))
+        ledger.seconds[SEND] += time.thread_time() - t0
+
+    media = Path(video).parent
+    spec = StreamSpec(
+        id="ledger", name="ledger", url=Path(video).as_uri(), realtime=False, zones=[ZONE],
+        lines=[LINE],
+    )  # fmt: skip
+    worker = Worker(
+        spec, check_url(spec.url, media, []), TrackerConfig(), WorkerTiming(), publish=publish,
+        wants_points=lambda: points,
+    )  # fmt: skip
+    rx = threading.Thread(target=receive, args=(recv_end,), daemon=True)
+    rx.start()
+    t0, cpu0 = time.perf_counter(), time.process_time()
+    worker.start()
+    while worker.frames_processed < frames and worker.state.value not in ("stopped", "failed"):
+        time.sleep(0.01)
+    wall = time.perf_counter() - t0
+    worker.request_stop()
+    worker.join(10.0)
+    n = max(worker.frames_processed, 1)
+    send_end.send(None)
+    done.wait(10.0)
+    process_cpu = time.process_time() - cpu0  # every frame's, the receiving thread's too
+    out = {label: 1000.0 * ledger.seconds[label] / n for label in ROWS}
+    out[DECODE] = 1000.0 * ledger.seconds[DECODE] / max(ledger.calls[DECODE], 1)
+    out[REFORMAT] = 1000.0 * ledger.seconds[REFORMAT] / max(ledger.calls[REFORMAT], 1)
+    out[EMIT] -= out[ZONES] + out[EVENTS] + out[SEND]
+    # The receiving thread's CPU time, less what the hub took on it: reading the pipe and
+    # unpickling.
+    out[RECEIVER] = 1000.0 * cpu[0] / n
+    out[RECV] = max(out[RECEIVER] - out[HUB], 0.0)
+    out[PROCESS] = 1000.0 * (process_cpu - cpu[0]) / n
+    out["frames"], out["fps"] = float(n), frames / wall
+    return out
+
+
+def _run(args: tuple[str, int, bool]) -> dict[str, float]:
+    return one_stream(*args)
+
+
+def ledgers(video: Path, frames: int, streams: int, points: bool) -> list[dict[str, float]]:
+    """``streams`` streams at once, one process each (fresh processes: the wrappers stay in
+    them)."""
+    ctx = mp.get_context("spawn")
+    with ctx.Pool(streams) as pool:
+        return pool.map(_run, [(str(video), frames, points)] * streams)
+
+
+def table(results: dict[int, list[dict[str, float]]]) -> list[str]:
+    counts = sorted(results)
+    head = " | ".join(f"{n} stream{'s' if n > 1 else ''}" for n in counts)
+    lines = [f"| stage (ms per frame) | {head} |", "|---" * (len(counts) + 1) + "|"]
+
+    def mean(n: int, key: str) -> float:
+        return sum(r[key] for r in results[n]) / len(results[n])
+
+    for key in (*ROWS, RECEIVER):
+        lines.append(f"| {key} | " + " | ".join(f"{mean(n, key):.3f}" for n in counts) + " |")
+    worker = (DECODE, REFORMAT, TRACK, ZONES, EVENTS, EMIT, SEND)
+    lines.append(
+        "| worker total (the rows from decode to the pipe write) | "
+        + " | ".join(f"{sum(mean(n, k) for k in worker):.3f}" for n in counts)
+        + " |"
+    )
+    lines.append(f"| {PROCESS} | " + " | ".join(f"{mean(n, PROCESS):.3f}" for n in counts) + " |")
+    lines.append(
+        "| frames per second per stream (not paced) | "
+        + " | ".join(f"{mean(n, 'fps'):.1f}" for n in counts)
+        + " |"
+    )
+    return lines
+
+
+def main() -> int:
+    ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    ap.add_argument("--size", type=parse_size, default=(384, 288), help="WxH of the H.264 clip")
+    ap.add_argument("--frames", type=int, default=300, help="frames tracked per stream")
+    ap.add_argument("--streams", default="1,8", help="stream counts, comma-separated")
+    ap.add_argument("--points", action="store_true", help="the subscriber asks for the points")
+    args = ap.parse_args()
+    try:
+        counts = sorted({int(v) for v in args.streams.split(",")})
+    except ValueError:
+        ap.error(f"--streams: comma-separated integers, got {args.streams!r}")
+    if args.frames < 10 or not counts or min(counts) < 1:
+        ap.error("--frames must be >= 10 and every stream count >= 1")
+    with tempfile.TemporaryDirectory() as tmp:
+        video = pets_h264(Path(tmp), args.size, frames=max(args.frames + 50, 100))
+        print(f"PETS09 as H.264 at {args.size[0]}x{args.size[1]}, {args.frames} frames per stream")
+        results: dict[int, list[dict[str, float]]] = {}
+        for n in counts:
+            t0 = time.perf_counter()
+            results[n] = ledgers(video, args.frames, n, args.points)
+            print(f"  {n} stream(s): {time.perf_counter() - t0:.0f} s", file=sys.stderr)
+    print("\n".join(table(results)))
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
