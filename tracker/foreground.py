@@ -379,7 +379,7 @@ class Foreground:
             self._model = SigmaDelta(aligned, shadow_ratio=self.shadow_ratio)
             mask = np.zeros(aligned.shape, np.uint8)
         else:
-            # Under the background's light: the frame the stay rule's patches compare too.
+            # Under the background's light: also the frame the stay rule's patches come from.
             self._last = self._ungained(aligned, self._model.mean)
             mask = self._model.apply(self._last)
         self._frames += 1
