@@ -3,6 +3,7 @@ server (gst-rtsp-server under the system Python) and a real HTTP MJPEG server (f
 
 from __future__ import annotations
 
+import contextlib
 import json
 import os
 import re
@@ -550,8 +551,12 @@ class Subscriber:
             self.client.tls_set(ca_certs=str(broker.ca))
         self.client.on_message = self._on_message
         self.client.on_connect = lambda c, *a: c.subscribe(topic, qos=1)
+        subscribed = threading.Event()
+        self.client.on_subscribe = lambda *a: subscribed.set()
         self.client.connect("127.0.0.1", broker.port)
         self.client.loop_start()
+        # Subscribed on return: what is published from now on reaches it.
+        assert subscribed.wait(10), f"no subscription to {topic} in 10 s"
 
     def _on_message(self, client: Any, userdata: Any, msg: Any) -> None:
         with self._lock:
@@ -572,3 +577,49 @@ class Subscriber:
     def close(self) -> None:
         self.client.loop_stop()
         self.client.disconnect()
+
+
+class Forwarder:
+    """A TCP port on 127.0.0.1 that passes every connection on to another port, both ways
+    (a broker restarted behind it: clients can subscribe on the broker's own port before
+    the node, which knows only this one, can reach it). A context manager: closing stops
+    new connections."""
+
+    def __init__(self, port: int, target: int) -> None:
+        self.target = target
+        self.sock = socket.socket()
+        self.sock.setsockopt(socket.SOL_SOCKET, socket.SO_REUSEADDR, 1)
+        self.sock.bind(("127.0.0.1", port))
+        self.sock.listen()
+        threading.Thread(target=self._accept, daemon=True).start()
+
+    def _accept(self) -> None:
+        while True:
+            try:
+                near, _ = self.sock.accept()
+            except OSError:
+                return  # closed
+            far = socket.create_connection(("127.0.0.1", self.target))
+            for a, b in ((near, far), (far, near)):
+                threading.Thread(target=_pipe, args=(a, b), daemon=True).start()
+
+    def close(self) -> None:
+        self.sock.close()
+
+    def __enter__(self) -> Forwarder:
+        return self
+
+    def __exit__(self, *exc: object) -> None:
+        self.close()
+
+
+def _pipe(src: socket.socket, dst: socket.socket) -> None:
+    try:
+        while data := src.recv(65536):
+            dst.sendall(data)
+    except OSError:
+        pass
+    finally:
+        for s in (src, dst):
+            with contextlib.suppress(OSError):
+                s.shutdown(socket.SHUT_RDWR)

@@ -10,7 +10,7 @@ from collections import Counter
 from collections.abc import Callable
 from typing import Any
 
-from .conftest import Broker, Server, Subscriber, collect, wait_until
+from .conftest import Broker, Forwarder, Server, Subscriber, collect, wait_until
 
 GATE = {"name": "gate", "a": [0.6, 0.6], "b": [0.6, 1.0]}
 STOP = {"name": "stop", "points": [[0.40, 0.70], [0.55, 0.70], [0.55, 0.95], [0.40, 0.95]]}
@@ -164,8 +164,9 @@ def test_the_broker_going_away_stalls_nothing_and_the_state_comes_back(
     assert server.stream(sid)["counters"]["frames_processed"] > before + 50  # tracking went on
     assert frames[-1]["lines"]["gate"]["in"] >= 1
     down_until = time.time()
-    again = mosquitto(port=broker.port)  # a restarted broker that remembers nothing
+    again = mosquitto()  # a restarted broker that remembers nothing
     events = Subscriber(again, topic="flowsentry/node-a/events")  # before the node is back
+    forward = Forwarder(broker.port, again.port)  # now the node can reach it
     wait_until(lambda: server.http.get("/readyz").json()["mqtt"]["connected"], 60, "reconnected")
     sub = Subscriber(again)  # subscribes after the fact: the retained state is there
     base = f"flowsentry/node-a/{sid}"
@@ -189,6 +190,7 @@ def test_the_broker_going_away_stalls_nothing_and_the_state_comes_back(
     assert max(copies.values()) <= 2, copies.most_common(1)
     assert server.http.get("/readyz").json()["mqtt"]["dropped"] == 0
     events.close()
+    forward.close()
 
 
 def test_a_full_queue_drops_events_beyond_its_limit_and_counts_them(
@@ -207,14 +209,20 @@ def test_a_full_queue_drops_events_beyond_its_limit_and_counts_them(
     )
     assert counted and float(counted.group(1)) >= dropped  # more may drop meanwhile
     down_until = time.time()
-    again = mosquitto(port=broker.port)
+    # The broker back on a port of its own, both clients subscribed there, and only then
+    # reachable on the node's port: the node cannot deliver before they listen (it came
+    # back within a second of the restart, before a client subscribed, CI 2026-12-21).
+    again = mosquitto()
     events = Subscriber(again, topic="flowsentry/node-a/events")
     state = Subscriber(again)
-    # The states came back (kept as values, not queued), then the queued events only.
-    state.wait("flowsentry/node-a/available", lambda v: v == "online", timeout_s=60)
-    time.sleep(1.0)
-    queued = [v for _, v in list(events.all) if json.loads(v)["event"]["last_seen"] < down_until]
-    assert 1 <= len(queued) <= 3, len(queued)
+    with Forwarder(broker.port, again.port):
+        # The states came back (kept as values, not queued), then the queued events only.
+        state.wait("flowsentry/node-a/available", lambda v: v == "online", timeout_s=60)
+        time.sleep(1.0)
+        queued = [
+            v for _, v in list(events.all) if json.loads(v)["event"]["last_seen"] < down_until
+        ]
+        assert 1 <= len(queued) <= 3, len(queued)
     events.close()
     state.close()
 
