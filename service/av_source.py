@@ -33,6 +33,7 @@ from av.video.reformatter import VideoReformatter
 from tracker import TrackerConfig, reduced_size
 
 from .frames import Frame, SourceError
+from .model import Decoding
 from .urls import ParsedUrl
 
 log = logging.getLogger("flowsentry.sources")
@@ -49,9 +50,10 @@ class AvSource:
 
     ``size_for(width, height)`` is the processing size of a frame of that size (the
     tracker's ``reduced_size`` under the stream's configuration), asked for every frame.
-    ``decoder`` is ``"software"`` or an FFmpeg decoder name; ``threads`` and
-    ``thread_type`` ("none", "slice", "frame" or "auto": ``Settings.decode_thread_type``)
-    set the software decoder's threading; ``fast`` applies :data:`FAST_OPTIONS`.
+    ``decoding`` (:class:`service.model.Decoding`, the ``Settings``' choice): its
+    ``decoder`` is ``"software"`` or an FFmpeg decoder name; its ``threads`` and
+    ``thread_type`` ("none", "slice", "frame" or "auto") set the software decoder's
+    threading; its ``fast`` applies :data:`FAST_OPTIONS` (its ``capture`` chose this class).
     """
 
     def __init__(
@@ -63,10 +65,7 @@ class AvSource:
         open_timeout_s: float,
         read_timeout_s: float,
         size_for: Callable[[int, int], tuple[int, int]],
-        decoder: str = SOFTWARE,
-        threads: int = 1,
-        thread_type: str = "slice",
-        fast: bool = False,
+        decoding: Decoding,
     ) -> None:
         self.parsed = parsed
         self.is_file = parsed.scheme == "file"
@@ -74,10 +73,8 @@ class AvSource:
         self.rtsp_transport = rtsp_transport
         self.timeout = (open_timeout_s, read_timeout_s)
         self.size_for = size_for
-        self.wanted_decoder = decoder
-        self.threads = threads
-        self.thread_type = thread_type
-        self.fast = fast
+        self.decoding = decoding
+        self.wanted_decoder = decoding.decoder  # software from the first failure on
         self.pace_fps: float | None = 25.0 if self.is_file else None
         self.decoder = ""  # what decodes, once open: e.g. "h264 (software, 1 thread)"
         self.index = 0
@@ -93,9 +90,9 @@ class AvSource:
         cls, path: Path, config: TrackerConfig | None = None, *, loop: bool = False, **options: Any
     ) -> AvSource:
         """``path`` decoded as the service decodes a ``file:`` stream for a tracker with
-        ``config`` (default: the defaults); ``options`` as for the constructor (``decoder``,
-        ``threads``, ``thread_type``, ``fast``). For the benchmarks, the tests and checks
-        that must see the frames the service's tracker sees."""
+        ``config`` (default: the defaults); ``options``: fields of :class:`Decoding`
+        (``decoder``, ``threads``, ``thread_type``, ``fast``). For the benchmarks, the tests
+        and checks that must see the frames the service's tracker sees."""
         cfg = config or TrackerConfig()
         return cls(
             ParsedUrl(path.as_uri(), "file", path),
@@ -104,7 +101,7 @@ class AvSource:
             open_timeout_s=10.0,
             read_timeout_s=10.0,
             size_for=lambda w, h: reduced_size(w, h, cfg),
-            **options,
+            decoding=Decoding(**options),
         )
 
     # -- Source ------------------------------------------------------------------------
@@ -185,14 +182,15 @@ class AvSource:
             if ctx is not None:
                 return ctx
         ctx = stream.codec_context
-        if self.fast:
+        d = self.decoding
+        if d.fast:
             ctx.options = dict(FAST_OPTIONS)
-        if self.thread_type != "none":
-            ctx.thread_type = self.thread_type.upper()
-            ctx.thread_count = self.threads
+        if d.thread_type != "none":
+            ctx.thread_type = d.thread_type.upper()
+            ctx.thread_count = d.threads
         if not self.decoder:
-            n = 1 if self.thread_type == "none" else self.threads
-            fast = ", fast" if self.fast else ""
+            n = 1 if d.thread_type == "none" else d.threads
+            fast = ", fast" if d.fast else ""
             self.decoder = f"{ctx.name} (software, {n} thread{'s' if n != 1 else ''}{fast})"
         return ctx
 

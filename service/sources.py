@@ -271,10 +271,7 @@ def make_source(
             open_timeout_s=open_timeout_s,
             read_timeout_s=read_timeout_s,
             size_for=size_for,
-            decoder=decoding.decoder,
-            threads=decoding.threads,
-            thread_type=decoding.thread_type,
-            fast=decoding.fast,
+            decoding=decoding,
         )
     if parsed.scheme == "file":
         return FileSource(parsed, loop)
