@@ -97,21 +97,15 @@ def main() -> int:
     for n in names:
         cells, means, idf1s, counts = [], [], [], []
         for params in configs:
-            sel = sorted(
-                (r["start"], r["scores"][0])
-                for r in runs
-                if r["clip"] == n and tuple(r["params"].items()) == params
+            mine = sorted(
+                (r for r in runs if r["clip"] == n and tuple(r["params"].items()) == params),
+                key=lambda r: int(r["start"]),
             )
-            iou = np.array([s["iou50"]["f1"] for _, s in sel])
-            hit = np.mean([s["hit"]["f1"] for _, s in sel])
-            idf1 = np.array([s["idf1"] for _, s in sel])
-            count = np.array(
-                [
-                    _accuracy(r)
-                    for r in runs
-                    if r["clip"] == n and tuple(r["params"].items()) == params
-                ]
-            )
+            sel = [r["scores"][0] for r in mine]
+            iou = np.array([s["iou50"]["f1"] for s in sel])
+            hit = np.mean([s["hit"]["f1"] for s in sel])
+            idf1 = np.array([s["idf1"] for s in sel])
+            count = np.array([_accuracy(r) for r in mine])
             means.append(iou)
             idf1s.append(idf1)
             counts.append(count)

@@ -144,13 +144,10 @@ class FrameResult:
     def xyxy(self) -> npt.NDArray[np.float64]:
         """The tracks' boxes as one read-only ``(N, 4)`` array of ``x1, y1, x2, y2``, in
         the order of :attr:`tracks` (for callers that work in numpy)."""
-        out = np.array([t.box for t in self.tracks], np.float64).reshape(len(self.tracks), 4)
-        out.setflags(write=False)
-        return out
+        boxes = np.reshape([t.box for t in self.tracks], (len(self.tracks), 4))
+        return frozen_array(boxes, np.float64)  # type: ignore[return-value]
 
     @property
     def track_ids(self) -> npt.NDArray[np.int64]:
         """The tracks' ids as one read-only ``(N,)`` array, in the order of :attr:`xyxy`."""
-        out = np.array([t.id for t in self.tracks], np.int64)
-        out.setflags(write=False)
-        return out
+        return frozen_array([t.id for t in self.tracks], np.int64)  # type: ignore[return-value]

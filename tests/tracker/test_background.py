@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from tracker.foreground import SigmaDelta
+from tracker.foreground import Foreground, SigmaDelta
 
 H, W = 120, 160
 
@@ -125,8 +125,6 @@ def _flickered(bg: np.ndarray, t: int) -> np.ndarray:
 def _flicker_masks(gain_compensation: bool) -> tuple[float, float]:
     """The largest share of an empty flickering frame that comes out foreground, and the
     share of a square (an object passing under the same light) that does."""
-    from tracker.foreground import Foreground
-
     bg = np.clip(_texture().astype(np.float32) + 60, 0, 255).astype(np.uint8)  # a bright scene
     fg = Foreground(W, gain_compensation=gain_compensation)
     for _ in range(30):  # a steady light first: the model's spread settles
