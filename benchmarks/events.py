@@ -22,7 +22,6 @@ import statistics
 import sys
 import time
 from pathlib import Path
-from typing import Any
 
 import cv2
 import numpy as np
@@ -30,6 +29,7 @@ import numpy as np
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 from service.events import Events, SnapshotDue  # noqa: E402
 from service.frames import Frame  # noqa: E402
+from service.messages import TrackAnalytics  # noqa: E402
 from service.model import WorkerTiming  # noqa: E402
 from service.worker import encode_snapshot  # noqa: E402
 from service.zones import Analytics, Line, Zone  # noqa: E402
@@ -72,7 +72,7 @@ def _round(frames: list[np.ndarray]) -> dict[str, float]:
         t0 = time.perf_counter()
         for i, tracks in enumerate(per_frame):
             t = i / 7.0
-            per: dict[int, dict[str, Any]] = {}
+            per: dict[int, TrackAnalytics] = {}
             if a.active:
                 per, _ = a.update(list(tracks), w, h, t)
             # The frame index stands for the picture.

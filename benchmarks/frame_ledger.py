@@ -48,6 +48,7 @@ from benchmarks.clips import parse_size, pets_h264  # noqa: E402
 from service.av_source import AvSource  # noqa: E402
 from service.events import Events  # noqa: E402
 from service.hub import Hub, Subscriber  # noqa: E402
+from service.messages import WorkerMessage  # noqa: E402
 from service.model import StreamSpec, WorkerTiming  # noqa: E402
 from service.pool import Published  # noqa: E402
 from service.urls import check_url  # noqa: E402
@@ -117,7 +118,7 @@ def one_stream(video: str, frames: int, points: bool) -> dict[str, float]:
         cpu[0] = time.thread_time() - t0
         done.set()
 
-    def publish(msg: dict[str, Any]) -> None:
+    def publish(msg: WorkerMessage) -> None:
         t0 = time.thread_time()
         send_end.send(Published("ledger", msg))
         ledger.seconds[SEND] += time.thread_time() - t0

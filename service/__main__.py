@@ -1,7 +1,8 @@
 """``python -m service`` (console script ``flowsentry``): run the service with uvicorn.
 
 With no configuration it listens on 127.0.0.1:8000 and starts the synthetic demo stream.
-``--openapi PATH`` writes the OpenAPI spec instead (``-`` for stdout); ``--healthcheck``
+``--openapi PATH`` writes the OpenAPI spec instead (``-`` for stdout), ``--asyncapi PATH``
+the AsyncAPI document of the WebSocket and MQTT messages; ``--healthcheck``
 asks a running service's ``/healthz`` (the Docker HEALTHCHECK); ``--write-demo-clip PATH``
 writes the synthetic demo scene as a video file (the compose file's camera simulator plays
 it).
@@ -29,6 +30,27 @@ def openapi_json() -> str:
 
     spec = create_app(Settings(demo=False)).openapi()
     return json.dumps(spec, indent=2, sort_keys=True) + "\n"
+
+
+def asyncapi_json() -> str:
+    import tracker
+
+    from .messages import asyncapi
+
+    return json.dumps(asyncapi(tracker.__version__), indent=2, sort_keys=True) + "\n"
+
+
+def _write(text: str, path: str) -> int:
+    """``text`` to ``path`` (``-``: stdout); 1 with the reason when it cannot be written."""
+    if path == "-":
+        sys.stdout.write(text)
+        return 0
+    try:
+        Path(path).write_text(text)
+    except OSError as e:
+        print(f"flowsentry: cannot write {path}: {e}", file=sys.stderr)
+        return 1
+    return 0
 
 
 def healthcheck(settings: Settings) -> int:
@@ -63,6 +85,9 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--port", type=int, help="overrides FLOWSENTRY_PORT (default 8000)")
     ap.add_argument("--openapi", metavar="PATH", help="write the OpenAPI spec and exit")
     ap.add_argument(
+        "--asyncapi", metavar="PATH", help="write the WebSocket and MQTT AsyncAPI and exit"
+    )
+    ap.add_argument(
         "--healthcheck", action="store_true", help="exit 0 if the service answers /healthz"
     )
     ap.add_argument("--write-demo-clip", metavar="PATH", help="write the demo scene as MPEG-4")
@@ -70,16 +95,9 @@ def main(argv: list[str] | None = None) -> int:
     if args.write_demo_clip:
         return write_demo_clip(Path(args.write_demo_clip))
     if args.openapi:
-        text = openapi_json()
-        if args.openapi == "-":
-            sys.stdout.write(text)
-        else:
-            try:
-                Path(args.openapi).write_text(text)
-            except OSError as e:
-                print(f"flowsentry: cannot write {args.openapi}: {e}", file=sys.stderr)
-                return 1
-        return 0
+        return _write(openapi_json(), args.openapi)
+    if args.asyncapi:
+        return _write(asyncapi_json(), args.asyncapi)
 
     from .app import create_app
 

@@ -33,7 +33,8 @@ from typing import Any
 
 from tracker import Track, TrackState, boxes
 
-from .model import Event
+from .messages import Change, EventMessage, TrackAnalytics
+from .model import Event, EventKind
 from .zones import place
 
 STILL_S = 1.0  # held (or moving) this long before "stationary" (or "moving")
@@ -88,17 +89,17 @@ class Events:
     def step(
         self,
         tracks: list[Track],
-        analytics: dict[int, dict[str, Any]],
+        analytics: dict[int, TrackAnalytics],
         t: float,
         width: int,
         height: int,
         grab: Callable[[], Any] | None = None,
-    ) -> list[dict[str, Any]]:
+    ) -> list[EventMessage]:
         """The ``event`` messages of this frame. ``tracks``: the reported ones; ``analytics``:
         :meth:`service.zones.Analytics.update`'s per-track dict (empty without zones or
         lines); ``grab()``: this frame's picture for the snapshots, called at most once,
         only when an event needs it (None: no snapshots)."""
-        messages = []
+        messages: list[EventMessage] = []
         picture: list[Any] = []  # grabbed once, shared by the events that keep it
         kept = set()
         if grab is not None:
@@ -107,7 +108,7 @@ class Events:
         for tid in [i for i in self._live if i not in seen]:
             messages.append(self._end(self._live.pop(tid), t))
         for tr in tracks:
-            info = analytics.get(tr.id, {})
+            info = analytics.get(tr.id)
             live = self._live.get(tr.id)
             if live is None:
                 live = self._live[tr.id] = self._start(tr, t, width, height)
@@ -127,7 +128,7 @@ class Events:
                     live.best_score, live.best = score, (picture[0], tr.box)
         return messages
 
-    def end_all(self, t: float) -> list[dict[str, Any]]:
+    def end_all(self, t: float) -> list[EventMessage]:
         """``end`` for every live event (the tracker restarts or the stream stops)."""
         messages = [self._end(live, t) for live in self._live.values()]
         self._live.clear()
@@ -173,11 +174,11 @@ class Events:
         return _Live(ev, tr)
 
     def _advance(
-        self, live: _Live, tr: Track, info: dict[str, Any], t: float
-    ) -> list[dict[str, Any]]:
+        self, live: _Live, tr: Track, info: TrackAnalytics | None, t: float
+    ) -> list[Change]:
         """Bring the event to this frame; what changed, as ``changes`` entries."""
         ev = live.event
-        changes: list[dict[str, Any]] = []
+        changes: list[Change] = []
         ev.last_seen, ev.state, live.track = t, tr.state, tr
         ev.person = tr.person if tr.person is not None else ev.person
         ev.box = [round(v, 1) for v in tr.box]
@@ -186,7 +187,7 @@ class Events:
         if not ev.positions or t - ev.positions[-1][0] >= PATH_PERIOD_S:
             x, y = place(tr, ev.width, ev.height)
             ev.positions = [*ev.positions, [round(t, 3), round(x, 4), round(y, 4)]][-PATH_POINTS:]
-        zones = list(info.get("zones", []))
+        zones = [] if info is None else list(info["zones"])
         for z in zones:
             if z not in ev.current_zones:
                 changes.append({"what": "entered", "zone": z})
@@ -194,16 +195,16 @@ class Events:
                     ev.entered_zones.append(z)
         changes += [{"what": "left", "zone": z} for z in ev.current_zones if z not in zones]
         ev.current_zones = zones
-        for c in info.get("crossed", []):
+        for c in [] if info is None else info["crossed"]:
             ev.crossings.append({**c, "t": round(t, 3)})
-            changes.append({"what": "crossed", **c})
-        loitering = list(info.get("loitering", []))
+            changes.append({"what": "crossed", "line": c["line"], "direction": c["direction"]})
+        loitering = [] if info is None else list(info["loitering"])
         changes += [{"what": "loitering", "zone": z} for z in loitering if z not in ev.loitering]
         ev.loitering = loitering
         changes += self._stillness(live, tr.state == "estimated", t)
         return changes
 
-    def _stillness(self, live: _Live, held: bool, t: float) -> list[dict[str, Any]]:
+    def _stillness(self, live: _Live, held: bool, t: float) -> list[Change]:
         ev = live.event
         if held:
             live.moving_since = None
@@ -219,7 +220,7 @@ class Events:
                 return [{"what": "moving"}]
         return []
 
-    def _end(self, live: _Live, t: float) -> dict[str, Any]:
+    def _end(self, live: _Live, t: float) -> EventMessage:
         ev = live.event
         ev.kind, ev.end_time = "end", min(ev.last_seen, t)
         ev.current_zones, ev.loitering = [], []
@@ -228,7 +229,7 @@ class Events:
         return _message("end", live, [])
 
 
-def _message(kind: str, live: _Live, changes: list[dict[str, Any]]) -> dict[str, Any]:
+def _message(kind: EventKind, live: _Live, changes: list[Change]) -> EventMessage:
     """The ``event`` message (docs/service.md): the event as it is now, what changed, and
     the track as the frame messages show it."""
     live.event.kind = kind

@@ -28,17 +28,18 @@ documentation describes (home-assistant.io/integrations/mqtt, "Discovery message
 from __future__ import annotations
 
 import re
-from typing import Any, Literal
+from typing import Any, Literal, get_args
 
 import tracker
 
+from .messages import Activity, ActivityKind, Change
 from .model import State, StreamSpec
 
 PREFIX = "homeassistant"  # Home Assistant's default discovery prefix
 STATUS = f"{PREFIX}/status"  # where Home Assistant publishes its birth message
 Form = Literal["device", "component", "off"]
 # The event entity's event types, each a ``changes`` entry of a track event (docs/service.md).
-ACTIVITY = ("crossed", "loitering")
+ACTIVITY: tuple[str, ...] = get_args(ActivityKind)
 # The origin has no support URL: the project publishes none (the field is optional).
 ORIGIN = {"name": "flowsentry", "sw": tracker.__version__}
 
@@ -144,11 +145,17 @@ def component_topic(node: str, cid: str, platform: str) -> str:
     return f"{PREFIX}/{platform}/flowsentry_{object_id(node)}_{cid}/config"
 
 
-def activity(change: dict[str, Any], track_id: int) -> dict[str, Any] | None:
+def activity(change: Change, track_id: int) -> Activity | None:
     """The event entity's message for one ``changes`` entry of a track event, or None
     (not one of :data:`ACTIVITY`)."""
-    what = change.get("what")
-    if what not in ACTIVITY:
-        return None
-    rest = {k: v for k, v in change.items() if k != "what"}
-    return {"event_type": what, "track_id": track_id, **rest}
+    what = change["what"]
+    if what == "crossed":
+        return {
+            "event_type": what,
+            "track_id": track_id,
+            "line": change["line"],
+            "direction": change["direction"],
+        }
+    if what == "loitering":
+        return {"event_type": what, "track_id": track_id, "zone": change["zone"]}
+    return None

@@ -15,7 +15,8 @@ import time
 from collections import deque
 from collections.abc import Callable
 from dataclasses import dataclass, field
-from typing import Any
+
+from .messages import LagMessage, WorkerMessage
 
 
 @dataclass(eq=False)  # identity hash: subscribers live in sets
@@ -58,18 +59,12 @@ class Subscriber:
         kind, text = self.queue.popleft()
         out: list[tuple[str, str]] = []
         if self.dropped_unreported:
-            out.append(
-                (
-                    "lag",
-                    json.dumps(
-                        {
-                            "type": "lag",
-                            "dropped": self.dropped_unreported,
-                            "dropped_total": self.dropped_total,
-                        }
-                    ),
-                )
-            )
+            lag: LagMessage = {
+                "type": "lag",
+                "dropped": self.dropped_unreported,
+                "dropped_total": self.dropped_total,
+            }
+            out.append(("lag", json.dumps(lag)))
             self.dropped_unreported = 0
         out.append((kind, text))
         self.sent += 1
@@ -103,11 +98,11 @@ class Hub:
     def close_stream(self, stream_id: str) -> set[Subscriber]:
         return self._subs.pop(stream_id, set())
 
-    def publish(self, stream_id: str, message: dict[str, Any]) -> None:
+    def publish(self, stream_id: str, message: WorkerMessage) -> None:
         """Deliver ``message`` to every subscriber of ``stream_id``. Frame messages get
         their ``latency_ms`` (capture -> publish) filled in here."""
-        kind = str(message["type"])
-        if kind == "frame":
+        kind = message["type"]
+        if message["type"] == "frame":
             now = time.time()
             latency_ms = max(0.0, (now - float(message["ts"])) * 1000.0)
             message["latency_ms"] = round(latency_ms, 2)
@@ -116,7 +111,7 @@ class Hub:
         subs = self._subs.get(stream_id)
         if not subs:
             return
-        if kind != "frame":
+        if message["type"] != "frame":
             text = json.dumps(message)
             for s in subs:
                 s.offer(kind, text)

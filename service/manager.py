@@ -17,6 +17,7 @@ from typing import Any
 from urllib.parse import urlsplit
 
 from .hub import Hub
+from .messages import StreamStats, WorkerMessage
 from .metrics import Metrics
 from .model import Decoding, State, StreamSpec, WorkerTiming
 from .mqtt import MqttBridge
@@ -272,7 +273,7 @@ class Manager:
         log.info("stream %s (%s): %s", spec.id, redact(spec.url), handle.state.value)
         return handle
 
-    def _publish(self, stream_id: str, message: dict[str, Any]) -> None:
+    def _publish(self, stream_id: str, message: WorkerMessage) -> None:
         """Called from the pool's reader threads."""
         loop = self._loop
         if loop is None or loop.is_closed():
@@ -281,7 +282,7 @@ class Manager:
         with contextlib.suppress(RuntimeError):
             loop.call_soon_threadsafe(self._deliver, stream_id, message)
 
-    def _deliver(self, stream_id: str, message: dict[str, Any]) -> None:
+    def _deliver(self, stream_id: str, message: WorkerMessage) -> None:
         if stream_id in self.streams:
             if message["type"] == "event":
                 self.recorder.add(message)
@@ -309,11 +310,18 @@ class Manager:
             self.recorder.add_snapshot(event_id, jpeg)
 
 
-def _stats(h: StreamHandle) -> dict[str, Any]:
+def _stats(h: StreamHandle) -> StreamStats:
     """What ``<prefix>/<node>/stats`` says of a stream."""
     c = h.counters()
-    keys = ("fps_in", "fps_out", "frames_dropped", "tracks", "latency_ms")
-    return {"name": h.spec.name, "state": h.state.value, **{k: c.get(k) for k in keys}}
+    return {
+        "name": h.spec.name,
+        "state": h.state,
+        "fps_in": c.get("fps_in"),
+        "fps_out": c.get("fps_out"),
+        "frames_dropped": c.get("frames_dropped"),
+        "tracks": c.get("tracks"),
+        "latency_ms": c.get("latency_ms"),
+    }
 
 
 def _default_name(parsed: ParsedUrl) -> str:

@@ -10,7 +10,7 @@ from __future__ import annotations
 
 from dataclasses import dataclass, field
 from enum import StrEnum
-from typing import Any
+from typing import Any, Literal, get_args
 
 
 class State(StrEnum):
@@ -107,8 +107,10 @@ def running_mean(mean: float, x: float, first: bool) -> float:
 
 # An event's lifecycle (service/events.py): ``new`` once the tracker has confirmed the object,
 # ``update`` when something a site acts on changed (``EVENT_CHANGES``), ``end`` when it is gone.
-EVENT_KINDS = ("new", "update", "end")
-EVENT_CHANGES = ("entered", "left", "crossed", "stationary", "moving", "loitering")
+EventKind = Literal["new", "update", "end"]
+ChangeKind = Literal["entered", "left", "crossed", "stationary", "moving", "loitering"]
+EVENT_KINDS: tuple[str, ...] = get_args(EventKind)
+EVENT_CHANGES: tuple[str, ...] = get_args(ChangeKind)
 
 
 @dataclass
@@ -143,9 +145,3 @@ class Event:
     # The tracker's appearance check (tracker/appearance.py): whether it looks like a
     # person so far (its latest verdict); None where the check is off or has not looked.
     person: bool | None = None
-
-
-def status_message(state: State, detail: str) -> dict[str, Any]:
-    """The WebSocket ``status`` message (docs/service.md): sent by the worker at each state
-    change, by the pool when a worker process dies, by the WebSocket route on connect."""
-    return {"type": "status", "state": state.value, "detail": detail}

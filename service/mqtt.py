@@ -43,6 +43,7 @@ import paho.mqtt.client as mqtt
 from paho.mqtt.enums import CallbackAPIVersion
 
 from . import homeassistant as ha
+from .messages import MqttEvent, StreamStats, WorkerMessage
 from .model import StreamSpec
 
 log = logging.getLogger("flowsentry.mqtt")
@@ -145,26 +146,26 @@ class MqttBridge:
         for topic in topics:
             self._clear(topic)
 
-    def publish(self, stream_id: str, message: dict[str, Any]) -> None:
+    def publish(self, stream_id: str, message: WorkerMessage) -> None:
         """One worker message: states, zone occupancy and line counts (when they change),
         track events and their activity."""
-        kind = message.get("type")
         base = f"{self.base}/{stream_id}"
-        if kind == "status":
+        if message["type"] == "status":
             self._retain(f"{base}/state", message["state"])
-        elif kind == "frame":
+        elif message["type"] == "frame":
             for zone, z in message.get("zones", {}).items():
                 self._retain(f"{base}/{zone}/occupancy", str(z["occupancy"]))
             for line, counts in message.get("lines", {}).items():
                 self._retain(f"{base}/lines/{line}", json.dumps(counts, sort_keys=True))
-        elif kind == "event":
-            self._event(f"{self.base}/events", json.dumps({"stream_id": stream_id, **message}))
+        elif message["type"] == "event":
+            event: MqttEvent = {"stream_id": stream_id, **message}
+            self._event(f"{self.base}/events", json.dumps(event))
             for change in message.get("changes", []):
                 act = ha.activity(change, message["track"]["id"])
                 if act is not None:
                     self._event(f"{base}/activity", json.dumps(act, sort_keys=True))
 
-    def stats(self, streams: dict[str, dict[str, Any]]) -> None:
+    def stats(self, streams: dict[str, StreamStats]) -> None:
         if self.connected:  # else skipped: the next ones supersede them
             self._send(f"{self.base}/stats", json.dumps(streams, sort_keys=True), 0)
 

@@ -32,13 +32,13 @@ import cv2
 from tracker import NuisancePicture, TrackerConfig, draw_result
 
 from .logs import configure_worker_process
+from .messages import WorkerMessage, status_message
 from .model import (
     CUMULATIVE,
     State,
     StreamSpec,
     WorkerTiming,
     running_mean,
-    status_message,
     zero_counters,
 )
 from .urls import ParsedUrl
@@ -130,7 +130,7 @@ class Published:
     """A frame, status or event message of a stream, for its subscribers."""
 
     stream_id: str
-    message: dict[str, Any]
+    message: WorkerMessage
 
 
 @dataclass(frozen=True)
@@ -254,7 +254,7 @@ class WorkerPool:
         self,
         processes: int,
         timing: WorkerTiming,
-        deliver: Callable[[str, dict[str, Any]], None],
+        deliver: Callable[[str, WorkerMessage], None],
         keep_snapshot: Callable[[str, str, bytes], None] | None = None,
         lost: Callable[[str], None] | None = None,
     ) -> None:
@@ -537,7 +537,7 @@ class _Host:
     def _start(self, cmd: Start) -> None:
         sid = cmd.spec.id
 
-        def publish(msg: dict[str, Any]) -> None:
+        def publish(msg: WorkerMessage) -> None:
             if msg["type"] == "status" and (w := self.workers.get(sid)) is not None:
                 self.send(Stats({sid: w.counters()}))  # counters as of the change
             self.send(Published(sid, msg))

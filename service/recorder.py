@@ -21,6 +21,7 @@ import threading
 import time
 from pathlib import Path
 
+from .messages import EventMessage
 from .model import Event
 from .store import Store, StoreError
 
@@ -58,9 +59,9 @@ class EventRecorder:
                 await self._task
         await self.flush()
 
-    def add(self, message: dict[str, object]) -> None:
+    def add(self, message: EventMessage) -> None:
         """An ``event`` message of a worker (service/events.py)."""
-        ev = Event(**message["event"])  # type: ignore[arg-type]
+        ev = Event(**message["event"])
         with self._lock:
             if ev.id not in self._events and len(self._events) >= MAX_PENDING:
                 self.dropped += 1

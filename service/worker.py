@@ -21,17 +21,25 @@ import time
 from collections import deque
 from collections.abc import Callable
 from dataclasses import replace
-from typing import Any
+from typing import Any, cast
 
 import cv2
 import numpy as np
 import numpy.typing as npt
 
-from tracker import FrameResult, NuisancePicture, Tracker, TrackerConfig, reduced_size
+from tracker import FrameResult, NuisancePicture, Track, Tracker, TrackerConfig, reduced_size
 
 from .events import Events, SnapshotDue
 from .frames import Frame, Source, SourceError
-from .model import State, StreamSpec, WorkerTiming, running_mean, status_message
+from .messages import (
+    FrameMessage,
+    FrameTrack,
+    PointsRecord,
+    TrackAnalytics,
+    WorkerMessage,
+    status_message,
+)
+from .model import State, StreamSpec, WorkerTiming, running_mean
 from .sources import Pacer, make_source
 from .urls import ParsedUrl, redact, redact_text
 from .zones import Analytics
@@ -100,7 +108,14 @@ def _tracker_input(
     return image, frame.full_size
 
 
-def _points_json(r: FrameResult) -> dict[str, Any]:
+def _frame_track(t: Track, analytics: TrackAnalytics | None) -> FrameTrack:
+    """A track as the frame message shows it: with its zones' and lines' analytics."""
+    if analytics is None:
+        return cast(FrameTrack, t.as_dict())  # the analytics' keys are optional
+    return {**t.as_dict(), **analytics}
+
+
+def _points_json(r: FrameResult) -> PointsRecord:
     p = r.points
     return {
         "xy": np.round(p.xy, 1).tolist(),
@@ -120,7 +135,7 @@ class Worker:
         parsed: ParsedUrl,
         config: TrackerConfig,
         timing: WorkerTiming,
-        publish: Callable[[dict[str, Any]], None],
+        publish: Callable[[WorkerMessage], None],
         wants_points: Callable[[], bool] = lambda: False,
         snapshots: SnapshotEncoder | None = None,
     ) -> None:
@@ -410,8 +425,7 @@ class Worker:
     def _emit(self, frame: Frame, result: FrameResult) -> None:
         analytics = self._analytics
         tracks = analytics.visible(result.tracks, result.width, result.height)
-        per_track: dict[int, dict[str, Any]] = {}
-        where: dict[str, Any] = {}
+        per_track: dict[int, TrackAnalytics] = {}
         if analytics.active:
             per_track, where = analytics.update(tracks, result.width, result.height, frame.t)
         events = self._events.step(
@@ -426,7 +440,7 @@ class Worker:
             self._publish(event)
         self._encode(self._events.snapshots_due(frame.t))
         gm = result.global_motion
-        msg: dict[str, Any] = {
+        msg: FrameMessage = {
             "type": "frame",
             "stream_id": self.spec.id,
             "seq": self._seq,
@@ -434,7 +448,7 @@ class Worker:
             "ts": frame.t,
             "width": result.width,
             "height": result.height,
-            "tracks": [{**t.as_dict(), **per_track.get(t.id, {})} for t in tracks],
+            "tracks": [_frame_track(t, per_track.get(t.id)) for t in tracks],
             "global_motion": {
                 "dx": round(gm.dx, 3),
                 "dy": round(gm.dy, 3),
@@ -444,8 +458,9 @@ class Worker:
             },
             "flags": list(result.flags),
             "latency_ms": None,
-            **where,
         }
+        if analytics.active:
+            msg["zones"], msg["lines"] = where["zones"], where["lines"]
         if self._wants_points():
             msg["points"] = _points_json(result)
         self._seq += 1

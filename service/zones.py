@@ -25,8 +25,18 @@ from dataclasses import dataclass, field
 from typing import Any
 
 from tracker import Track
-from tracker.counting import Line, LineState, Point, line_problem, segments_cross, step
+from tracker.counting import (
+    Direction,
+    Line,
+    LineState,
+    Point,
+    line_problem,
+    segments_cross,
+    step,
+)
 from tracker.counting import place as box_place
+
+from .messages import Heading, LineCounts, Place, TrackAnalytics, ZoneOccupancy
 
 __all__ = ["Analytics", "Line", "Zone", "line_problem", "place", "polygon_problem"]
 
@@ -147,7 +157,7 @@ class Analytics:
 
     def update(
         self, tracks: list[Track], width: int, height: int, t: float
-    ) -> tuple[dict[int, dict[str, Any]], dict[str, Any]]:
+    ) -> tuple[dict[int, TrackAnalytics], Place]:
         """Per track (by id): ``zones`` (names it is in), ``loitering`` (names),
         ``direction`` (``angle_deg``, 0 = right, 90 = down, and ``speed_px_s``; None until
         it has moved for two frames), ``crossed`` (the crossings it made in this frame:
@@ -158,7 +168,7 @@ class Analytics:
             self._gone[tid] = (t, self._tracks.pop(tid).lines)
         if self._gone:
             self._gone = {k: v for k, v in self._gone.items() if t - v[0] <= LINE_MEMORY_S}
-        per_track: dict[int, dict[str, Any]] = {}
+        per_track: dict[int, TrackAnalytics] = {}
         for tr in tracks:
             st = self._tracks.get(tr.id)
             if st is None:
@@ -183,14 +193,16 @@ class Analytics:
                     if (way := self._line_step(st, ln, p, tr, width, height)) is not None
                 ],
             }
-        zones = {
+        zones: dict[str, ZoneOccupancy] = {
             z.name: {
                 "occupancy": sum(z.name in d["zones"] for d in per_track.values()),
                 "tracks": sorted(i for i, d in per_track.items() if z.name in d["zones"]),
             }
             for z in self.zones
         }
-        lines = {name: dict(c) for name, c in self.counts.items()}
+        lines: dict[str, LineCounts] = {
+            name: {"in": c["in"], "out": c["out"]} for name, c in self.counts.items()
+        }
         return per_track, {"zones": zones, "lines": lines}
 
     def _zone_step(self, st: _TrackState, z: Zone, p: Point, t: float) -> bool:
@@ -207,7 +219,7 @@ class Analytics:
 
     def _line_step(
         self, st: _TrackState, ln: Line, p: Point, tr: Track, width: int, height: int
-    ) -> str | None:
+    ) -> Direction | None:
         """Follow the track's side of ``ln``; the direction of a crossing counted now."""
         state = st.lines.setdefault(ln.name, LineState())
         way = step(state, ln, p, tr.box[3] - tr.box[1], width, height)
@@ -236,9 +248,7 @@ def _inside(p: Point, poly: tuple[Point, ...]) -> bool:
     return inside
 
 
-def _direction(
-    history: deque[tuple[float, Point]], width: int, height: int
-) -> dict[str, float] | None:
+def _direction(history: deque[tuple[float, Point]], width: int, height: int) -> Heading | None:
     if len(history) < 3:
         return None
     (t0, a), (t1, b) = history[0], history[-1]

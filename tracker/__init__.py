@@ -18,7 +18,16 @@ from .nuisance import NuisancePicture
 from .nuisance_fx import NUISANCE_KINDS, Nuisance
 from .pipeline import Tracker, as_gray, foreground_factor, processing_factor, reduced_size
 from .synth import Scene, demo_scene, nuisance_scene, random_scene, street_scene
-from .types import Box, FrameFlag, FrameResult, GlobalMotion, PointSet, Track, TrackState
+from .types import (
+    Box,
+    FrameFlag,
+    FrameResult,
+    GlobalMotion,
+    PointSet,
+    Track,
+    TrackRecord,
+    TrackState,
+)
 
 __all__ = [
     "CORNER_GENERATORS",
@@ -35,6 +44,7 @@ __all__ = [
     "PointSet",
     "Scene",
     "Track",
+    "TrackRecord",
     "TrackState",
     "Tracker",
     "TrackerConfig",

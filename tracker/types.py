@@ -9,6 +9,11 @@ from __future__ import annotations
 from dataclasses import dataclass, field
 from typing import Literal
 
+try:  # pydantic reads a TypedDict's fields (the service's message contract) from this one
+    from typing_extensions import TypedDict
+except ImportError:  # the library alone: the type is for the type checker only
+    from typing import TypedDict
+
 import numpy as np
 import numpy.typing as npt
 
@@ -27,6 +32,19 @@ def frozen_array(a: npt.ArrayLike, dtype: npt.DTypeLike) -> npt.NDArray[np.gener
     out = np.array(a, dtype=dtype, copy=True)
     out.setflags(write=False)
     return out
+
+
+class TrackRecord(TypedDict):
+    """A :class:`Track` as JSON (:meth:`Track.as_dict`): the box ``[x1, y1, x2, y2]``
+    rounded to 0.1 px."""
+
+    id: int
+    box: list[float]
+    state: TrackState
+    estimator_frames_left: int
+    n_points: int
+    age: int
+    person: bool | None
 
 
 @dataclass(frozen=True)
@@ -48,7 +66,7 @@ class Track:
     age: int
     person: bool | None = None
 
-    def as_dict(self) -> dict[str, object]:
+    def as_dict(self) -> TrackRecord:
         """JSON-ready: the box rounded to 0.1 px (the service's messages and the command
         line's output both use this)."""
         return {

@@ -4,19 +4,18 @@ from __future__ import annotations
 
 import asyncio
 import math
-from typing import Annotated, Any, Literal
+from typing import Annotated, Any
 
 from fastapi import APIRouter, HTTPException, Path, Query, status
 from fastapi.responses import Response
 
-from ..model import EVENT_KINDS, Event
+from ..model import Event, EventKind
 from ..schemas import ErrorBody, EventPage, ValidationErrorBody
 from ..store import EventQuery
 from .deps import AUTH_ERRORS, ManagerDep
 
 router = APIRouter(prefix="/v1/events", tags=["events"])
 
-EventKind = Literal[EVENT_KINDS]  # type: ignore[valid-type]
 EventId = Annotated[str, Path(pattern=r"^[A-Za-z0-9_-]{1,128}$")]
 _ERRORS: dict[int | str, dict[str, Any]] = {
     **AUTH_ERRORS,

@@ -15,7 +15,7 @@ import json
 from fastapi import APIRouter, Query, WebSocket, WebSocketDisconnect, status
 
 from ..hub import Subscriber
-from ..model import status_message
+from ..messages import status_message
 from .deps import ManagerDep, SettingsDep, authenticate, locked_out, origin_ok
 
 router = APIRouter(tags=["websocket"])

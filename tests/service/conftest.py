@@ -23,9 +23,11 @@ from typing import Any
 import httpx
 import pytest
 import uvicorn
+from pydantic import TypeAdapter, ValidationError
 from websockets.sync.client import ClientConnection, connect
 
 from service.app import create_app
+from service.messages import JSON_MESSAGES, TEXT_MESSAGES
 from service.settings import Settings
 from tracker.synth import demo_scene
 
@@ -174,6 +176,27 @@ def demo_video(media_dir: Path, demo_video_master: Path) -> Path:
     dst = media_dir / "demo.mp4"
     shutil.copy(demo_video_master, dst)
     return dst
+
+
+def conforms(message_id: str, payload: str) -> Any:
+    """Check that ``payload`` (a WebSocket message or an MQTT payload, as sent) is what the
+    AsyncAPI contract (service/messages.py) says message ``message_id`` carries: strictly,
+    no field missing, none extra, none of another type. Returns it decoded."""
+    if message_id in TEXT_MESSAGES:
+        schema = TEXT_MESSAGES[message_id][0]
+        ok = (
+            payload in schema["enum"]
+            if "enum" in schema
+            else re.fullmatch(schema["pattern"], payload)
+        )
+        assert ok, f"{message_id}: {payload!r} is not {schema}"
+        return payload
+    kind = JSON_MESSAGES[message_id][0]
+    try:
+        TypeAdapter(kind).validate_json(payload, strict=True)
+    except ValidationError as e:
+        raise AssertionError(f"{message_id} breaks the contract: {e}\n{payload[:500]}") from e
+    return json.loads(payload)
 
 
 def collect(

@@ -10,7 +10,7 @@ from collections import Counter
 from collections.abc import Callable
 from typing import Any
 
-from .conftest import Broker, Forwarder, Server, Subscriber, collect, wait_until
+from .conftest import Broker, Forwarder, Server, Subscriber, collect, conforms, wait_until
 
 GATE = {"name": "gate", "a": [0.6, 0.6], "b": [0.6, 1.0]}
 STOP = {"name": "stop", "points": [[0.40, 0.70], [0.55, 0.70], [0.55, 0.95], [0.40, 0.95]]}
@@ -29,17 +29,20 @@ def test_a_node_publishes_states_zones_lines_and_events(
     server = _node(make_server, broker, "node-a")
     sid = server.http.post("/v1/streams", json=DEMO).json()["id"]
     base = f"flowsentry/node-a/{sid}"
-    assert sub.wait("flowsentry/node-a/available") == "online"
-    assert sub.wait(f"{base}/state", lambda v: v == "running") == "running"
-    gate = json.loads(sub.wait(f"{base}/lines/gate", lambda v: json.loads(v)["in"] >= 1))
+    assert conforms("available", sub.wait("flowsentry/node-a/available")) == "online"
+    assert conforms("state", sub.wait(f"{base}/state", lambda v: v == "running")) == "running"
+    gate = conforms(
+        "lineCounts", sub.wait(f"{base}/lines/gate", lambda v: json.loads(v)["in"] >= 1)
+    )
     assert set(gate) == {"in", "out"}
-    sub.wait(f"{base}/stop/occupancy", lambda v: v == "1")  # walker 1 standing in it
+    conforms("occupancy", sub.wait(f"{base}/stop/occupancy", lambda v: v == "1"))  # walker 1 in it
     # Events: the lifecycle messages with the event's fields (docs/service.md).
-    entered = json.loads(
+    entered = conforms(
+        "mqttEvent",
         sub.wait(
             "flowsentry/node-a/events",
             lambda v: {"what": "entered", "zone": "stop"} in json.loads(v)["changes"],
-        )
+        ),
     )
     ev = entered["event"]
     assert entered["stream_id"] == sid and entered["kind"] == "update"
@@ -50,7 +53,7 @@ def test_a_node_publishes_states_zones_lines_and_events(
         "flowsentry/node-a/events",
         lambda v: any(c["what"] == "crossed" for c in json.loads(v)["changes"]),
     )
-    stats = json.loads(sub.wait("flowsentry/node-a/stats", timeout_s=20))
+    stats = conforms("stats", sub.wait("flowsentry/node-a/stats", timeout_s=20))
     assert stats[sid]["state"] == "running" and stats[sid]["fps_out"] > 0
     assert server.http.get("/readyz").json()["mqtt"] == {"connected": True, "dropped": 0}
     metrics = server.http.get("/metrics").text
@@ -77,7 +80,7 @@ def test_a_node_publishes_states_zones_lines_and_events(
     assert cmps[f"{sid}_activity"]["p"] == "event"
     assert all(c["unique_id"].startswith("flowsentry_node-a_") for c in cmps.values())
     # The event entity's messages: one per crossing, an event type it declares.
-    crossed = json.loads(sub.wait(f"{base}/activity", lambda v: "crossed" in v))
+    crossed = conforms("activity", sub.wait(f"{base}/activity", lambda v: "crossed" in v))
     assert crossed["event_type"] in cmps[f"{sid}_activity"]["event_types"]
     assert crossed["line"] == "gate" and crossed["direction"] in ("in", "out")
     # Home Assistant's birth message (it restarted): the node sends its discovery again.

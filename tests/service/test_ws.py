@@ -18,7 +18,7 @@ from service.av_source import AvSource
 from tracker import Tracker, TrackerConfig
 from tracker.synth import demo_scene
 
-from .conftest import Server, collect, wait_until
+from .conftest import Server, collect, conforms, wait_until
 
 
 def _offline_boxes(video: Path) -> list[list[tuple[int, list[float], str]]]:
@@ -176,5 +176,6 @@ def test_slow_client_loses_frames_not_the_others(make_server: Callable[..., Serv
         assert seqs == list(range(seqs[0], seqs[0] + len(seqs)))
         # The slow client was cut to its queue; it is told how much it lost.
         lag = collect(slow, lambda m: m["type"] == "lag", 30)[-1]
+        conforms("lag", json.dumps(lag))
         assert lag["dropped"] > 10 and lag["dropped_total"] >= lag["dropped"]
     wait_until(lambda: server.stream(sid)["counters"]["subscribers"] == 0, what="unsubscribe")
