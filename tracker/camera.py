@@ -14,37 +14,38 @@ import cv2
 import numpy as np
 import numpy.typing as npt
 
+from .config import TrackerConfig
 from .types import GlobalMotion
-
-_MIN_POINTS = 8
 
 
 def estimate_camera_motion(
     prev_xy: npt.NDArray[np.float32],
     cur_xy: npt.NDArray[np.float32],
-    ransac_threshold_px: float,
+    config: TrackerConfig,
 ) -> tuple[npt.NDArray[np.float64], GlobalMotion]:
-    """Fit the camera motion mapping ``prev_xy`` (N, 2) to ``cur_xy`` (N, 2), pixels.
+    """Fit the camera motion mapping ``prev_xy`` (N, 2) to ``cur_xy`` (N, 2), pixels
+    (RANSAC as the ``camera_*`` settings say).
 
     Returns the 2x3 float64 matrix and its :class:`GlobalMotion` summary. With fewer than
-    8 points, or when fewer than half of them agree, the identity is returned with
-    ``valid=False``.
+    ``camera_min_points`` points, or when fewer than half of them agree, the identity is
+    returned with ``valid=False``.
     """
     ident = np.array([[1.0, 0.0, 0.0], [0.0, 1.0, 0.0]])
     n = int(prev_xy.shape[0])
-    if n < _MIN_POINTS:
+    least = config.camera_min_points
+    if n < least:
         return ident, GlobalMotion.identity(valid=False)
     m, inl = cv2.estimateAffinePartial2D(
         prev_xy,
         cur_xy,
         method=cv2.RANSAC,
-        ransacReprojThreshold=ransac_threshold_px,
-        maxIters=200,
-        confidence=0.99,
-        refineIters=5,
+        ransacReprojThreshold=config.camera_ransac_threshold_px,
+        maxIters=config.camera_ransac_iterations,
+        confidence=config.camera_ransac_confidence,
+        refineIters=config.camera_refine_iterations,
     )
     inliers = int(inl.sum()) if inl is not None else 0
-    if m is None or inliers < max(_MIN_POINTS, n // 2) or not np.isfinite(m).all():
+    if m is None or inliers < max(least, n // 2) or not np.isfinite(m).all():
         return ident, GlobalMotion.identity(valid=False)
     m = np.asarray(m, np.float64)
     scale = math.hypot(m[0, 0], m[1, 0])

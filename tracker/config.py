@@ -78,6 +78,34 @@ class TrackerConfig:
     # so that a light a few per cent brighter does not turn every bright pixel into
     # foreground (tracker/foreground.py; docs/tracker.md, "Global gain").
     foreground_gain_compensation: bool = True
+    # The background model's finer settings (tracker/foreground.py). Its time scale
+    # (MOG2's default history); its spread (N x |image - background| on average, N = 4)
+    # bounded in [min, max] gray levels (8: MOG2's smallest threshold, 4 sigma with sigma
+    # >= 2); a pixel foreground and still for ``foreground_absorb_fraction`` of min(2 x
+    # frames seen, history) consecutive frames joins the background (MOG2 with its defaults
+    # takes a tenth to a fifth of its history). More than ``foreground_flood_fraction`` of
+    # the frame foreground is a flood (a lighting change); a camera motion under
+    # ``foreground_still_px`` is none; an offset from the model beyond
+    # ``foreground_max_drift_fraction`` of the width restarts it (a camera that pans);
+    # blobs under ``foreground_min_blob_fraction`` of the frame are noise (the objects'
+    # own floor is ``min_object_area_fraction``). The global gain is measured where the
+    # background is at least ``foreground_gain_dark`` bright, its second median keeps the
+    # ratios within ``foreground_gain_trim`` of the first, a gain within
+    # ``foreground_gain_min`` of 1 is left alone (sensor noise), one outside [min ratio,
+    # max ratio] is no gain (a scene that changed altogether: the flood guard's case).
+    foreground_history_frames: int = 500
+    foreground_spread_min: int = 8
+    foreground_spread_max: int = 200
+    foreground_absorb_fraction: float = 0.2
+    foreground_flood_fraction: float = 0.4
+    foreground_still_px: float = 0.3
+    foreground_max_drift_fraction: float = 0.05
+    foreground_min_blob_fraction: float = 1e-4
+    foreground_gain_dark: int = 24
+    foreground_gain_trim: float = 0.05
+    foreground_gain_min: float = 0.01
+    foreground_gain_min_ratio: float = 0.6
+    foreground_gain_max_ratio: float = 1.6
     min_object_area_fraction: float = 6e-4
     # Nor can a detection more than this many times taller than it is wide, or wider than
     # it is tall, where this is set (it may still join one): ripples stacked by the
@@ -110,6 +138,13 @@ class TrackerConfig:
     # Camera-motion compensation: a robust similarity fit on all tracked points each frame.
     compensate_camera_motion: bool = True
     camera_ransac_threshold_px: float = 1.0
+    # RANSAC's iterations, confidence and refinement (cv2.estimateAffinePartial2D); with
+    # fewer points than ``camera_min_points`` (or fewer than half of them agreeing) the
+    # camera is taken as still for the frame.
+    camera_ransac_iterations: int = 200
+    camera_ransac_confidence: float = 0.99
+    camera_refine_iterations: int = 5
+    camera_min_points: int = 8
 
     # Tracks (tracker/objects.py): a track without a blob is kept at most this many frames
     # (and while its estimator runs); 0 = estimation_frames.
@@ -176,6 +211,125 @@ class TrackerConfig:
     appearance_min_score: float = -1.0
     appearance_every_frames: int = 25
 
+    # The object layer's finer rules (tracker/objects.py; docs/tracker.md, "Every camera").
+    # Chosen by hand on the clips of their time; the sweep and the service can reach them.
+    # Sizes are fractions of a box's or a person's size unless the name says otherwise.
+    # Matching (stage 3): a track takes the detection that scores at least
+    # ``track_match_min_score`` (IoU with its prediction, plus ``track_vote_weight`` x the
+    # share of its points inside); a lost track claims ``track_near_score`` on a detection
+    # whose centre is within ``track_near_fraction`` of its larger side of the prediction.
+    track_match_min_score: float = 0.05
+    track_vote_weight: float = 0.5
+    track_near_score: float = 0.06
+    track_near_fraction: float = 0.75
+    # Merges and fragments (stage 4): a detection holding this share of a track's predicted
+    # box, and this many times its area, is a merge of several; a detection covered this
+    # much by a track's, with this share of its area, is a fragment of it.
+    track_merge_cover: float = 0.5
+    track_merge_growth: float = 1.4
+    track_fragment_cover: float = 0.6
+    track_fragment_area: float = 0.3
+    # A confirmed track's detection this many times its remembered area while not alone:
+    # another object joined it; the size then grows by ``track_growth_step`` a frame.
+    track_grown_area: float = 1.8
+    track_growth_step: float = 1.02
+    # A track's velocity: this much of the previous one kept each frame.
+    track_velocity_smoothing: float = 0.7
+    # A detection covered this much by a track's box is not a new track.
+    track_birth_cover: float = 0.5
+    # Where the person scale knows the row, a detection is an object on its own only with
+    # at least this share of a person's area there (smaller ones can only join one).
+    track_person_area: float = 0.15
+    # A candidate lost for more frames than this is dropped; a track without a detection is
+    # moving, and reported at all, only while this many of its points are.
+    track_tentative_max_lost: int = 2
+    track_lost_min_points: int = 2
+    # A box is plausible for a person where the scale knows its row while its height is
+    # within these multiples of a person's there, its width at most this many people's.
+    track_plausible_min_height: float = 0.4
+    track_plausible_max_height: float = 1.6
+    track_plausible_max_width: float = 4.0
+    # A track inside another's detection for more frames than this is dropped (a piece of
+    # it); one with less than this share of its size in the frame has left it.
+    track_max_merged_frames: int = 20
+    track_visible_fraction: float = 0.3
+    # Duplicates joined: stacked (sharing this share of the narrower one's columns), one
+    # upright object (this many times taller than wide), the same window displacement
+    # (within this share of the larger one, or alpha); without the person scale, at most
+    # ``track_duplicate_gap`` of the smaller height apart.
+    track_duplicate_x_overlap: float = 0.6
+    track_duplicate_aspect: float = 1.2
+    track_duplicate_motion: float = 0.3
+    track_duplicate_gap: float = 0.25
+    # A box is a piece of a person (not a scale sample) when a blob of this share of its
+    # own area lies within ``track_stacked_reach`` of its height above or below it,
+    # sharing this share of its columns.
+    track_stacked_piece: float = 0.1
+    track_stacked_x_overlap: float = 0.3
+    track_stacked_reach: float = 0.5
+    # Relinking (``track_relink_frames``): the lost track within this share of its larger
+    # side, its height within this factor, heading within this angle (unless one of them
+    # moves less than ``track_relink_standstill_px`` a frame).
+    track_relink_reach: float = 0.75
+    track_relink_height: float = 1.5
+    track_relink_angle_deg: float = 60.0
+    track_relink_standstill_px: float = 0.2
+    # The stay rule remembers a track's box once it moves less than this share of its
+    # height a frame (it stopped, rather than went out of sight).
+    track_stay_still_speed: float = 0.01
+    # Person-scale samples (tracker/scale.py): an upright box (height / width at least
+    # this), inside the frame by this share of its height, its height within this share of
+    # the track's remembered one, every this many frames.
+    scale_sample_aspect: float = 1.5
+    scale_sample_margin: float = 0.02
+    scale_sample_stable: float = 0.2
+    scale_sample_every_frames: int = 2
+    # The person scale's model (tracker/scale.py). Samples kept: the newest
+    # ``scale_samples_per_track`` of each track, of the newest ``scale_max_tracks`` tracks
+    # (a few long-lived tracks do not decide the line alone); used once it has
+    # ``scale_min_samples`` from ``scale_min_tracks`` tracks (two ripples on water agree as
+    # well as two people: docs/tracker.md, "The person scale at a cold start") and its
+    # samples lie within ``scale_ready_spread`` of the line (median relative residual),
+    # until they spread beyond ``scale_keep_spread``. Refit after ``scale_refit_every`` new
+    # samples (``scale_refit_every_ready`` once ready). The line lies above
+    # ``scale_upper_quantile`` of the samples (quantile regression: pieces of people lie
+    # below it), the furthest ``scale_trim`` of them left out of its spread, aspect and
+    # rows; below ``scale_min_row_span`` of the frame height spanned the height is the
+    # median one, whatever the row; it speaks for its samples' rows and
+    # ``scale_row_margin`` of the frame height beyond. A box holds one person while it is
+    # no wider / taller than ``scale_one_width`` / ``scale_one_height`` of one.
+    scale_samples_per_track: int = 8
+    scale_max_tracks: int = 50
+    scale_min_samples: int = 16
+    scale_min_tracks: int = 3
+    scale_ready_spread: float = 0.15
+    scale_keep_spread: float = 0.2
+    scale_refit_every: int = 10
+    scale_refit_every_ready: int = 40
+    scale_upper_quantile: float = 0.8
+    scale_trim: float = 0.25
+    scale_min_row_span: float = 0.1
+    scale_row_margin: float = 0.1
+    scale_one_width: float = 1.5
+    scale_one_height: float = 1.35
+    # Detections from blobs by the person scale (tracker/detections.py). Join: the reach
+    # above a blob spans ``detection_join_reach_heights`` person heights, its columns
+    # widened by ``detection_join_widen`` of a person's width each way; a blob joins when
+    # ``detection_join_cover`` of it is inside. Split: a group at least
+    # ``detection_split_width`` person widths wide is split into person-sized rectangles,
+    # each taken while the foreground it adds is at least ``detection_split_min_person`` of
+    # a person's area and ``detection_split_min_density`` of its own, tried at
+    # ``detection_split_steps_per_width`` positions per person width.
+    detection_join_reach_heights: float = 1.1
+    detection_join_widen: float = 0.15
+    detection_join_cover: float = 0.6
+    detection_split_width: float = 2.0
+    detection_split_min_person: float = 0.3
+    detection_split_min_density: float = 0.45
+    detection_split_steps_per_width: int = 6
+    # The appearance check scores a candidate's box every this many frames.
+    appearance_tentative_every_frames: int = 2
+
     # Whole-frame change guard.
     guard_lost_fraction: float = 0.5
     guard_brightness_step: float = 25.0
@@ -205,6 +359,25 @@ class TrackerConfig:
             "nuisance_cell_px": (2, 10_000),
             "nuisance_memory_frames": (1, 10_000_000),
             "appearance_every_frames": (1, 100_000),
+            "track_tentative_max_lost": (0, 100_000),
+            "track_lost_min_points": (1, 100_000),
+            "track_max_merged_frames": (0, 100_000),
+            "scale_sample_every_frames": (1, 100_000),
+            "appearance_tentative_every_frames": (1, 100_000),
+            "scale_samples_per_track": (1, 100_000),
+            "scale_max_tracks": (1, 100_000),
+            "scale_min_samples": (1, 100_000),
+            "scale_min_tracks": (1, 100_000),
+            "scale_refit_every": (1, 100_000),
+            "scale_refit_every_ready": (1, 100_000),
+            "detection_split_steps_per_width": (1, 1000),
+            "foreground_history_frames": (1, 10_000_000),
+            "camera_ransac_iterations": (1, 100_000),
+            "camera_refine_iterations": (0, 1000),
+            "camera_min_points": (3, 100_000),
+            "foreground_spread_min": (1, 127),
+            "foreground_spread_max": (1, 255),
+            "foreground_gain_dark": (0, 255),
         }
         for name, (ilo, ihi) in ints.items():
             v = getattr(self, name)
@@ -239,6 +412,62 @@ class TrackerConfig:
             "nuisance_travel_fraction": (0.0, 100.0, True),
             "nuisance_full_level": (0.0, 1.0, False),
             "appearance_min_score": (-100.0, 100.0, True),
+            "track_match_min_score": (0.0, 10.0, True),
+            "track_vote_weight": (0.0, 10.0, True),
+            "track_near_score": (0.0, 10.0, True),
+            "track_near_fraction": (0.0, 100.0, True),
+            "track_merge_cover": (0.0, 1.0, True),
+            "track_merge_growth": (0.0, 100.0, True),
+            "track_fragment_cover": (0.0, 1.0, True),
+            "track_fragment_area": (0.0, 100.0, True),
+            "track_grown_area": (0.0, 100.0, False),
+            "track_growth_step": (0.0, 10.0, False),
+            "track_velocity_smoothing": (0.0, 1.0, True),
+            "track_birth_cover": (0.0, 1.0, True),
+            "track_person_area": (0.0, 100.0, True),
+            "track_plausible_min_height": (0.0, 100.0, True),
+            "track_plausible_max_height": (0.0, 100.0, False),
+            "track_plausible_max_width": (0.0, 100.0, False),
+            "track_visible_fraction": (0.0, 1.0, True),
+            "track_duplicate_x_overlap": (0.0, 1.0, True),
+            "track_duplicate_aspect": (0.0, 100.0, True),
+            "track_duplicate_motion": (0.0, 100.0, True),
+            "track_duplicate_gap": (0.0, 100.0, True),
+            "track_stacked_piece": (0.0, 100.0, True),
+            "track_stacked_x_overlap": (0.0, 1.0, True),
+            "track_stacked_reach": (0.0, 100.0, True),
+            "track_relink_reach": (0.0, 100.0, True),
+            "track_relink_height": (1.0, 100.0, True),
+            "track_relink_angle_deg": (0.0, 180.0, True),
+            "track_relink_standstill_px": (0.0, 10_000.0, True),
+            "track_stay_still_speed": (0.0, 10.0, True),
+            "scale_sample_aspect": (0.0, 100.0, True),
+            "scale_sample_margin": (0.0, 1.0, True),
+            "scale_sample_stable": (0.0, 100.0, True),
+            "scale_ready_spread": (0.0, 100.0, True),
+            "scale_keep_spread": (0.0, 100.0, True),
+            "scale_upper_quantile": (0.0, 1.0, True),
+            "scale_trim": (0.0, 0.99, True),
+            "scale_min_row_span": (0.0, 1.0, True),
+            "scale_row_margin": (0.0, 10.0, True),
+            "scale_one_width": (0.0, 100.0, False),
+            "scale_one_height": (0.0, 100.0, False),
+            "detection_join_reach_heights": (0.0, 100.0, True),
+            "detection_join_widen": (0.0, 100.0, True),
+            "detection_join_cover": (0.0, 1.0, True),
+            "detection_split_width": (0.0, 100.0, False),
+            "detection_split_min_person": (0.0, 100.0, True),
+            "detection_split_min_density": (0.0, 1.0, True),
+            "foreground_absorb_fraction": (0.0, 10.0, True),
+            "camera_ransac_confidence": (0.0, 1.0, False),
+            "foreground_flood_fraction": (0.0, 1.0, False),
+            "foreground_still_px": (0.0, 10_000.0, True),
+            "foreground_max_drift_fraction": (0.0, 1.0, True),
+            "foreground_min_blob_fraction": (0.0, 1.0, True),
+            "foreground_gain_trim": (0.0, 10.0, True),
+            "foreground_gain_min": (0.0, 10.0, True),
+            "foreground_gain_min_ratio": (0.0, 100.0, False),
+            "foreground_gain_max_ratio": (0.0, 100.0, False),
         }
         for name, (lo, hi, lo_incl) in floats.items():
             v = getattr(self, name)
@@ -250,13 +479,27 @@ class TrackerConfig:
                 and v <= hi
             )
             _check(ok, name, f"a finite number in {'[' if lo_incl else '('}{lo}, {hi}]", v)
+        for small, big in (
+            ("foreground_spread_min", "foreground_spread_max"),
+            ("foreground_gain_min_ratio", "foreground_gain_max_ratio"),
+            ("track_plausible_min_height", "track_plausible_max_height"),
+            ("scale_ready_spread", "scale_keep_spread"),
+        ):
+            v_small, v_big = getattr(self, small), getattr(self, big)
+            _check(not v_small > v_big, small, f"at most {big} ({v_big})", v_small)
         _check(
             self.corner_generator in CORNER_GENERATORS,
             "corner_generator",
             f"one of {CORNER_GENERATORS}",
             self.corner_generator,
         )
-        for name in ("forward_backward", "compensate_camera_motion", "appearance_check"):
+        bools = (
+            "forward_backward",
+            "compensate_camera_motion",
+            "appearance_check",
+            "foreground_gain_compensation",
+        )
+        for name in bools:
             _check(isinstance(getattr(self, name), bool), name, "a bool", getattr(self, name))
 
     def replace(self, **changes: Any) -> TrackerConfig:

@@ -36,18 +36,6 @@ from .foreground import Blob
 from .scale import PersonScale
 from .types import Box
 
-# Join: the reach above a blob spans this many person heights, and its columns widen by
-# this fraction of a person's width each way; a blob joins when this much of it is inside.
-_REACH_HEIGHTS = 1.1
-_REACH_WIDEN = 0.15
-_JOIN_COVER = 0.6
-# Split: a group at least this many person widths wide is split; a rectangle is taken
-# while the foreground it adds is at least this fraction of a person's area and of its own.
-_SPLIT_WIDTH = 2.0
-_SPLIT_MIN_PERSON = 0.3
-_SPLIT_MIN_DENSITY = 0.45
-_SPLIT_STEPS_PER_WIDTH = 6  # candidate positions per person width
-
 MaskOf = Callable[[list[int], Box], tuple[npt.NDArray[np.uint8], tuple[float, float], float]]
 """``(blob indices, box) -> (mask, origin, factor)``: the 0/1 mask of those blobs inside
 ``box`` at the foreground's resolution, the frame position of its top-left pixel and the
@@ -93,7 +81,7 @@ def _wide(box: Box, scale: PersonScale, frame_height: int) -> bool:
     on the bottom edge of the frame: feet outside it, its size says nothing)."""
     if box[3] >= frame_height - 1 or not scale.knows(box[3]):
         return False
-    return boxes.width(box) >= _SPLIT_WIDTH * scale.size_at(box[3])[0]
+    return boxes.width(box) >= scale.cfg.detection_split_width * scale.size_at(box[3])[0]
 
 
 def _join(blobs: list[Blob], scale: PersonScale) -> list[list[int]]:
@@ -106,17 +94,18 @@ def _join(blobs: list[Blob], scale: PersonScale) -> list[list[int]]:
     known = scale.knows_all(b[:, 3])
     ph = scale.heights_at(b[:, 3])
     pw = scale.aspect * ph
+    c = scale.cfg
     reach = np.stack(
         [
-            b[:, 0] - _REACH_WIDEN * pw,
-            b[:, 3] - _REACH_HEIGHTS * ph,
-            b[:, 2] + _REACH_WIDEN * pw,
+            b[:, 0] - c.detection_join_widen * pw,
+            b[:, 3] - c.detection_join_reach_heights * ph,
+            b[:, 2] + c.detection_join_widen * pw,
             b[:, 3],
         ],
         axis=1,
     )
     # inside[j][k]: whether blob j lies within blob k's reach.
-    inside = (boxes.cover_matrix(b, reach) >= _JOIN_COVER).tolist()
+    inside = (boxes.cover_matrix(b, reach) >= c.detection_join_cover).tolist()
     free = [True] * n
     known_k = known.tolist()
     groups: list[list[int]] = []
@@ -146,7 +135,8 @@ def _split(
     # Candidate rectangles (mask pixels): bottoms on every few rows, centres on every few
     # columns, each of the person size at its bottom.
     pw_bottom, _ = scale.size_at(oy + h * f)
-    step = max(1, int(round(pw_bottom / f / _SPLIT_STEPS_PER_WIDTH)))
+    cfg = scale.cfg
+    step = max(1, int(round(pw_bottom / f / cfg.detection_split_steps_per_width)))
     bottoms = np.arange(h, 0, -step, dtype=np.float64)
     sizes = np.array([scale.size_at(oy + b * f) for b in bottoms]) / f  # (K, 2) w, h
     xs = np.arange(0, w + 1, step, dtype=np.float64)
@@ -162,7 +152,9 @@ def _split(
     for _ in range(int(np.ceil(w * f / max(pw_bottom, 1e-6))) + 2):
         ii = cv2.integral(left)
         count = ii[y2, x2] - ii[y1, x2] - ii[y2, x1] + ii[y1, x1]
-        ok = (count >= _SPLIT_MIN_PERSON * person_area) & (count >= _SPLIT_MIN_DENSITY * rect_area)
+        ok = (count >= cfg.detection_split_min_person * person_area) & (
+            count >= cfg.detection_split_min_density * rect_area
+        )
         if not ok.any():
             break
         r, c = np.unravel_index(int(np.argmax(np.where(ok, count, -1))), count.shape)

@@ -47,40 +47,23 @@ import cv2
 import numpy as np
 import numpy.typing as npt
 
+from .config import TrackerConfig
 from .types import Box
 
-_STILL_PX = 0.3
-_FLOOD_FRACTION = 0.4
-# The background image is the alignment reference once the model has seen this many
-# frames; it is fetched again every so many frames (it costs more than a frame update).
+# The settings of the model are ``foreground_*`` in TrackerConfig; these are how it is
+# computed. The background image is the alignment reference once the model has seen this
+# many frames; it is fetched again every so many frames (it costs more than a frame update).
 _BACKGROUND_AFTER = 10
 _BACKGROUND_EVERY = 16
-
-
-# The model's time scale, frames (as MOG2's default history).
-_HISTORY = 500
-# Spread = N x |image - background| on average (Manzanera & Richefeu use N = 2 to 4), in
-# [8, 200] gray levels (8: MOG2's smallest threshold, 4 sigma with sigma >= 2).
+# Spread = N x |image - background| on average (Manzanera & Richefeu use N = 2 to 4; a
+# power of two: the product is N / 2 doublings).
 _SPREAD_N = 4
-_SPREAD_MIN = 8
-_SPREAD_MAX = 200
-# A pixel foreground and still for this fraction of min(2 x frames seen, history)
-# consecutive frames joins the background (MOG2 with its defaults takes a tenth to a fifth
-# of its history).
-_ABSORB_FRACTION = 0.2
 # How long the background an absorbed object covered is remembered, frames (the 8-bit
 # countdown starts at 255).
 _COVERED_FRAMES = 255
 _ISOLATED = np.array([[1], [0], [1]], np.uint8)  # a pixel's vertical neighbours
-# Global gain: measured on every this many working pixels (each way) whose background is at
-# least this bright; the second median keeps the ratios within this fraction of the first;
-# a gain within this fraction of 1 is left alone (sensor noise), one beyond the bounds is
-# no gain (a scene that changed altogether: the flood guard's case).
+# Global gain: measured on every this many working pixels each way (its cost).
 _GAIN_GRID = 8
-_GAIN_DARK = 24
-_GAIN_TRIM = 0.05
-_GAIN_MIN = 0.01
-_GAIN_BOUNDS = (0.6, 1.6)
 
 
 def _cells(
@@ -132,8 +115,15 @@ class SigmaDelta:
     """
 
     def __init__(
-        self, first: npt.NDArray[np.uint8], mature: bool = False, shadow_ratio: float = 0.5
+        self,
+        first: npt.NDArray[np.uint8],
+        mature: bool = False,
+        shadow_ratio: float = 0.5,
+        config: TrackerConfig | None = None,
     ) -> None:
+        c = config or TrackerConfig()
+        self.history = c.foreground_history_frames
+        self.absorb_fraction = c.foreground_absorb_fraction
         self.mean = first.copy()
         # Shadow rule: a pixel darker than the background but not below this fraction of
         # it is not foreground. With k = round(256 x ratio), the pixel is below the fraction
@@ -142,19 +132,19 @@ class SigmaDelta:
         # 8-bit add it replaced for 0.5).
         k = int(round(shadow_ratio * 256))
         self._shadow_lut = np.array([-(-k * v // 256) for v in range(256)], np.uint8)
-        self.spread = np.full(first.shape, 2 * _SPREAD_MIN, np.uint8)
+        self.spread = np.full(first.shape, 2 * c.foreground_spread_min, np.uint8)
         self._count = np.zeros(first.shape, np.uint8)  # consecutive frames fg and still
         self._covered = first.copy()  # the background an absorbed object hid
         self._covered_left = np.zeros(first.shape, np.uint8)  # frames it is remembered
         self._absorbed_at = -_COVERED_FRAMES  # frame of the last absorption
         self._prev = first.copy()
-        self.frames = _HISTORY if mature else 1
+        self.frames = self.history if mature else 1
         # Constant images and scratch buffers: every operation below writes into one of
         # them (dst=), because allocating a fresh frame-sized array per operation made
         # the update twice as slow (``benchmarks/tracker_stages.py``).
         self._one = np.ones(first.shape, np.uint8)
-        self._lo = np.full(first.shape, _SPREAD_MIN, np.uint8)
-        self._hi = np.full(first.shape, _SPREAD_MAX, np.uint8)
+        self._lo = np.full(first.shape, c.foreground_spread_min, np.uint8)
+        self._hi = np.full(first.shape, c.foreground_spread_max, np.uint8)
         self._up = np.empty(first.shape, np.uint8)
         self._t = tuple(np.empty(first.shape, np.uint8) for _ in range(4))
 
@@ -203,7 +193,7 @@ class SigmaDelta:
                 cv2.bitwise_and(self._covered_left, not_back, dst=self._covered_left)
                 cv2.bitwise_and(self._count, not_back, dst=self._count)
                 cv2.bitwise_and(fg, not_back, dst=fg)
-        limit = max(2, round(_ABSORB_FRACTION * min(2 * self.frames, _HISTORY)))
+        limit = max(2, round(self.absorb_fraction * min(2 * self.frames, self.history)))
         done = cv2.compare(self._count, limit, cv2.CMP_GE, dst=c)
         if cv2.countNonZero(done):
             cv2.copyTo(m, done, self._covered)
@@ -240,31 +230,27 @@ class Foreground:
         sets it at its first frame, :func:`tracker.pipeline.foreground_factor`); they are
         then used as given.
     close_fraction : height of the vertical closing, as a fraction of the working height.
-    min_area_fraction : smallest blob kept, as a fraction of the frame area.
-    max_drift_fraction : offset between the frame and the background model, as a fraction of
-        the width, above which the model restarts.
     shadow_ratio : a pixel darker than the background down to this fraction of it is a
         shadow, not foreground (:class:`SigmaDelta`; 1: no shadow rule, every darker pixel
         stays foreground; 0: every darker pixel is a shadow).
     gain_compensation : divide the frame's global gain against the background out before
         the comparison (the module docstring).
+    config : the rest of the model's settings, ``foreground_*`` (their defaults where None).
     """
 
     def __init__(
         self,
         work_width: int = 384,
         close_fraction: float = 0.035,
-        min_area_fraction: float = 1e-4,
-        max_drift_fraction: float = 0.05,
         shadow_ratio: float = 0.5,
         gain_compensation: bool = True,
+        config: TrackerConfig | None = None,
     ) -> None:
+        self.cfg = config or TrackerConfig()
         self.work_width = work_width
         self.shadow_ratio = shadow_ratio
         self.gain_compensation = gain_compensation
         self.close_fraction = close_fraction
-        self.min_area_fraction = min_area_fraction
-        self.max_drift_fraction = max_drift_fraction
         self.finer = 1
         self.reset()
 
@@ -308,7 +294,9 @@ class Foreground:
         self._offset = offset
         # A mature model: a young one absorbs still pixels fast, as after any start, and
         # the objects in view would fade into the background. It has one already.
-        self._model = SigmaDelta(corrected, mature=True, shadow_ratio=self.shadow_ratio)
+        self._model = SigmaDelta(
+            corrected, mature=True, shadow_ratio=self.shadow_ratio, config=self.cfg
+        )
         self._frames = 1
 
     def _reduce(self, gray: npt.NDArray[np.uint8]) -> tuple[npt.NDArray[np.uint8], int]:
@@ -348,15 +336,18 @@ class Foreground:
         g = _GAIN_GRID
         ref = background[g // 2 :: g, g // 2 :: g].astype(np.float32)
         now = img[g // 2 :: g, g // 2 :: g].astype(np.float32)
-        lit = ref >= _GAIN_DARK
+        c = self.cfg
+        lit = ref >= c.foreground_gain_dark
         if np.count_nonzero(lit) < 16:
             return img
         ratio = now[lit] / ref[lit]
         gain = float(np.median(ratio))
-        near = ratio[np.abs(ratio - gain) <= _GAIN_TRIM * gain]
+        near = ratio[np.abs(ratio - gain) <= c.foreground_gain_trim * gain]
         if len(near):
             gain = float(np.median(near))
-        if abs(gain - 1.0) < _GAIN_MIN or not _GAIN_BOUNDS[0] <= gain <= _GAIN_BOUNDS[1]:
+        if abs(gain - 1.0) < c.foreground_gain_min or not (
+            c.foreground_gain_min_ratio <= gain <= c.foreground_gain_max_ratio
+        ):
             return img
         out: npt.NDArray[np.uint8] = cv2.convertScaleAbs(img, alpha=1.0 / gain)
         return out
@@ -376,14 +367,16 @@ class Foreground:
         self._ref = aligned[::2, ::2]
         if self._model is None:
             self._last = aligned
-            self._model = SigmaDelta(aligned, shadow_ratio=self.shadow_ratio)
+            self._model = SigmaDelta(aligned, shadow_ratio=self.shadow_ratio, config=self.cfg)
             mask = np.zeros(aligned.shape, np.uint8)
         else:
             # Under the background's light: also the frame the stay rule's patches come from.
             self._last = self._ungained(aligned, self._model.mean)
             mask = self._model.apply(self._last)
         self._frames += 1
-        self.flooded = self.ready and cv2.countNonZero(mask) > _FLOOD_FRACTION * mask.size
+        self.flooded = (
+            self.ready and cv2.countNonZero(mask) > self.cfg.foreground_flood_fraction * mask.size
+        )
         # An upright person's head, torso and legs contrast differently with the background
         # and often come out as separate pieces one above the other: a vertical closing
         # joins them (1 px wide, so people side by side stay apart).
@@ -420,7 +413,7 @@ class Foreground:
         n, labels, stats, _ = cv2.connectedComponentsWithStatsWithAlgorithm(
             crop, 8, ltype, cv2.CCL_DEFAULT
         )
-        min_area = self.min_area_fraction * small.shape[0] * small.shape[1]
+        min_area = self.cfg.foreground_min_blob_fraction * small.shape[0] * small.shape[1]
         keep = np.flatnonzero(stats[1:, 4] >= min_area) + 1
         self._remap = np.zeros(n, np.int32)
         self._remap[keep] = np.arange(1, keep.size + 1, dtype=np.int32)
@@ -447,7 +440,7 @@ class Foreground:
         if camera is not None:
             c = np.array([w * f / 2.0, h * f / 2.0])
             shift = (camera[:, :2] @ c + camera[:, 2] - c) / f
-            if np.hypot(*shift) < _STILL_PX and self._offset == (0, 0):
+            if np.hypot(*shift) < self.cfg.foreground_still_px and self._offset == (0, 0):
                 return
             px = self._offset[0] + int(round(shift[0]))
             py = self._offset[1] + int(round(shift[1]))
@@ -462,7 +455,7 @@ class Foreground:
         cand = {(px + dx, py + dy) for dx in range(-r, r + 1) for dy in range(-r, r + 1)}
         cand.add(self._offset)
         reach = max(max(abs(x), abs(y)) for x, y in cand)
-        if reach > self.max_drift_fraction * w:
+        if reach > self.cfg.foreground_max_drift_fraction * w:
             self.reset()
             return
         m = 2 * (reach // 2 + 1)

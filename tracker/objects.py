@@ -73,66 +73,6 @@ from .nuisance import NuisanceMap
 from .scale import PersonScale
 from .types import Box, Track
 
-_MATCH_MIN_SCORE = 0.05
-_NEAR_SCORE = 0.06  # a lost track's weak claim on a detection near its prediction
-_NEAR_FRACTION = 0.75  # "near": centre within this fraction of the track's larger side
-_VOTE_WEIGHT = 0.5
-_MERGE_COVER = 0.5
-_MERGE_GROWTH = 1.4
-_FRAGMENT_COVER = 0.6
-_FRAGMENT_AREA = 0.3
-_GROWN_AREA = 1.8
-_GROWTH_STEP = 1.02  # a growth inside a shared detection is followed, slowly
-_BIRTH_COVER = 0.5
-# Where the person scale knows the row, a detection is an object on its own only with at
-# least this fraction of a person's area there (smaller ones can only join one).
-_PERSON_AREA = 0.15
-_VELOCITY_SMOOTHING = 0.7
-_TENTATIVE_MAX_LOST = 2
-# A track without a detection is moving, and reported at all, only while this many of its
-# points are (the estimator holds them): without them its box would be a guess.
-_LOST_MIN_POINTS = 2
-# A box is plausible for a person while its height is within these multiples of a
-# person's at its bottom row (where the person scale knows that row).
-_PLAUSIBLE = (0.4, 1.6)
-_PLAUSIBLE_WIDTH = 4.0  # people side by side
-_MAX_MERGED_FRAMES = 20
-_VISIBLE_FRACTION = 0.3
-# Duplicates: stacked (sharing this much of the narrower one's columns), one upright object
-# (taller than wide), and the same displacement over the window (within this fraction of
-# the larger one, or of alpha).
-_DUPLICATE_X_OVERLAP = 0.6
-_DUPLICATE_ASPECT = 1.2
-_DUPLICATE_MOTION = 0.3
-# Without the person scale, stacked means at most this fraction of the smaller height apart.
-_DUPLICATE_GAP = 0.25
-# Scale samples: an upright box (height / width at least this), inside the frame by this
-# fraction of its height, its height within this fraction of the track's remembered one,
-# sampled every so many frames.
-_SAMPLE_ASPECT = 1.5
-_SAMPLE_MARGIN = 0.02
-_SAMPLE_STABLE = 0.2
-_SAMPLE_EVERY = 2
-# ... and no sizeable blob (this fraction of its own area) stacked on it: sharing this much
-# of the narrower one's columns, within this fraction of its height above or below.
-_STACKED_PIECE = 0.1
-_STACKED_X_OVERLAP = 0.3
-_STACKED_REACH = 0.5
-# A tentative track's box is scored by the appearance check every this many frames.
-_TENTATIVE_LOOK_EVERY = 2
-# Relinking: a newly confirmed track takes over a lost one whose box (or path) is within
-# this fraction of the lost one's larger side of it, and whose height is within this
-# factor of its own.
-_RELINK_REACH = 0.75
-_RELINK_HEIGHT = 1.5
-# ... and which was heading the same way, within this many degrees (unless one of them
-# moves less than this many pixels a frame).
-_RELINK_ANGLE = 60.0
-_STANDSTILL = 0.2
-# The stay rule remembers a track's box once it moves less than this fraction of its
-# height a frame (it stopped, rather than went out of sight).
-_STILL_SPEED = 0.01
-
 Patches = Callable[[Box], tuple[npt.NDArray[np.uint8], npt.NDArray[np.uint8]] | None]
 """A box's pixels in the current frame and in the background model."""
 Template = tuple[Box, npt.NDArray[np.uint8], npt.NDArray[np.uint8]]
@@ -312,14 +252,14 @@ def _others_reach(ti: int, box: Box, pred: list[Box]) -> bool:
 
 
 def _moved_together(
-    ma: tuple[float, float] | None, mb: tuple[float, float] | None, alpha_px: float
+    ma: tuple[float, float] | None, mb: tuple[float, float] | None, alpha_px: float, share: float
 ) -> bool:
-    """Whether two window displacements (pixels) agree: within ``_DUPLICATE_MOTION`` of
-    the larger one, or within alpha (two still objects agree)."""
+    """Whether two window displacements (pixels) agree: within ``share`` of the larger
+    one, or within alpha (two still objects agree)."""
     if ma is None or mb is None:
         return False
     diff = math.hypot(ma[0] - mb[0], ma[1] - mb[1])
-    return diff <= max(_DUPLICATE_MOTION * max(math.hypot(*ma), math.hypot(*mb)), alpha_px)
+    return diff <= max(share * max(math.hypot(*ma), math.hypot(*mb)), alpha_px)
 
 
 def _heading(t: _Track) -> tuple[float, float]:
@@ -327,13 +267,15 @@ def _heading(t: _Track) -> tuple[float, float]:
     return (t.drift[0] / max(t.age, 1), t.drift[1] / max(t.age, 1))
 
 
-def _same_way(a: tuple[float, float], b: tuple[float, float]) -> bool:
+def _same_way(
+    a: tuple[float, float], b: tuple[float, float], angle_deg: float, standstill: float
+) -> bool:
     """Whether velocities ``a`` and ``b`` (pixels per frame) head the same way, within
-    ``_RELINK_ANGLE``; either one at a standstill goes any way."""
+    ``angle_deg``; either one moving less than ``standstill`` goes any way."""
     na, nb = math.hypot(*a), math.hypot(*b)
-    if min(na, nb) < _STANDSTILL:
+    if min(na, nb) < standstill:
         return True
-    return (a[0] * b[0] + a[1] * b[1]) / (na * nb) >= math.cos(math.radians(_RELINK_ANGLE))
+    return (a[0] * b[0] + a[1] * b[1]) / (na * nb) >= math.cos(math.radians(angle_deg))
 
 
 def _point_detections(
@@ -383,6 +325,7 @@ class ObjectTracker:
     """
 
     def __init__(self, config: TrackerConfig, frame_height: int) -> None:
+        self.cfg = config  # the finer rules are read from it where they apply
         self.tau = config.estimation_frames
         self.min_moving_frames = config.track_min_moving_frames
         self.max_lost = config.track_max_lost_frames or config.estimation_frames
@@ -404,7 +347,7 @@ class ObjectTracker:
         self.scorer = PersonScorer() if config.appearance_check else None
         self.min_look = config.appearance_min_score
         self.look_every = config.appearance_every_frames
-        self.scale = PersonScale(frame_height)
+        self.scale = PersonScale(frame_height, config)
         self.tracks: list[_Track] = []
         # Candidates dropped unconfirmed though seen moving long enough: what the travel
         # and appearance rules held back (a swaying branch, a flag).
@@ -484,7 +427,7 @@ class ObjectTracker:
         if not self.scale.knows(d.box[3]):
             return True
         w, h = self.scale.size_at(d.box[3])
-        return d.area >= _PERSON_AREA * w * h
+        return d.area >= self.cfg.track_person_area * w * h
 
     def _predict(self, fr: _Frame) -> None:
         cam = None if fr.obs.camera is None else fr.obs.camera.tolist()
@@ -514,17 +457,21 @@ class ObjectTracker:
         sel[sel] = voting[index[sel]]
         votes = np.bincount(index[sel] * nd + pdet[sel], minlength=nt * nd)
         rows = np.flatnonzero(voting)
-        score[rows] += _VOTE_WEIGHT * votes.reshape(nt, nd)[rows] / n_own[rows, None]
+        score[rows] += self.cfg.track_vote_weight * votes.reshape(nt, nd)[rows] / n_own[rows, None]
         # A lost track's weak claim on a detection near its prediction.
         centres = np.array([boxes.centre(d.box) for d in dets])
         for ti, t in enumerate(tracks):
             if t.lost and t.confirmed:
                 c = boxes.centre(fr.pred[ti])
                 near = np.hypot(centres[:, 0] - c[0], centres[:, 1] - c[1])
-                near = near <= _NEAR_FRACTION * max(t.size)
-                score[ti] = np.where(near & (score[ti] < _NEAR_SCORE), _NEAR_SCORE, score[ti])
+                near = near <= self.cfg.track_near_fraction * max(t.size)
+                score[ti] = np.where(
+                    near & (score[ti] < self.cfg.track_near_score),
+                    self.cfg.track_near_score,
+                    score[ti],
+                )
         score[:, ~np.array(fr.big, bool)] = 0.0
-        fr.assigned = greedy_assignment(score, _MATCH_MIN_SCORE)
+        fr.assigned = greedy_assignment(score, self.cfg.track_match_min_score)
 
     def _find_merges(self, fr: _Frame) -> None:
         """Unmatched confirmed tracks inside a matched detection large enough to hold them
@@ -533,10 +480,13 @@ class ObjectTracker:
         for ti, t in enumerate(self.tracks):
             if ti in fr.assigned or not t.confirmed:
                 continue
-            best, best_cover = -1, _MERGE_COVER
+            best, best_cover = -1, self.cfg.track_merge_cover
             for di, tj in owner.items():
                 o = self.tracks[tj]
-                if boxes.area(fr.dets[di].box) < _MERGE_GROWTH * o.size[0] * o.size[1]:
+                if (
+                    boxes.area(fr.dets[di].box)
+                    < self.cfg.track_merge_growth * o.size[0] * o.size[1]
+                ):
                     continue  # no larger than the object matched to it: no room for another
                 cv = boxes.cover(fr.pred[ti], fr.dets[di].box)
                 if cv > best_cover:
@@ -550,9 +500,9 @@ class ObjectTracker:
         for di, d in enumerate(fr.dets):
             if di in taken:
                 continue
-            best, best_cover = -1, _FRAGMENT_COVER
+            best, best_cover = -1, self.cfg.track_fragment_cover
             for ti, dj in fr.assigned.items():
-                if fr.big[di] and d.area >= _FRAGMENT_AREA * fr.dets[dj].area:
+                if fr.big[di] and d.area >= self.cfg.track_fragment_area * fr.dets[dj].area:
                     continue  # an object of its own
                 cv = boxes.cover(d.box, fr.pred[ti])
                 if cv > best_cover:
@@ -617,14 +567,16 @@ class ObjectTracker:
         n_points, n_moving = self._count_members(fr, by_det, by_own)
         for ti, t in enumerate(self.tracks):
             t.n_points = n_points[ti]
-            t.moving = n_moving[ti] >= (1 if t.lost == 0 else _LOST_MIN_POINTS)
+            t.moving = n_moving[ti] >= (1 if t.lost == 0 else self.cfg.track_lost_min_points)
             t.moving_frames += int(t.moving and t.lost == 0)
             if t.moving:
                 t.frames_left = self.tau
                 t.template, t.staying = None, False
             else:
                 seen = t.lost == 0 and not t.merged and t.moving_frames >= self.tau and t.n_points
-                still = math.hypot(*t.velocity) <= _STILL_SPEED * boxes.height(t.box)
+                still = math.hypot(*t.velocity) <= self.cfg.track_stay_still_speed * boxes.height(
+                    t.box
+                )
                 if t.template is None and seen and still and t.confirmed:
                     t.template = self._template(t, fr.obs)
                 # The countdown runs once the track is no longer seen standing: a person who
@@ -693,7 +645,7 @@ class ObjectTracker:
         if self.scorer is None or gray is None:
             return False
         if self.frame >= t.next_look:
-            self._score(t, gray, _TENTATIVE_LOOK_EVERY)
+            self._score(t, gray, self.cfg.appearance_tentative_every_frames)
         return bool(self._verdict(t))
 
     def _look_again(self, fr: _Frame) -> None:
@@ -735,17 +687,26 @@ class ObjectTracker:
         for o in alive + [o for _, o in self.ended]:
             if o is t or o.gone or o.seen >= born:
                 continue
-            if not 1 / _RELINK_HEIGHT <= h / o.size[1] <= _RELINK_HEIGHT:
+            if (
+                not 1 / self.cfg.track_relink_height
+                <= h / o.size[1]
+                <= self.cfg.track_relink_height
+            ):
                 continue
             vx, vy = _heading(o)
-            if not _same_way((vx, vy), heading):
+            if not _same_way(
+                (vx, vy),
+                heading,
+                self.cfg.track_relink_angle_deg,
+                self.cfg.track_relink_standstill_px,
+            ):
                 continue
             gap = self.frame - o.seen
             d = min(
                 math.dist(c, boxes.centre(w))
                 for w in (o.box, boxes.shifted(o.seen_box, vx * gap, vy * gap))
             )
-            if d <= _RELINK_REACH * max(o.size) and (found is None or d < found[0]):
+            if d <= self.cfg.track_relink_reach * max(o.size) and (found is None or d < found[0]):
                 found = (d, o)
         if found is None:
             return
@@ -815,7 +776,13 @@ class ObjectTracker:
         motion = _group_medians(fr.index, fr.obs.reported, fr.obs.window_motion, len(self.tracks))
         for a, b in pairs:
             ta, tb = self.tracks[a], self.tracks[b]
-            if ta.gone or tb.gone or not _moved_together(motion[a], motion[b], fr.obs.alpha_px):
+            if (
+                ta.gone
+                or tb.gone
+                or not _moved_together(
+                    motion[a], motion[b], fr.obs.alpha_px, self.cfg.track_duplicate_motion
+                )
+            ):
                 continue
             keep, drop = (ta, tb) if ta.id < tb.id else (tb, ta)
             keep.box = boxes.union(keep.box, drop.box)
@@ -828,15 +795,15 @@ class ObjectTracker:
         """Whether boxes ``a`` and ``b`` are stacked into one upright object: sharing
         columns, the union taller than wide and, where the person scale knows the row, no
         larger than one person (without it: overlapping or nearly touching)."""
-        if boxes.x_overlap(a, b) < _DUPLICATE_X_OVERLAP:
+        if boxes.x_overlap(a, b) < self.cfg.track_duplicate_x_overlap:
             return False
         u = boxes.union(a, b)
-        if boxes.height(u) < _DUPLICATE_ASPECT * boxes.width(u):
+        if boxes.height(u) < self.cfg.track_duplicate_aspect * boxes.width(u):
             return False
         if self.scale.knows(u[3]):
             return self.scale.holds_one(u)
         gap = max(a[1], b[1]) - min(a[3], b[3])
-        return gap <= _DUPLICATE_GAP * min(boxes.height(a), boxes.height(b))
+        return gap <= self.cfg.track_duplicate_gap * min(boxes.height(a), boxes.height(b))
 
     def _births(self, fr: _Frame) -> None:
         taken = set(fr.assigned.values()) | {d for v in fr.extra.values() for d in v}
@@ -845,7 +812,7 @@ class ObjectTracker:
         for di, d in enumerate(fr.dets):
             if di in taken or not fr.obs.allow_new or not fr.big[di]:
                 continue
-            if any(boxes.cover(d.box, o) >= _BIRTH_COVER for o in observed):
+            if any(boxes.cover(d.box, o) >= self.cfg.track_birth_cover for o in observed):
                 continue  # a piece of an object already tracked
             t = _Track(self.next_id, d.box, (boxes.width(d.box), boxes.height(d.box)))
             t.seen = self.frame
@@ -860,7 +827,7 @@ class ObjectTracker:
 
     def _learn_scale(self, fr: _Frame) -> None:
         """Stage 9: samples of the person scale from confident, isolated tracks."""
-        if self.frame % _SAMPLE_EVERY:
+        if self.frame % self.cfg.scale_sample_every_frames:
             return
         for ti, t in enumerate(self.tracks[: len(fr.pred)]):
             if t.gone or not (t.confirmed and t.moving and t.lost == 0 and not t.merged):
@@ -869,9 +836,12 @@ class ObjectTracker:
                 continue
             b = t.box
             w, h = boxes.width(b), boxes.height(b)
-            if h < _SAMPLE_ASPECT * w or abs(h - t.size[1]) > _SAMPLE_STABLE * t.size[1]:
+            if (
+                h < self.cfg.scale_sample_aspect * w
+                or abs(h - t.size[1]) > self.cfg.scale_sample_stable * t.size[1]
+            ):
                 continue
-            if boxes.touches_border(b, fr.obs.frame_wh, _SAMPLE_MARGIN * h):
+            if boxes.touches_border(b, fr.obs.frame_wh, self.cfg.scale_sample_margin * h):
                 continue
             if fr.dets[fr.assigned[ti]].split:
                 continue  # its size came from the scale: learning it back would feed a bias
@@ -892,7 +862,7 @@ class ObjectTracker:
         held = t.frames_left > 0 and t.moving_frames >= self.tau
         if not (t.moving or held):
             return False
-        if t.lost and t.n_points < _LOST_MIN_POINTS and not t.staying:
+        if t.lost and t.n_points < self.cfg.track_lost_min_points and not t.staying:
             return False
         return self._plausible(t.box, wh)
 
@@ -904,9 +874,18 @@ class ObjectTracker:
             return True
         pw, ph = self.scale.size_at(b[3])
         cut = b[1] <= 1.0 or b[3] >= wh[1] - 1.0
-        if not cut and not _PLAUSIBLE[0] * ph <= boxes.height(b) <= _PLAUSIBLE[1] * ph:
+        if (
+            not cut
+            and not self.cfg.track_plausible_min_height * ph
+            <= boxes.height(b)
+            <= self.cfg.track_plausible_max_height * ph
+        ):
             return False
-        return b[0] <= 1.0 or b[2] >= wh[0] - 1.0 or boxes.width(b) <= _PLAUSIBLE_WIDTH * pw
+        return (
+            b[0] <= 1.0
+            or b[2] >= wh[0] - 1.0
+            or boxes.width(b) <= self.cfg.track_plausible_max_width * pw
+        )
 
     def _stacked(self, ti: int, b: Box, fr: _Frame) -> bool:
         """Whether a sizeable blob not part of track ``ti`` lies just above or below its box
@@ -915,12 +894,12 @@ class ObjectTracker:
         own = set(fr.dets[fr.assigned[ti]].blobs)
         for dj in fr.extra.get(ti, []):
             own.update(fr.dets[dj].blobs)
-        piece = _STACKED_PIECE * sum(fr.obs.blobs[k].area for k in own)
-        reach = _STACKED_REACH * boxes.height(b)
+        piece = self.cfg.track_stacked_piece * sum(fr.obs.blobs[k].area for k in own)
+        reach = self.cfg.track_stacked_reach * boxes.height(b)
         for k, o in enumerate(fr.obs.blobs):
             if max(o.box[1] - b[3], b[1] - o.box[3]) > reach or o.area < piece or k in own:
                 continue
-            if boxes.x_overlap(o.box, b) >= _STACKED_X_OVERLAP:
+            if boxes.x_overlap(o.box, b) >= self.cfg.track_stacked_x_overlap:
                 return True
         return False
 
@@ -929,16 +908,16 @@ class ObjectTracker:
         for t in self.tracks:
             if t.gone:
                 continue
-            if not t.confirmed and t.lost > _TENTATIVE_MAX_LOST:
+            if not t.confirmed and t.lost > self.cfg.track_tentative_max_lost:
                 self.suppressed += int(t.moving_frames >= self.min_moving_frames)
                 continue
             lost_long = t.lost > self.max_lost and not t.staying
             if t.confirmed and t.lost > 0 and (t.frames_left == 0 or lost_long):
                 self.ended.append((self.frame, t))
                 continue
-            if boxes.area(t.box) < _VISIBLE_FRACTION * t.size[0] * t.size[1]:
+            if boxes.area(t.box) < self.cfg.track_visible_fraction * t.size[0] * t.size[1]:
                 continue  # it left the frame
-            if t.merged_frames > _MAX_MERGED_FRAMES:
+            if t.merged_frames > self.cfg.track_max_merged_frames:
                 continue
             keep.append(t)
         self.tracks = keep
@@ -961,12 +940,15 @@ class ObjectTracker:
             box = boxes.contain(kept, box)
         elif (
             t.confirmed
-            and boxes.area(box) > _GROWN_AREA * remembered
+            and boxes.area(box) > self.cfg.track_grown_area * remembered
             and not self._alone(ti, box, fr)
         ):
             # Suddenly much larger: another object joined the detection (or its shadow did).
             box = boxes.clamp_centre_into(pred, t.size, box)
-            t.size = (t.size[0] * _GROWTH_STEP, t.size[1] * _GROWTH_STEP)
+            t.size = (
+                t.size[0] * self.cfg.track_growth_step,
+                t.size[1] * self.cfg.track_growth_step,
+            )
         else:
             w, h = boxes.width(box), boxes.height(box)
             a = self.size_smoothing
@@ -980,7 +962,7 @@ class ObjectTracker:
         if flow is None:
             c0, c1 = boxes.centre(t.box), boxes.centre(box)
             flow = (c1[0] - c0[0], c1[1] - c0[1])
-        v = _VELOCITY_SMOOTHING
+        v = self.cfg.track_velocity_smoothing
         t.velocity = (
             v * t.velocity[0] + (1 - v) * flow[0],
             v * t.velocity[1] + (1 - v) * flow[1],

@@ -150,6 +150,7 @@ class Tracker:
             cfg.foreground_close_fraction,
             shadow_ratio=cfg.foreground_shadow_ratio,
             gain_compensation=cfg.foreground_gain_compensation,
+            config=cfg,
         )
         self._next_point_id = 0
         self._since_reset = 0
@@ -216,9 +217,7 @@ class Tracker:
         motion = GlobalMotion.identity()
         matrix: npt.NDArray[np.float64] | None = None
         if cfg.compensate_camera_motion and not flags:
-            matrix, motion = estimate_camera_motion(
-                self._xy[ok], new_xy[ok], cfg.camera_ransac_threshold_px
-            )
+            matrix, motion = estimate_camera_motion(self._xy[ok], new_xy[ok], cfg)
             if motion.valid:
                 self._window.transform(matrix)
             else:

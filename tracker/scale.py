@@ -23,35 +23,8 @@ import numpy as np
 import numpy.typing as npt
 
 from . import boxes
+from .config import TrackerConfig
 from .types import Box
-
-# Samples kept: the newest of each track, of the newest tracks (so that a few long-lived
-# tracks do not decide the line alone), and what the model needs before it is used: three
-# tracks (two ripples on water agree as well as two people: docs/tracker.md, "The person
-# scale at a cold start"), and samples enough for the fit.
-_PER_TRACK = 8
-_MAX_TRACKS = 50
-_MIN_SAMPLES = 16
-_MIN_TRACKS = 3
-# The model is used once its samples lie this close to the line (median relative residual
-# of the kept samples), and until they spread beyond the second value.
-_MAX_SPREAD = (0.15, 0.2)
-# The part of the samples, the furthest from the line, left out of its spread, aspect and
-# rows (fragments and merged pairs that passed the object layer's checks).
-_TRIM = 0.25
-# The share of the samples the line lies above (quantile regression).
-_UPPER = 0.8
-# Rows spanned by the samples below which the slope is not trusted: the height is then
-# the median one, whatever the row (fraction of the frame height).
-_MIN_ROW_SPAN = 0.1
-# Refit after this many new samples (before the model is ready, and once it is).
-_REFIT_EVERY = (10, 40)
-# The rows the model speaks for: those of its samples (from the 5th to the 95th percentile)
-# and this fraction of the frame height beyond them; it does not extrapolate further.
-_ROW_MARGIN = 0.1
-# A box holds one person while it is no wider / taller than these multiples of one.
-_ONE_WIDTH = 1.5
-_ONE_HEIGHT = 1.35
 
 
 class PersonScale:
@@ -60,9 +33,12 @@ class PersonScale:
     Parameters
     ----------
     frame_height : rows of the frame the boxes are in, pixels.
+    config : the tracker's settings; the model reads the ``scale_*`` ones (their defaults
+        where None).
     """
 
-    def __init__(self, frame_height: int) -> None:
+    def __init__(self, frame_height: int, config: TrackerConfig | None = None) -> None:
+        self.cfg = config or TrackerConfig()
         self.frame_height = frame_height
         # track id -> its newest (bottom, height, width) samples; insertion order = age.
         self._samples: dict[int, deque[tuple[float, float, float]]] = {}
@@ -84,33 +60,37 @@ class PersonScale:
         if height <= 0 or width <= 0:
             return
         if track_id not in self._samples:
-            if len(self._samples) >= _MAX_TRACKS:
+            if len(self._samples) >= self.cfg.scale_max_tracks:
                 del self._samples[next(iter(self._samples))]
-            self._samples[track_id] = deque(maxlen=_PER_TRACK)
+            self._samples[track_id] = deque(maxlen=self.cfg.scale_samples_per_track)
         self._samples[track_id].append((bottom, height, width))
         self._since_fit += 1
-        if self._since_fit >= _REFIT_EVERY[int(self.ready)]:
+        c = self.cfg
+        if self._since_fit >= (c.scale_refit_every_ready if self.ready else c.scale_refit_every):
             self.fit()
 
     def fit(self) -> None:
-        """Refit the line to the samples (quantile regression, :data:`_UPPER`)."""
+        """Refit the line to the samples (quantile regression, ``scale_upper_quantile``)."""
+        c = self.cfg
         self._since_fit = 0
         s = np.array([v for d in self._samples.values() for v in d], np.float64).reshape(-1, 3)
-        if len(s) < _MIN_SAMPLES or len(self._samples) < _MIN_TRACKS:
+        if len(s) < c.scale_min_samples or len(self._samples) < c.scale_min_tracks:
             self.ready = False
             return
         y, h, w = s[:, 0], s[:, 1], s[:, 2]
-        slope, intercept = _upper_line(y, h, _MIN_ROW_SPAN * self.frame_height)
+        slope, intercept = _upper_line(
+            y, h, c.scale_min_row_span * self.frame_height, c.scale_upper_quantile
+        )
         resid = np.abs(h / np.maximum(slope * y + intercept, 1e-6) - 1.0)
-        keep = resid <= np.quantile(resid, 1.0 - _TRIM)
+        keep = resid <= np.quantile(resid, 1.0 - c.scale_trim)
         self.slope, self.intercept = slope, intercept
         self.spread = float(np.median(resid[keep]))
         self.aspect = float(np.median(w[keep] / h[keep]))
         self.min_height = float(h[keep].min())
         lo, hi = np.quantile(y[keep], (0.05, 0.95))
-        margin = _ROW_MARGIN * self.frame_height
+        margin = c.scale_row_margin * self.frame_height
         self.rows = (float(lo) - margin, float(hi) + margin)
-        self.ready = self.spread <= _MAX_SPREAD[int(self.ready)]
+        self.ready = self.spread <= (c.scale_keep_spread if self.ready else c.scale_ready_spread)
 
     def knows(self, bottom: float) -> bool:
         """Whether the model is ready and speaks for the row ``bottom``."""
@@ -144,22 +124,26 @@ class PersonScale:
         if not self.knows(box[3]):
             return False
         pw, ph = self.size_at(box[3])
-        return boxes.width(box) <= _ONE_WIDTH * pw and boxes.height(box) <= _ONE_HEIGHT * ph
+        c = self.cfg
+        return (
+            boxes.width(box) <= c.scale_one_width * pw
+            and boxes.height(box) <= c.scale_one_height * ph
+        )
 
 
 def _upper_line(
-    y: npt.NDArray[np.float64], h: npt.NDArray[np.float64], min_span: float
+    y: npt.NDArray[np.float64], h: npt.NDArray[np.float64], min_span: float, upper: float
 ) -> tuple[float, float]:
-    """The line below which ``_UPPER`` of the samples lie (quantile regression, the pinball
+    """The line below which ``upper`` of the samples lie (quantile regression, the pinball
     loss minimised over a grid of slopes, the intercept exact for each): pieces of people
     lie below the line of whole ones and do not pull it down."""
     if y.max() - y.min() < min_span:
-        return 0.0, float(np.quantile(h, _UPPER))
+        return 0.0, float(np.quantile(h, upper))
     top = float(np.quantile(h, 0.95)) / max(float(y.max() - y.min()), 1e-6)
     slopes = np.linspace(0.0, 2.0 * top, 81)
     r = h[None, :] - slopes[:, None] * y[None, :]  # (slopes, samples)
-    intercepts = np.quantile(r, _UPPER, axis=1)
+    intercepts = np.quantile(r, upper, axis=1)
     e = r - intercepts[:, None]
-    loss = np.where(e > 0, _UPPER * e, (_UPPER - 1.0) * e).sum(axis=1)
+    loss = np.where(e > 0, upper * e, (upper - 1.0) * e).sum(axis=1)
     k = int(np.argmin(loss))
     return float(slopes[k]), float(intercepts[k])

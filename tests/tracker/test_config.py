@@ -1,5 +1,7 @@
 from __future__ import annotations
 
+import dataclasses
+
 import pytest
 
 from tracker import TrackerConfig
@@ -46,3 +48,26 @@ def test_frozen_and_replace_validates() -> None:
         cfg.replace(window_frames=0)
     with pytest.raises(TypeError, match="no_such"):
         cfg.replace(no_such=1)
+
+
+def test_every_setting_is_validated() -> None:
+    # Each field is checked (a range, a set of values or its type): a value of the wrong
+    # type names it. So a constant moved into the config cannot slip in unchecked.
+    for field in dataclasses.fields(TrackerConfig):
+        with pytest.raises(ValueError, match=field.name):
+            TrackerConfig(**{field.name: "not a value"})
+
+
+@pytest.mark.parametrize(
+    ("small", "big"),
+    [
+        ("foreground_spread_min", "foreground_spread_max"),
+        ("foreground_gain_min_ratio", "foreground_gain_max_ratio"),
+        ("track_plausible_min_height", "track_plausible_max_height"),
+        ("scale_ready_spread", "scale_keep_spread"),
+    ],
+)
+def test_bounds_in_order(small: str, big: str) -> None:
+    with pytest.raises(ValueError, match=f"{small}: expected at most {big}"):
+        v = getattr(TrackerConfig(), small)
+        TrackerConfig(**{big: type(v)(v / 2)})
