@@ -2,7 +2,7 @@
 text a WebSocket subscriber is sent, for one stream and for several at once (issue #26).
 
     .venv/bin/python benchmarks/frame_ledger.py [--size 384x288] [--frames 300]
-        [--streams 1,8] [--points]
+        [--streams 1,8] [--points] [--against REV [--rounds 2]]
 
 Each stream is the service's own ``Worker`` (service/worker.py: its reader and tracker
 threads) on PETS09 transcoded to H.264 (benchmarks/clips.py), not paced (``realtime:
@@ -26,6 +26,13 @@ swscale run threads of their own, which the per-thread rows do not see). With
 ``--streams N`` the N streams run in N processes at once (as the pool spreads streams over
 its worker processes), each timed as above; a row is the mean over the streams. PETS09 is read from
 $FLOWSENTRY_DATA.
+
+``--against REV``: the same ledger of commit REV beside this tree's, in the same run (the
+machine drifts): REV's tree is exported (``git archive``) and its own copy of this script
+run there with the same arguments, and this tree's; ``--rounds N`` runs the pair N times,
+REV first in odd rounds and second in even ones (the second of a pair measures a few per
+cent slower whatever the code). REV must have this script (it came with commit 5660ba4);
+for an older tree, ``benchmarks/service_streams.py`` measures the whole service instead.
 """
 
 from __future__ import annotations
@@ -33,6 +40,7 @@ from __future__ import annotations
 import argparse
 import collections
 import multiprocessing as mp
+import subprocess
 import sys
 import tempfile
 import threading
@@ -195,13 +203,74 @@ def table(results: dict[int, list[dict[str, float]]]) -> list[str]:
     return lines
 
 
+def against(rev: str, argv: list[str]) -> str:
+    """The ledger of commit ``rev`` (its tree exported, its own copy of this script run
+    there with ``argv``): what it prints."""
+    root = Path(__file__).resolve().parents[1]
+    with tempfile.TemporaryDirectory() as tmp:
+        tree = subprocess.run(["git", "-C", str(root), "archive", rev], capture_output=True)
+        if tree.returncode:
+            raise SystemExit(f"error: --against {rev}: {tree.stderr.decode().strip()}")
+        subprocess.run(["tar", "-x", "-C", tmp], input=tree.stdout, check=True)
+        script = Path(tmp) / "benchmarks" / "frame_ledger.py"
+        if not script.exists():
+            raise SystemExit(
+                f"error: --against {rev}: that tree has no benchmarks/frame_ledger.py (it came "
+                "with commit 5660ba4); benchmarks/service_streams.py measures older trees"
+            )
+        run = subprocess.run([sys.executable, str(script), *argv], cwd=tmp, capture_output=True)
+        if run.returncode:
+            raise SystemExit(f"error: the ledger of {rev} failed:\n{run.stderr.decode()[-2000:]}")
+        return run.stdout.decode()
+
+
+def _without_against(argv: list[str]) -> list[str]:
+    out, skip = [], False
+    for a in argv:
+        if skip:
+            skip = False
+        elif a in ("--against", "--rounds"):
+            skip = True
+        elif not a.startswith(("--against=", "--rounds=")):
+            out.append(a)
+    return out
+
+
 def main() -> int:
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     ap.add_argument("--size", type=parse_size, default=(384, 288), help="WxH of the H.264 clip")
     ap.add_argument("--frames", type=int, default=300, help="frames tracked per stream")
     ap.add_argument("--streams", default="1,8", help="stream counts, comma-separated")
     ap.add_argument("--points", action="store_true", help="the subscriber asks for the points")
+    ap.add_argument("--against", metavar="REV", help="the same ledger of commit REV beside it")
+    ap.add_argument("--rounds", type=int, default=2, help="with --against: pairs run (ABBA)")
     args = ap.parse_args()
+    if args.against:
+        if args.rounds < 1:
+            ap.error("--rounds must be >= 1")
+        argv = _without_against(sys.argv[1:])
+        here = subprocess.run(
+            ["git", "-C", str(Path(__file__).resolve().parents[1]), "describe", "--always",
+             "--dirty"], capture_output=True, text=True,
+        ).stdout.strip()  # fmt: skip
+        for k in range(args.rounds):
+            # REV first in odd rounds, this tree first in even ones: the second run of a
+            # pair measured a few per cent slower, whatever the code (decoding too).
+            first, second = ("rev", "here") if k % 2 == 0 else ("here", "rev")
+            print(f"round {k + 1}: {first}, then {second} ...", file=sys.stderr)
+            for which in (first, second):
+                if which == "rev":
+                    text = against(args.against, argv)
+                    print(f"## {args.against} (round {k + 1})\n\n{text}")
+                else:
+                    t = subprocess.run(
+                        [sys.executable, __file__, *argv], capture_output=True, text=True
+                    )
+                    if t.returncode:
+                        raise SystemExit(f"error: this tree's ledger failed:\n{t.stderr[-2000:]}")
+                    print(f"## this tree, {here} (round {k + 1})\n\n{t.stdout}")
+                sys.stdout.flush()
+        return 0
     try:
         counts = sorted({int(v) for v in args.streams.split(",")})
     except ValueError:

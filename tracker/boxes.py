@@ -13,6 +13,10 @@ import numpy.typing as npt
 
 from .types import Box
 
+EDGE_PX = 1.0
+"""A box side this close to the frame's edge (pixels) is cut by it: what lies beyond is
+not seen, so the box says nothing of the object's size that way."""
+
 
 def area(b: Box) -> float:
     return max(b[2] - b[0], 0.0) * max(b[3] - b[1], 0.0)
@@ -114,6 +118,16 @@ def clip(b: Box, wh: tuple[int, int]) -> Box:
         float(min(max(b[2], 0.0), w)),
         float(min(max(b[3], 0.0), h)),
     )
+
+
+def cut_rows(b: Box, wh: tuple[int, int]) -> bool:
+    """Whether the top or the bottom edge of a ``wh`` frame cuts ``b`` (:data:`EDGE_PX`)."""
+    return b[1] <= EDGE_PX or b[3] >= wh[1] - EDGE_PX
+
+
+def cut_columns(b: Box, wh: tuple[int, int]) -> bool:
+    """Whether a side edge of a ``wh`` frame cuts ``b`` (:data:`EDGE_PX`)."""
+    return b[0] <= EDGE_PX or b[2] >= wh[0] - EDGE_PX
 
 
 def touches_border(b: Box, wh: tuple[int, int], margin: float) -> bool:

@@ -79,7 +79,7 @@ def detect(
 def _wide(box: Box, scale: PersonScale, frame_height: int) -> bool:
     """Whether the scale says ``box`` is wide enough to hold several people (never for a box
     on the bottom edge of the frame: feet outside it, its size says nothing)."""
-    if box[3] >= frame_height - 1 or not scale.knows(box[3]):
+    if box[3] >= frame_height - boxes.EDGE_PX or not scale.knows(box[3]):
         return False
     return boxes.width(box) >= scale.cfg.detection_split_width * scale.size_at(box[3])[0]
 

@@ -873,19 +873,14 @@ class ObjectTracker:
         if not self.scale.knows(b[3]):
             return True
         pw, ph = self.scale.size_at(b[3])
-        cut = b[1] <= 1.0 or b[3] >= wh[1] - 1.0
         if (
-            not cut
+            not boxes.cut_rows(b, wh)
             and not self.cfg.track_plausible_min_height * ph
             <= boxes.height(b)
             <= self.cfg.track_plausible_max_height * ph
         ):
             return False
-        return (
-            b[0] <= 1.0
-            or b[2] >= wh[0] - 1.0
-            or boxes.width(b) <= self.cfg.track_plausible_max_width * pw
-        )
+        return boxes.cut_columns(b, wh) or boxes.width(b) <= self.cfg.track_plausible_max_width * pw
 
     def _stacked(self, ti: int, b: Box, fr: _Frame) -> bool:
         """Whether a sizeable blob not part of track ``ti`` lies just above or below its box
