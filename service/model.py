@@ -40,6 +40,10 @@ class StreamSpec:
     line_counts: dict[str, dict[str, int]] = field(default_factory=dict)
 
 
+Capture = Literal["pyav", "opencv"]
+ThreadType = Literal["none", "slice", "frame", "auto"]
+
+
 @dataclass(frozen=True)
 class Decoding:
     """How network and file sources are decoded (``Settings``): ``capture`` "pyav" or
@@ -48,10 +52,10 @@ class Decoding:
     decoder's ``threads`` and ``thread_type`` ("none", "slice", "frame", "auto"); ``fast``
     skips the deblocking filter (``service.av_source.FAST_OPTIONS``)."""
 
-    capture: str = "pyav"
+    capture: Capture = "pyav"
     decoder: str = "software"
     threads: int = 1
-    thread_type: str = "slice"
+    thread_type: ThreadType = "slice"
     fast: bool = False
 
 

@@ -11,10 +11,10 @@ from typing import TYPE_CHECKING, Annotated, Any, Literal
 from pydantic import BaseModel, ConfigDict, Field, create_model, model_validator
 
 from tracker import TrackerConfig
-from tracker.counting import DEFAULT_BAND
+from tracker.counting import Line
 
 from .model import COUNTERS, Event, State
-from .zones import MAX_POINTS, line_problem, polygon_problem
+from .zones import MAX_POINTS, Zone, ZoneKind, line_problem, polygon_problem
 
 
 class _OverridesBase(BaseModel):
@@ -66,11 +66,16 @@ class ZoneIn(BaseModel):
     points: list[RelPoint] = Field(
         min_length=3, max_length=MAX_POINTS, description="The polygon's corners, x and y in 0-1"
     )
-    kind: Literal["zone", "mask"] = Field(
-        default="zone", description="mask: nothing whose place is inside is reported"
+    # The defaults are the zone's (service/zones.py), written once.
+    kind: ZoneKind = Field(
+        default=Zone.kind, description="mask: nothing whose place is inside is reported"
     )
-    inertia: int = Field(default=3, ge=1, le=1000, description="frames inside before it counts")
-    loiter_s: float = Field(default=0.0, ge=0, le=86_400, description="dwell that is loitering")
+    inertia: int = Field(
+        default=Zone.inertia, ge=1, le=1000, description="frames inside before it counts"
+    )
+    loiter_s: float = Field(
+        default=Zone.loiter_s, ge=0, le=86_400, description="dwell that is loitering"
+    )
 
     @model_validator(mode="after")
     def _simple(self) -> ZoneIn:
@@ -88,13 +93,16 @@ class LineIn(BaseModel):
     name: str = Field(min_length=1, max_length=64, pattern=r"^[A-Za-z0-9_.-]+$")
     a: RelPoint
     b: RelPoint
+    # The defaults are the counting line's (tracker/counting.py), written once.
     inbound: Literal["left", "right"] = Field(
-        default="left",
+        default=Line.inbound,
         description="The side a track enters by (seen standing at a, looking at b)",
     )
-    min_crossing: int = Field(default=2, ge=1, le=1000, description="frames on each side")
+    min_crossing: int = Field(
+        default=Line.min_crossing, ge=1, le=1000, description="frames on each side"
+    )
     band: float = Field(
-        default=DEFAULT_BAND,
+        default=Line.band,
         ge=0.0,
         le=1.0,
         description="dead band along the line, as a fraction of the track's box height: a "

@@ -19,6 +19,7 @@ from pydantic_settings import BaseSettings, SettingsConfigDict
 from tracker import TrackerConfig
 
 from .homeassistant import Form
+from .model import Capture, Decoding, ThreadType, WorkerTiming
 
 
 def default_data_dir() -> Path:
@@ -62,20 +63,23 @@ class Settings(BaseSettings):
     allowed_hosts: list[str] = Field(default_factory=list)
 
     # Sources: every open and read has a deadline; reconnects back off exponentially.
-    open_timeout_s: float = Field(default=10.0, gt=0, le=300)
-    read_timeout_s: float = Field(default=5.0, gt=0, le=300)
-    reconnect_initial_s: float = Field(default=0.5, gt=0, le=600)
-    reconnect_max_s: float = Field(default=30.0, gt=0, le=3600)
+    # (The defaults of these and of the decoding are the worker's, service/model.py.)
+    open_timeout_s: float = Field(default=WorkerTiming.open_timeout_s, gt=0, le=300)
+    read_timeout_s: float = Field(default=WorkerTiming.read_timeout_s, gt=0, le=300)
+    reconnect_initial_s: float = Field(default=WorkerTiming.reconnect_initial_s, gt=0, le=600)
+    reconnect_max_s: float = Field(default=WorkerTiming.reconnect_max_s, gt=0, le=3600)
 
     # Decoding of network and file sources (docs/service.md, "Decoding"): PyAV hands the
     # tracker the luma already reduced to its processing size; "opencv" is the former path
     # (cv2.VideoCapture, full-size BGR). decoder: "software" or an FFmpeg decoder tried
     # first, with software as the fallback (Raspberry Pi 4: "h264_v4l2m2m").
-    capture: Literal["pyav", "opencv"] = "pyav"
-    decoder: str = Field(default="software", min_length=1, max_length=64, pattern=r"^[a-z0-9_]+$")
-    decode_threads: int = Field(default=1, ge=1, le=16)
-    decode_thread_type: Literal["none", "slice", "frame", "auto"] = "slice"
-    decode_fast: bool = False
+    capture: Capture = Decoding.capture
+    decoder: str = Field(
+        default=Decoding.decoder, min_length=1, max_length=64, pattern=r"^[a-z0-9_]+$"
+    )
+    decode_threads: int = Field(default=Decoding.threads, ge=1, le=16)
+    decode_thread_type: ThreadType = Decoding.thread_type
+    decode_fast: bool = Decoding.fast
 
     # MQTT (service/mqtt.py): off unless a broker URL is set, mqtt:// or mqtts://, with
     # user:password@ where the broker needs them (kept out of the logs and the API).
@@ -103,13 +107,13 @@ class Settings(BaseSettings):
     events_max: int = Field(default=10_000, ge=1, le=10_000_000)
     events_max_age_days: float = Field(default=10.0, gt=0, le=3650)
     # An event snapshot's largest side: the worker keeps up to 3 such pictures per stream.
-    snapshot_max_px: int = Field(default=640, ge=160, le=4096)
+    snapshot_max_px: int = Field(default=WorkerTiming.snapshot_max_px, ge=160, le=4096)
 
     # Streams run in this many worker processes (0 = one per CPU); see service/pool.py.
     worker_processes: int = Field(default=0, ge=0, le=256)
 
     # Snapshot and preview encoding.
-    jpeg_quality: int = Field(default=80, ge=10, le=100)
+    jpeg_quality: int = Field(default=WorkerTiming.snapshot_quality, ge=10, le=100)
     preview_quality: int = Field(default=70, ge=10, le=95)
     preview_max_fps: float = Field(default=10.0, gt=0, le=60)
 

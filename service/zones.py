@@ -22,7 +22,7 @@ from __future__ import annotations
 import math
 from collections import deque
 from dataclasses import dataclass, field
-from typing import Any
+from typing import Any, Literal
 
 from tracker import Track
 from tracker.counting import (
@@ -41,6 +41,7 @@ from .messages import Heading, LineCounts, Place, TrackAnalytics, ZoneOccupancy
 __all__ = ["Analytics", "Line", "Zone", "line_problem", "place", "polygon_problem"]
 
 MAX_POINTS = 100  # per polygon
+ZoneKind = Literal["zone", "mask"]  # a mask: nothing whose place is inside is reported
 HISTORY = 10  # places kept per track, for the direction of travel
 
 
@@ -48,7 +49,7 @@ HISTORY = 10  # places kept per track, for the direction of travel
 class Zone:
     name: str
     points: tuple[Point, ...]
-    kind: str = "zone"  # or "mask"
+    kind: ZoneKind = "zone"
     inertia: int = 3
     loiter_s: float = 0.0
 

@@ -137,11 +137,11 @@ def main(argv: list[str] | None = None) -> int:
         clip = prepare(
             args.video,
             args.gt,
-            args.gt_format,
-            args.size,
-            args.noise,
-            args.jitter,
-            args.seed,
+            gt_format=args.gt_format,
+            size=args.size,
+            noise=args.noise,
+            jitter_px=args.jitter,
+            seed=args.seed,
             moving_only=args.moving_only,
         )
     except ValueError as exc:

@@ -31,6 +31,7 @@ class Clip:
 def prepare(
     video: str | Path,
     gt_path: str | Path,
+    *,
     gt_format: str | None = None,
     size: tuple[int, int] | None = None,
     noise: str | None = None,
