@@ -265,8 +265,6 @@ _PARAMETERS = {
     "zone": "a zone's name",
     "line": "a line's name",
 }
-
-
 _BROKER = "FLOWSENTRY_MQTT_URL"
 
 
@@ -296,9 +294,7 @@ def asyncapi(version: str) -> dict[str, Any]:
             "title": "A stream's live messages (WebSocket)",
             "servers": [_ref("servers", "api")],
             "parameters": {"stream_id": {"description": _PARAMETERS["stream_id"]}},
-            "messages": {
-                m: _ref("components/messages", m) for m in ("status", "frame", "event", "lag")
-            },
+            "messages": {m: _ref("components/messages", m) for m in _WS_MESSAGES},
             "bindings": {"ws": {"query": _query_schema()}},
         }
     }
