@@ -40,6 +40,7 @@ from __future__ import annotations
 import argparse
 import collections
 import multiprocessing as mp
+import os
 import subprocess
 import sys
 import tempfile
@@ -63,7 +64,9 @@ from service.urls import check_url  # noqa: E402
 from service.worker import Worker  # noqa: E402
 from service.zones import Analytics  # noqa: E402
 from tracker import Tracker, TrackerConfig  # noqa: E402
+from tracker.eval.paths import ENV_VAR, data_dir  # noqa: E402
 
+ROOT = Path(__file__).resolve().parents[1]
 DECODE, REFORMAT = "decode (PyAV, software)", "reformat (gray, processing size)"
 TRACK, ZONES, EVENTS = "tracker step", "zones and lines", "events"
 EMIT, SEND = "frame message", "hand-over: pickle + pipe write"
@@ -203,37 +206,49 @@ def table(results: dict[int, list[dict[str, float]]]) -> list[str]:
     return lines
 
 
-def against(rev: str, argv: list[str]) -> str:
-    """The ledger of commit ``rev`` (its tree exported, its own copy of this script run
-    there with ``argv``): what it prints."""
-    root = Path(__file__).resolve().parents[1]
+def export(rev: str, into: Path) -> Path:
+    """Commit ``rev``'s tree written under ``into`` (``git archive``); its copy of this script."""
+    tree = subprocess.run(["git", "-C", str(ROOT), "archive", rev], capture_output=True)
+    if tree.returncode:
+        raise SystemExit(f"error: --against {rev}: {tree.stderr.decode().strip()}")
+    subprocess.run(["tar", "-x", "-C", str(into)], input=tree.stdout, check=True)
+    script = into / "benchmarks" / "frame_ledger.py"
+    if not script.exists():
+        raise SystemExit(
+            f"error: --against {rev}: that tree has no benchmarks/frame_ledger.py (it came "
+            "with commit 5660ba4); benchmarks/service_streams.py measures older trees"
+        )
+    return script
+
+
+def run_ledger(script: Path, argv: list[str], what: str) -> str:
+    """What ``script`` (this file, or another tree's copy) prints with ``argv``, run in its
+    own tree on this tree's data folder."""
+    env = {**os.environ, ENV_VAR: str(data_dir())}
+    run = subprocess.run(
+        [sys.executable, str(script), *argv],
+        cwd=script.parents[1], env=env, capture_output=True, text=True,
+    )  # fmt: skip
+    if run.returncode:
+        raise SystemExit(f"error: the ledger of {what} failed:\n{run.stderr[-2000:]}")
+    return run.stdout
+
+
+def compare(rev: str, rounds: int, argv: list[str]) -> None:
+    """The ledgers of ``rev`` and of this tree, ``rounds`` pairs, in ABBA order."""
+    here = subprocess.run(
+        ["git", "-C", str(ROOT), "describe", "--always", "--dirty"], capture_output=True, text=True
+    ).stdout.strip()
     with tempfile.TemporaryDirectory() as tmp:
-        tree = subprocess.run(["git", "-C", str(root), "archive", rev], capture_output=True)
-        if tree.returncode:
-            raise SystemExit(f"error: --against {rev}: {tree.stderr.decode().strip()}")
-        subprocess.run(["tar", "-x", "-C", tmp], input=tree.stdout, check=True)
-        script = Path(tmp) / "benchmarks" / "frame_ledger.py"
-        if not script.exists():
-            raise SystemExit(
-                f"error: --against {rev}: that tree has no benchmarks/frame_ledger.py (it came "
-                "with commit 5660ba4); benchmarks/service_streams.py measures older trees"
-            )
-        run = subprocess.run([sys.executable, str(script), *argv], cwd=tmp, capture_output=True)
-        if run.returncode:
-            raise SystemExit(f"error: the ledger of {rev} failed:\n{run.stderr.decode()[-2000:]}")
-        return run.stdout.decode()
-
-
-def _without_against(argv: list[str]) -> list[str]:
-    out, skip = [], False
-    for a in argv:
-        if skip:
-            skip = False
-        elif a in ("--against", "--rounds"):
-            skip = True
-        elif not a.startswith(("--against=", "--rounds=")):
-            out.append(a)
-    return out
+        trees = {rev: export(rev, Path(tmp)), f"this tree, {here}": Path(__file__).resolve()}
+        for k in range(rounds):
+            # REV first in odd rounds, this tree first in even ones: the second run of a
+            # pair measured a few per cent slower, whatever the code (decoding too).
+            order = list(trees) if k % 2 == 0 else list(trees)[::-1]
+            print(f"round {k + 1}: {order[0]}, then {order[1]} ...", file=sys.stderr)
+            for name in order:
+                print(f"## {name} (round {k + 1})\n\n{run_ledger(trees[name], argv, name)}")
+                sys.stdout.flush()
 
 
 def main() -> int:
@@ -245,38 +260,19 @@ def main() -> int:
     ap.add_argument("--against", metavar="REV", help="the same ledger of commit REV beside it")
     ap.add_argument("--rounds", type=int, default=2, help="with --against: pairs run (ABBA)")
     args = ap.parse_args()
-    if args.against:
-        if args.rounds < 1:
-            ap.error("--rounds must be >= 1")
-        argv = _without_against(sys.argv[1:])
-        here = subprocess.run(
-            ["git", "-C", str(Path(__file__).resolve().parents[1]), "describe", "--always",
-             "--dirty"], capture_output=True, text=True,
-        ).stdout.strip()  # fmt: skip
-        for k in range(args.rounds):
-            # REV first in odd rounds, this tree first in even ones: the second run of a
-            # pair measured a few per cent slower, whatever the code (decoding too).
-            first, second = ("rev", "here") if k % 2 == 0 else ("here", "rev")
-            print(f"round {k + 1}: {first}, then {second} ...", file=sys.stderr)
-            for which in (first, second):
-                if which == "rev":
-                    text = against(args.against, argv)
-                    print(f"## {args.against} (round {k + 1})\n\n{text}")
-                else:
-                    t = subprocess.run(
-                        [sys.executable, __file__, *argv], capture_output=True, text=True
-                    )
-                    if t.returncode:
-                        raise SystemExit(f"error: this tree's ledger failed:\n{t.stderr[-2000:]}")
-                    print(f"## this tree, {here} (round {k + 1})\n\n{t.stdout}")
-                sys.stdout.flush()
-        return 0
     try:
         counts = sorted({int(v) for v in args.streams.split(",")})
     except ValueError:
         ap.error(f"--streams: comma-separated integers, got {args.streams!r}")
     if args.frames < 10 or not counts or min(counts) < 1:
         ap.error("--frames must be >= 10 and every stream count >= 1")
+    if args.against:
+        if args.rounds < 1:
+            ap.error("--rounds must be >= 1")
+        w, h = args.size
+        argv = ["--size", f"{w}x{h}", "--frames", str(args.frames), "--streams", args.streams]
+        compare(args.against, args.rounds, argv + ["--points"] * args.points)
+        return 0
     with tempfile.TemporaryDirectory() as tmp:
         video = pets_h264(Path(tmp), args.size, frames=max(args.frames + 50, 100))
         print(f"PETS09 as H.264 at {args.size[0]}x{args.size[1]}, {args.frames} frames per stream")
