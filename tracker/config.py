@@ -78,6 +78,15 @@ class TrackerConfig:
     # so that a light a few per cent brighter does not turn every bright pixel into
     # foreground (tracker/foreground.py; docs/tracker.md, "Global gain").
     foreground_gain_compensation: bool = True
+    min_object_area_fraction: float = 6e-4
+    # Nor can a detection more than this many times taller than it is wide, or wider than
+    # it is tall, where this is set (it may still join one): ripples stacked by the
+    # vertical closing come out as slivers a few pixels wide. 0 = any shape (the default:
+    # 6 quiets rippling water but splits a large walker's legs from them before the person
+    # scale is learnt; docs/tracker.md, "Nuisance motion", "Elongation").
+    object_max_elongation: float = 0.0
+    motion_seed_frames: int = 3
+    points_per_blob: int = 10
     # The background model's finer settings (tracker/foreground.py). Its time scale
     # (MOG2's default history); its spread (N x |image - background| on average, N = 4)
     # bounded in [min, max] gray levels (8: MOG2's smallest threshold, 4 sigma with sigma
@@ -106,15 +115,6 @@ class TrackerConfig:
     foreground_gain_min: float = 0.01
     foreground_gain_min_ratio: float = 0.6
     foreground_gain_max_ratio: float = 1.6
-    min_object_area_fraction: float = 6e-4
-    # Nor can a detection more than this many times taller than it is wide, or wider than
-    # it is tall, where this is set (it may still join one): ripples stacked by the
-    # vertical closing come out as slivers a few pixels wide. 0 = any shape (the default:
-    # 6 quiets rippling water but splits a large walker's legs from them before the person
-    # scale is learnt; docs/tracker.md, "Nuisance motion", "Elongation").
-    object_max_elongation: float = 0.0
-    motion_seed_frames: int = 3
-    points_per_blob: int = 10
 
     # Pyramidal Lucas-Kanade (Bouguet 2000).
     lk_win_size_px: int = 9
