@@ -1,37 +1,41 @@
-"""The figures behind nine choices of docs/tracker.md, on the clips of the suite
-(``python -m tracker.eval suite``): the counting lines' dead band (tracker/counting.py),
+"""The figures behind ten choices of docs/tracker.md, on the clips of the suite
+(``python -m tracker.eval suite``): the counting lines' dead band and second estimate of
+the feet (tracker/counting.py),
 the rules against nuisance motion (a minimum travel, the appearance check:
 tracker/appearance.py, the nuisance map: tracker/nuisance.py),
 the shadow rule's ratio (tracker/foreground.py), the reported boxes' vertical envelope,
 the relinking memory, a track's remembered size, the stay rule and a merged track's kept
 velocity (tracker/objects.py), the global gain divided out (tracker/foreground.py).
 
-    .venv/bin/python benchmarks/choices.py [band] [rules] [shadow] [envelope] [relink] [sizes]
-        [stay] [merge] [gain]
+    .venv/bin/python benchmarks/choices.py [band] [height] [rules] [shadow] [envelope] [relink]
+        [sizes] [stay] [merge] [gain]
 
 1. The band: the tracker's defaults run once on every clip with ground-truth tracks (real
    clips, synthetic and random scenes); each band scored on the lines the ground truth
    crosses most (tracker/eval/counting.py). Random scenes: mean, worst tenth (4 of 40) and
-   pooled accuracy (errors and crossings summed over the 40).
-2. The rules: each setting on the real clips, CDnet, the synthetic street, the random
+   pooled accuracy (errors and crossings summed over the 40), with the other line
+   settings at their defaults.
+2. The second estimate of the feet (``height_frames``): each length scored the same way on
+   the same tracks, with the random scenes' horizontal lines pooled beside.
+3. The rules: each setting on the real clips, CDnet, the synthetic street, the random
    scenes (mean, worst tenth, counts) and the nuisance scenes of what sways (branches,
    water, a flag; the other nuisance scenes have no false track without any rule).
-3. The shadow ratio: each value on the real clips, CDnet, the random scenes (IoU-0.5 F;
+4. The shadow ratio: each value on the real clips, CDnet, the random scenes (IoU-0.5 F;
    the random scenes' mean and worst tenth, and their counts' mean accuracy) and the
    swaying nuisance scenes without walkers (their false tracks, summed).
-4. The envelope: each length on the real clips, the synthetic street, CDnet (regions
+5. The envelope: each length on the real clips, the synthetic street, CDnet (regions
    found), the random scenes and the nuisance scenes with walkers.
-5. The relinking memory (``track_relink_frames``): each value on the real clips, the
+6. The relinking memory (``track_relink_frames``): each value on the real clips, the
    synthetic scenes and the random scenes: IDF1, IoU-0.5 F, the counts' accuracy and the
    crossings matched one by one (their recall).
-6. The remembered size (``track_partial_area``, ``track_size_smoothing``): each setting on
+7. The remembered size (``track_partial_area``, ``track_size_smoothing``): each setting on
    the real clips, the synthetic street, the random scenes (mean, worst tenth, IDF1,
    counts), CDnet (regions found) and the nuisance scenes with walkers.
-7. The stay rule (``track_stay_ratio``): each ratio on the same clips as 6, with the
+8. The stay rule (``track_stay_ratio``): each ratio on the same clips as 7, with the
    false tracks of the nuisance scenes with walkers.
-8. A merged track's kept velocity (``track_merge_velocity_frames``): each memory on the
-   same clips as 6.
-9. The global gain (``foreground_gain_compensation``): off and on, on the same clips as 6.
+9. A merged track's kept velocity (``track_merge_velocity_frames``): each memory on the
+   same clips as 7.
+10. The global gain (``foreground_gain_compensation``): off and on, on the same clips as 7.
 
 The data folder is $FLOWSENTRY_DATA (default ../shared/data). Prints markdown tables.
 """
@@ -39,6 +43,7 @@ The data folder is $FLOWSENTRY_DATA (default ../shared/data). Prints markdown ta
 from __future__ import annotations
 
 import dataclasses
+import functools
 import sys
 from typing import Any
 
@@ -50,6 +55,7 @@ from tracker.eval.paths import data_dir
 from tracker.eval.runner import make_method, pool_map
 
 BANDS = (0.0, 0.02, 0.04, 0.06, 0.08, 0.12)
+HEIGHT_FRAMES = (0, 9, 15, 25, 35, 50)
 _NO_RULES: dict[str, Any] = {"track_min_travel_fraction": 0.0, "appearance_check": False}
 RULES: tuple[tuple[str, dict[str, Any]], ...] = (
     ("no rule", _NO_RULES),
@@ -68,7 +74,9 @@ RULES: tuple[tuple[str, dict[str, Any]], ...] = (
 RULE_SCENES = ("branches", "water", "flag")
 
 
-def _bands(name: str) -> tuple[str, dict[str, dict[float, dict[str, Any]]]]:
+def _lines(name: str, field: str, values: tuple[Any, ...]) -> tuple[str, dict[str, Any]]:
+    """The defaults' tracks on clip ``name``, their crossings scored with each value of the
+    counting line's ``field``, on the lines the truth crosses most (and PAPER.md's)."""
     clips, _ = suite.row_clips(name)
     m = make_method("proposed")
     m.reset()
@@ -78,39 +86,49 @@ def _bands(name: str) -> tuple[str, dict[str, dict[float, dict[str, Any]]]]:
     sets = {name: counting.auto_lines(truth, w, h)}
     if name in counting.PROTOCOL_LINES:
         sets[f"{name}, PAPER.md's lines"] = list(counting.PROTOCOL_LINES[name])
-    out: dict[str, dict[float, dict[str, Any]]] = {}
+    out: dict[str, Any] = {}
     for label, lines in sets.items():
         out[label] = {}
-        for band in BANDS:
-            ls = [dataclasses.replace(line, band=band) for line in lines]
-            out[label][band] = counting.score(truth, counting.tracks_of(pred), ls, w, h)
+        for v in values:
+            ls = [dataclasses.replace(line, **{field: v}) for line in lines]
+            out[label][v] = {
+                "all": counting.score(truth, counting.tracks_of(pred), ls, w, h),
+                "h": counting.score(
+                    truth, counting.tracks_of(pred), [x for x in ls if x.name[0] == "h"], w, h
+                ),
+            }
     return name, out
 
 
-def band_table(names: list[str]) -> list[str]:
-    res = {label: r for _, sets in pool_map(_bands, names, 2, "bands") for label, r in sets.items()}
+def line_table(names: list[str], field: str, values: tuple[Any, ...], head: str) -> list[str]:
+    """Per value of the counting line's ``field``: the accuracy on each real clip, the
+    synthetic demo and street, the random scenes' mean, worst tenth and pooled accuracy,
+    and their horizontal lines' pooled accuracy (people walking in depth)."""
+    fn = functools.partial(_lines, field=field, values=values)
+    res = {label: r for _, sets in pool_map(fn, names, 2, field) for label, r in sets.items()}
     real = sorted(n for n in res if suite.ALL_SCENES.get(n) is None)
     rows = [
-        "| band (of the box height) | "
+        f"| {head} | "
         + " | ".join(real)
-        + " | synthetic demo / street | random: mean | worst tenth | pooled |",
-        "|---" * (len(real) + 5) + "|",
+        + " | synthetic demo / street | random: mean | worst tenth | pooled"
+        + " | random, horizontal lines: pooled |",
+        "|---" * (len(real) + 6) + "|",
     ]
-    for band in BANDS:
-        acc = {n: r[band]["accuracy"] for n, r in res.items() if r[band]["crossings"]}
+
+    def pooled(key: str, v: Any) -> float:
+        rs = [r[v][key] for n, r in res.items() if n in suite.RANDOM_SCENES]
+        err = sum((1 - r["accuracy"]) * r["crossings"] for r in rs if r["crossings"])
+        return 1 - err / max(sum(r["crossings"] for r in rs), 1)
+
+    for v in values:
+        acc = {n: r[v]["all"]["accuracy"] for n, r in res.items() if r[v]["all"]["crossings"]}
         rnd = sorted(a for n, a in acc.items() if n in suite.RANDOM_SCENES)
-        err = sum(
-            (1 - r[band]["accuracy"]) * r[band]["crossings"]
-            for n, r in res.items()
-            if n in suite.RANDOM_SCENES and r[band]["crossings"]
-        )
-        tot = sum(r[band]["crossings"] for n, r in res.items() if n in suite.RANDOM_SCENES)
         syn = " / ".join(f"{acc.get(n, float('nan')):.2f}" for n in suite.SCENES)
         rows.append(
-            f"| {band:g} | "
+            f"| {v:g} | "
             + " | ".join(f"{acc.get(n, float('nan')):.2f}" for n in real)
             + f" | {syn} | {np.mean(rnd):.2f} | {np.mean(rnd[: max(1, len(rnd) // 10)]):.2f} | "
-            f"{1 - err / max(tot, 1):.2f} |"
+            f"{pooled('all', v):.2f} | {pooled('h', v):.2f} |"
         )
     return rows
 
@@ -357,7 +375,18 @@ def settings_table(names: list[str], settings: Settings, head: str, tag: str) ->
     return rows
 
 
-TABLES = ("band", "rules", "shadow", "envelope", "relink", "sizes", "stay", "merge", "gain")
+TABLES = (
+    "band",
+    "height",
+    "rules",
+    "shadow",
+    "envelope",
+    "relink",
+    "sizes",
+    "stay",
+    "merge",
+    "gain",
+)
 
 
 def main() -> int:
@@ -380,9 +409,13 @@ def main() -> int:
         if table in wanted:
             names = suite.load(_box_clips(clips), variants=())
             print("\n".join(settings_table(names, settings, head, table)) + "\n")
-    if "band" in wanted:
-        names = suite.load(_track_clips(clips), variants=())
-        print("\n".join(band_table(names)) + "\n")
+    for table, field, values, head in (
+        ("band", "band", BANDS, "band (of the box height)"),
+        ("height", "height_frames", HEIGHT_FRAMES, "height frames"),
+    ):
+        if table in wanted:
+            names = suite.load(_track_clips(clips), variants=())
+            print("\n".join(line_table(names, field, values, head)) + "\n")
     if "rules" in wanted:
         rules_main(clips)
     if "shadow" in wanted:

@@ -99,6 +99,7 @@ def _line_in(line: Line) -> dict[str, Any]:
         "inbound": line.inbound,
         "min_crossing": line.min_crossing,
         "band": line.band,
+        "height_frames": line.height_frames,
     }
 
 

@@ -108,6 +108,14 @@ class LineIn(BaseModel):
         description="dead band along the line, as a fraction of the track's box height: a "
         "place that close to the line is on neither side (box jitter is not a crossing)",
     )
+    height_frames: int = Field(
+        default=Line.height_frames,
+        ge=0,
+        le=1000,
+        description="frames of the track's box heights whose median, added to the box's "
+        "top, is a second estimate of the feet that must cross too (a bottom edge that "
+        "jumps while the top stays is not a crossing); 0: the bottom edge alone",
+    )
 
     @model_validator(mode="after")
     def _long_enough(self) -> LineIn:

@@ -10,8 +10,9 @@ change of the camera's resolution. A track's *place* is the bottom centre of its
   in its zone. ``loiter_s`` > 0: the track is *loitering* once it has been in the zone that
   long. A ``mask`` zone hides what is in it: a track whose place is inside is not reported.
 - A **line** counts the tracks whose place crosses it, by direction: the rule, its
-  ``inbound`` side, ``min_crossing`` frames each side and its dead ``band``, is the
-  library's (:mod:`tracker.counting`), which the evaluation scores with too.
+  ``inbound`` side, ``min_crossing`` frames each side, its dead ``band`` and the second
+  estimate of the feet over ``height_frames``, is the library's (:mod:`tracker.counting`),
+  which the evaluation scores with too.
 
 No web framework here: the schemas validate requests with :func:`polygon_problem` and
 :func:`line_problem`, the worker runs :class:`Analytics`.
@@ -191,7 +192,7 @@ class Analytics:
                 "crossed": [
                     {"line": ln.name, "direction": way}
                     for ln in self.lines
-                    if (way := self._line_step(st, ln, p, tr, width, height)) is not None
+                    if (way := self._line_step(st, ln, tr, width, height)) is not None
                 ],
             }
         zones: dict[str, ZoneOccupancy] = {
@@ -219,11 +220,11 @@ class Analytics:
         return m.member
 
     def _line_step(
-        self, st: _TrackState, ln: Line, p: Point, tr: Track, width: int, height: int
+        self, st: _TrackState, ln: Line, tr: Track, width: int, height: int
     ) -> Direction | None:
         """Follow the track's side of ``ln``; the direction of a crossing counted now."""
         state = st.lines.setdefault(ln.name, LineState())
-        way = step(state, ln, p, tr.box[3] - tr.box[1], width, height)
+        way = step(state, ln, tr.box, width, height)
         if way is not None:
             self.counts[ln.name][way] += 1
         return way

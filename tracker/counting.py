@@ -19,11 +19,23 @@ in or out of the foreground mask); where people walk *along* a line, the rule wi
 band counts that jitter as crossings back and forth (on MOT17-09's y = 0.65 line, 35
 counted against 17 true ones). The band is relative to the box, so it means the same on
 any camera; the truth (exact ground-truth boxes) is computed with ``band = 0``.
+
+``height_frames`` asks a second estimate of the feet to agree: the box's top plus the median
+of the track's last ``height_frames`` box heights. A crossing counts only once both places,
+the bottom edge and the top plus the usual height, have been confirmed on the new side. A
+box whose bottom jumps while its top stays (the legs out of the mask for a few frames, a
+shadow or a second person below it taken in) moves the first and not the second, and a
+person who walks across moves both; where people walk towards or away from the camera
+across a horizontal line such jumps were most of the crossings counted (docs/tracker.md,
+"Counting lines"). A vertical line is the same either way (the two places share their x).
+0 turns the second estimate off (the truth is counted so).
 """
 
 from __future__ import annotations
 
 import math
+import statistics
+from collections import deque
 from collections.abc import Iterable, Mapping
 from dataclasses import dataclass, field
 from typing import Literal
@@ -36,6 +48,8 @@ Direction = Literal["in", "out"]
 
 MIN_LINE_LENGTH = 1e-3  # relative to the frame
 DEFAULT_BAND = 0.04  # of the box height (docs/tracker.md, "Counting lines": chosen on every clip)
+# Frames of heights behind the second estimate of the feet (docs/tracker.md, "Counting lines").
+DEFAULT_HEIGHT_FRAMES = 25
 
 
 @dataclass(frozen=True)
@@ -48,6 +62,7 @@ class Line:
     inbound: Side = "left"
     min_crossing: int = 2
     band: float = DEFAULT_BAND
+    height_frames: int = DEFAULT_HEIGHT_FRAMES
 
 
 def place(box: Box, width: int, height: int) -> Point:
@@ -86,45 +101,72 @@ def line_problem(a: Point, b: Point) -> str | None:
 
 
 @dataclass
-class LineState:
-    """One track's state against one line."""
+class _Run:
+    """One estimate of a track's place against one line: its confirmed side and the run of
+    frames on one side that may change it."""
 
     side: Side | None = None  # confirmed side
     run_side: Side | None = None
     run: int = 0
-    last_out: Point | None = None  # the last place outside the band
-    last_on_side: Point | None = None  # the place on the confirmed side before the run
 
 
-def step(
-    state: LineState, line: Line, p: Point, box_height: float, width: int, height: int
-) -> Direction | None:
-    """Follow a track's side of ``line`` with its place ``p`` this frame (``box_height``:
-    its box's height, pixels, for the band; the frame is ``width`` x ``height``); the
-    direction of a crossing counted now."""
+def _side(line: Line, p: Point, band_px: float, width: int, height: int) -> Side | None:
+    """Which side of ``line`` place ``p`` is on (None: within ``band_px`` of it)."""
     ax, ay = line.a[0] * width, line.a[1] * height
     dx, dy = (line.b[0] - line.a[0]) * width, (line.b[1] - line.a[1]) * height
     dist = (dx * (p[1] * height - ay) - dy * (p[0] * width - ax)) / max(math.hypot(dx, dy), 1e-9)
-    if abs(dist) < line.band * box_height:
-        return None  # on the line: neither side
-    s: Side = "left" if dist < 0 else "right"
-    prev, state.last_out = state.last_out, p
-    if s == state.run_side:
-        state.run += 1
-    else:
-        if state.side is not None and s != state.side and state.run_side == state.side:
-            state.last_on_side = prev
-        state.run_side, state.run = s, 1
-    if state.run < line.min_crossing:
+    if abs(dist) < band_px:
         return None
+    return "left" if dist < 0 else "right"
+
+
+def _follow(r: _Run, s: Side | None, min_crossing: int) -> None:
+    """Extend or break ``r``'s run with this frame's side ``s``; confirm the side after
+    ``min_crossing`` frames on it. A frame on the line (None) does neither."""
+    if s is None:
+        return
+    if s == r.run_side:
+        r.run += 1
+    else:
+        r.run_side, r.run = s, 1
+    if r.run >= min_crossing:
+        r.side = s
+
+
+@dataclass
+class LineState:
+    """One track's state against one line."""
+
+    bottom: _Run = field(default_factory=_Run)  # the bottom centre
+    top: _Run = field(default_factory=_Run)  # the top plus the usual height
+    heights: deque[float] = field(default_factory=deque)
+    side: Side | None = None  # the side both estimates last agreed on
+    last_on_side: Point | None = None  # the last bottom centre on that side
+
+
+def step(state: LineState, line: Line, box: Box, width: int, height: int) -> Direction | None:
+    """Follow a track's side of ``line`` with its ``box`` this frame (the frame is ``width``
+    x ``height``); the direction of a crossing counted now."""
+    h = box[3] - box[1]
+    p = place(box, width, height)
+    s = _side(line, p, line.band * h, width, height)
+    _follow(state.bottom, s, line.min_crossing)
+    agreed = state.bottom.side
+    if line.height_frames > 0:
+        state.heights.append(h)
+        while len(state.heights) > line.height_frames:
+            state.heights.popleft()
+        usual = statistics.median(state.heights)
+        top = ((box[0] + box[2]) / 2.0 / width, min(box[1] + usual, height) / height)
+        _follow(state.top, _side(line, top, line.band * usual, width, height), line.min_crossing)
+        agreed = agreed if agreed == state.top.side else None
     way: Direction | None = None
-    if state.side is None:
-        state.side = s
-    elif s != state.side:
-        start = state.last_on_side or p
-        if segments_cross(start, p, line.a, line.b):
-            way = "in" if s == line.inbound else "out"
-        state.side = s
+    if agreed is not None and agreed != state.side:
+        if state.side is not None and segments_cross(state.last_on_side or p, p, line.a, line.b):
+            way = "in" if agreed == line.inbound else "out"
+        state.side = agreed
+    if s is not None and s == state.side:
+        state.last_on_side = p
     return way
 
 
@@ -149,7 +191,7 @@ def count_tracks(
     for tid, seq in tracks.items():
         st = LineState()
         for frame, box in seq:
-            way = step(st, line, place(box, width, height), box[3] - box[1], width, height)
+            way = step(st, line, box, width, height)
             if way == "in":
                 out.into += 1
             elif way == "out":

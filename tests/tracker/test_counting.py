@@ -40,6 +40,35 @@ def test_box_jitter_along_a_line_is_no_crossing_with_the_band() -> None:
     assert count_tracks({2: down}, floor, W, H).as_dict() == {"in": 0, "out": 1}
 
 
+def test_a_bottom_edge_jumping_while_the_top_stays_is_no_crossing() -> None:
+    floor = Line("floor", (0.0, 0.5), (1.0, 0.5))  # y = 120
+
+    # Walking along just above the line, 60 px tall; for 8 frames the box takes in a
+    # shadow below it (the bottom 30 px lower, the top in place), twice.
+    def box(f: int) -> tuple[float, float, float, float]:
+        stretched = 30 <= f < 38 or 70 <= f < 78
+        return _box(10.0 + 3 * f, 110.0 + (30.0 if stretched else 0.0), 90.0 if stretched else 60.0)
+
+    path = [(f, box(f)) for f in range(100)]
+    bottom_only = count_tracks({1: path}, dataclasses.replace(floor, height_frames=0), W, H)
+    assert bottom_only.as_dict() == {"in": 2, "out": 2}
+    assert count_tracks({1: path}, floor, W, H).as_dict() == {"in": 0, "out": 0}
+
+
+def test_a_walker_towards_the_camera_across_a_line_counts_once() -> None:
+    # Walking down the picture across y = 120, growing from 40 to 100 px as they come
+    # nearer: both the bottom and the top plus the usual height cross, one count.
+    floor = Line("floor", (0.0, 0.5), (1.0, 0.5))
+    path = [(f, _box(160.0, 60.0 + 3 * f, 40.0 + 1.0 * f)) for f in range(60)]
+    c = count_tracks({1: path}, floor, W, H)
+    assert c.as_dict() == {"in": 0, "out": 1}
+    # The second estimate lags the bottom edge (the usual height is yesterday's): counted
+    # later than with the bottom alone, within the evaluation's matching window.
+    alone = count_tracks({1: path}, dataclasses.replace(floor, height_frames=0), W, H)
+    assert alone.as_dict() == {"in": 0, "out": 1}
+    assert 0 <= c.events[0][0] - alone.events[0][0] <= counting.MATCH_FRAMES
+
+
 def test_the_service_counts_with_the_same_rule() -> None:
     scene = demo_scene()
     line = Line("gate", (0.6, 0.6), (0.6, 1.0))

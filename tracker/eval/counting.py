@@ -51,7 +51,9 @@ TRUTH_BAND = 0.04
 
 
 def truth_line(line: Line) -> Line:
-    return dataclasses.replace(line, band=TRUTH_BAND)
+    """``line`` as the truth counts it: its own band, and the exact boxes' bottom alone
+    (the steadying second estimate of the feet is the tracker's, not the truth's)."""
+    return dataclasses.replace(line, band=TRUTH_BAND, height_frames=0)
 
 
 def auto_lines(truth: Tracks, width: int, height: int) -> list[Line]:
