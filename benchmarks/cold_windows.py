@@ -30,11 +30,15 @@ import cv2
 import numpy as np
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
-from benchmarks.start_spread import CHOSEN_VARIANTS, prepare, setting  # noqa: E402
+from benchmarks.start_spread import CHOSEN_VARIANTS, prepare  # noqa: E402
 from tracker.counting import count_tracks  # noqa: E402
 from tracker.eval import counting  # noqa: E402
 from tracker.eval.metrics import TrackedBox, evaluate  # noqa: E402
-from tracker.eval.runner import make_method, pool_map  # noqa: E402
+from tracker.eval.runner import (  # noqa: E402
+    make_method,
+    pool_map,
+    setting,
+)
 from tracker.eval.suite import row_clips  # noqa: E402
 
 SECOND_BINS = (0, 1, 2, 3, 5)  # the missed crossings by second of the window: [0, 1), ...

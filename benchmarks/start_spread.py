@@ -17,7 +17,6 @@ from $FLOWSENTRY_DATA.
 from __future__ import annotations
 
 import argparse
-import ast
 import sys
 import time
 from typing import Any
@@ -27,29 +26,11 @@ import numpy as np
 
 from tracker import TrackerConfig
 from tracker.eval.paths import data_dir
+from tracker.eval.runner import setting
 from tracker.eval.suite import VARIANTS, Job, SuiteClip, discover, load, run_jobs
 
 CLIPS = ("PETS09-S2L1", "MOT17-09", "synthetic street")
 CHOSEN_VARIANTS = tuple(v for v in VARIANTS if v.clip == "MOT17-09")
-
-
-def setting(text: str) -> tuple[str, Any]:
-    name, _, value = text.partition("=")
-    if name not in TrackerConfig().to_dict() or not value:
-        raise argparse.ArgumentTypeError(
-            f"expected name=value with a TrackerConfig field, got {text!r}"
-        )
-    try:
-        parsed = ast.literal_eval(value)
-    except (ValueError, SyntaxError) as e:
-        raise argparse.ArgumentTypeError(
-            f"{text!r}: the value must be a Python literal (4, 0.5, True, 'shi-tomasi')"
-        ) from e
-    try:
-        TrackerConfig().replace(**{name: parsed})
-    except (ValueError, TypeError) as e:
-        raise argparse.ArgumentTypeError(str(e)) from e
-    return name, parsed
 
 
 Configs = list[tuple[tuple[str, Any], ...]]

@@ -97,6 +97,33 @@ def test_suite_command_scores_every_clip_beside_mog2(tmp_path: Path) -> None:
     assert text.strip() in r.stdout
 
 
+def test_suite_set_runs_another_configuration_and_keeps_the_docs(tmp_path: Path) -> None:
+    (tmp_path / "data").mkdir()
+    out = tmp_path / "out"
+    out.mkdir()
+    (out / "results.json").write_text('{"suite": "the committed run"}')
+    args = [sys.executable, "-m", "tracker.eval", "suite", "--data", str(tmp_path / "data")]
+    r = subprocess.run(
+        [*args, "--out", str(out), "--scenes", "basic", "--set", "window_frames=5"],
+        capture_output=True,
+        text=True,
+        timeout=600,
+    )
+    assert r.returncode == 0, r.stderr
+    assert json.loads((out / "results.json").read_text()) == {"suite": "the committed run"}
+    doc = json.loads((out / "suite.json").read_text())
+    assert doc["tracker_changes"] == {"window_frames": 5}
+    assert "The tracker with `window_frames` = 5." in (out / "suite.md").read_text()
+    bad = subprocess.run(
+        [*args, "--set", "window_frames=0"], capture_output=True, text=True, timeout=60
+    )
+    assert bad.returncode == 2 and "window_frames" in bad.stderr
+    unknown = subprocess.run(
+        [*args, "--set", "no_such_setting=1"], capture_output=True, text=True, timeout=60
+    )
+    assert unknown.returncode == 2 and "TrackerConfig field" in unknown.stderr
+
+
 def test_suite_command_errors_on_a_missing_folder(tmp_path: Path) -> None:
     r = subprocess.run(
         [sys.executable, "-m", "tracker.eval", "suite", "--data", str(tmp_path / "none")],

@@ -14,7 +14,7 @@ from pathlib import Path
 
 from .clip import prepare
 from .paths import data_dir
-from .runner import METHODS, SPEED_FRAMES, SPEED_REPEATS, WITH_IDS, make_method, run
+from .runner import METHODS, SPEED_FRAMES, SPEED_REPEATS, WITH_IDS, make_method, run, setting
 from .variants import NOISES
 
 
@@ -69,6 +69,16 @@ def main(argv: list[str] | None = None) -> int:
         default="all",
         help="synthetic scenes: every one (nuisance and random scenes too) or demo and street",
     )
+    u.add_argument(
+        "--set",
+        type=setting,
+        action="append",
+        default=[],
+        dest="changes",
+        metavar="NAME=VALUE",
+        help="a tracker setting changed from the defaults (repeatable); the run is then "
+        "written to --out as suite.md / suite.json, never into the docs' results",
+    )
     o = sub.add_parser(
         "loco",
         help="leave-one-clip-out check of the defaults (sweep, selection on the other clips)",
@@ -106,7 +116,13 @@ def main(argv: list[str] | None = None) -> int:
     if args.cmd == "suite":
         from .suite import main as suite_main
 
-        return suite_main(args.data or data_dir(), args.out, max(1, args.workers), args.scenes)
+        return suite_main(
+            args.data or data_dir(),
+            args.out,
+            max(1, args.workers),
+            args.scenes,
+            dict(args.changes),
+        )
     if args.cmd == "loco":
         from .loco import main as loco_main
 

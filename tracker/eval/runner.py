@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import argparse
+import ast
 import multiprocessing as mp
 import statistics
 import sys
@@ -37,6 +39,27 @@ _BASELINES: dict[str, Callable[..., Method]] = {
 }
 METHODS = ("proposed", *_BASELINES)
 WITH_IDS = {"proposed", "lk"}  # the methods whose tracks carry ids (MOTA, IDF1, HOTA)
+
+
+def setting(text: str) -> tuple[str, Any]:
+    """``--set name=value`` of a command line: a TrackerConfig field and a Python literal,
+    validated by the config (an ``argparse`` type: its error is the command's)."""
+    name, _, value = text.partition("=")
+    if name not in TrackerConfig().to_dict() or not value:
+        raise argparse.ArgumentTypeError(
+            f"expected name=value with a TrackerConfig field, got {text!r}"
+        )
+    try:
+        parsed = ast.literal_eval(value)
+    except (ValueError, SyntaxError) as e:
+        raise argparse.ArgumentTypeError(
+            f"{text!r}: the value must be a Python literal (4, 0.5, True, 'shi-tomasi')"
+        ) from e
+    try:
+        TrackerConfig().replace(**{name: parsed})
+    except (ValueError, TypeError) as e:
+        raise argparse.ArgumentTypeError(str(e)) from e
+    return name, parsed
 
 
 def make_method(name: str, params: dict[str, Any] | None = None) -> Method:

@@ -284,14 +284,20 @@ def run_jobs(jobs: list[Job], workers: int, label: str) -> list[dict[str, Any]]:
     return pool_map(_run, jobs, workers, label)
 
 
-def run_suite(data: Path, workers: int, scenes: str = "all") -> dict[str, Any]:
-    """Every clip and variant, the tracker's defaults and the MOG2 baseline's."""
+def run_suite(
+    data: Path, workers: int, scenes: str = "all", changes: dict[str, Any] | None = None
+) -> dict[str, Any]:
+    """Every clip and variant, the tracker's defaults (with ``changes``, that
+    configuration) and the MOG2 baseline's."""
     # Single-threaded OpenCV before the workers fork: a child inherits the parent's thread
     # pool state without its threads, and its first parallel call would wait forever.
     cv2.setNumThreads(1)
     clips = discover(data, scenes)
     names = load(clips)
-    jobs: list[Job] = [(n, m, (), 0) for n in names for m in METHODS]
+    settings = tuple(sorted((changes or {}).items()))
+    jobs: list[Job] = [
+        (n, m, settings if m == "proposed" else (), 0) for n in names for m in METHODS
+    ]
     runs = run_jobs(jobs, workers, "suite")
     info = {c.name: c for c in clips}
     rows = []
@@ -322,7 +328,11 @@ def run_suite(data: Path, workers: int, scenes: str = "all") -> dict[str, Any]:
                     **per_method,
                 }
             )
-    return {"rows": rows, "tracker_defaults": TrackerConfig().to_dict()}
+    return {
+        "rows": rows,
+        "tracker_defaults": TrackerConfig().to_dict(),
+        "tracker_changes": dict(settings),
+    }
 
 
 def _first(row: dict[str, Any], method: str) -> str:
@@ -347,7 +357,9 @@ def markdown(doc: dict[str, Any]) -> list[str]:
     worst clips)."""
     rows = doc["rows"]
     boxed = _boxed(rows)
-    lines = [
+    changes = doc.get("tracker_changes") or {}
+    lines = [f"The tracker with {_changed(changes)}.", ""] if changes else []
+    lines += [
         "| clip | gt | size, fps | hit F | IoU-0.5 F (P / R) | MOTA | IDF1 | HOTA | "
         "first report, median (in view at start: median, found / there) | ms/frame |",
         "|---|---|---|---|---|---|---|---|---|---|",
@@ -378,6 +390,10 @@ def markdown(doc: dict[str, Any]) -> list[str]:
         )
     lines += ["", *counting_lines(rows), "", *nuisance_lines(rows), "", *summary_lines(rows)]
     return lines
+
+
+def _changed(changes: dict[str, Any]) -> str:
+    return ", ".join(f"`{k}` = {v!r}" for k, v in changes.items())
 
 
 def counting_lines(rows: list[dict[str, Any]]) -> list[str]:
@@ -514,11 +530,19 @@ def run_command(
     return doc
 
 
-def main(data: Path, out: Path | None, workers: int, scenes: str = "all") -> int:
-    """``python -m tracker.eval suite [--out DIR]``: where ``DIR/results.json`` exists (the
-    docs folder), its suite part is replaced and ``results.md`` rendered again; otherwise
-    ``suite.json`` and ``suite.md`` are written there."""
-    doc = run_command(data, functools.partial(run_suite, scenes=scenes), workers)
+def main(
+    data: Path,
+    out: Path | None,
+    workers: int,
+    scenes: str = "all",
+    changes: dict[str, Any] | None = None,
+) -> int:
+    """``python -m tracker.eval suite [--out DIR] [--set NAME=VALUE ...]``: where
+    ``DIR/results.json`` exists (the docs folder) and no setting is changed, its suite part
+    is replaced and ``results.md`` rendered again; otherwise ``suite.json`` and ``suite.md``
+    are written there."""
+    run = functools.partial(run_suite, scenes=scenes, changes=changes)
+    doc = run_command(data, run, workers)
     if doc is None:
         return 2
     text = "\n".join(markdown(doc)) + "\n"
@@ -527,7 +551,7 @@ def main(data: Path, out: Path | None, workers: int, scenes: str = "all") -> int
         from .report import merge_part  # report renders the suite's tables: imports it
 
         out.mkdir(parents=True, exist_ok=True)
-        if merge_part(out, "suite", doc):
+        if not changes and merge_part(out, "suite", doc):
             print(f"wrote {out / 'results.json'} and results.md", file=sys.stderr)
         else:
             (out / "suite.json").write_text(json.dumps(doc, indent=1))
