@@ -20,6 +20,10 @@ from . import boxes
 from .nuisance_fx import NUISANCE_KINDS, Nuisance, NuisanceKind
 from .types import Box
 
+# A walker's torso, its widest part, spans this much of its sprite's width (head and legs
+# lie inside it): the figure's extent, which its ground-truth box is.
+FIGURE_X = (0.12, 0.88)
+
 
 @dataclass(frozen=True)
 class SceneObject:
@@ -75,6 +79,16 @@ class SceneObject:
         if self.ground is not None:
             return (x - w / 2, y - h, x + w / 2, y)
         return (x, y, x + w, y + h)
+
+    def truth_box(self, frame: int) -> Box:
+        """What an annotator would draw at ``frame``: the box of what is drawn. A block fills
+        its box; a walker's figure is narrower than its sprite (its torso, the widest part,
+        spans ``FIGURE_X`` of the width; head and legs lie inside it)."""
+        x1, y1, x2, y2 = self.box(frame)
+        if not self.walker:
+            return (x1, y1, x2, y2)
+        w = x2 - x1
+        return (x1 + FIGURE_X[0] * w, y1, x1 + FIGURE_X[1] * w, y2)
 
     def walked(self, frame: int) -> float:
         """Distance travelled along the path up to ``frame``, pixels (of its keys)."""
@@ -145,10 +159,11 @@ class Scene:
         return self._texture("bg", self.height + 2 * pad, self.width + 2 * pad, self.seed, 30.0)
 
     def ground_truth(self, index: int) -> list[GtObject]:
-        """The objects in view in frame ``index``, boxes clipped to the frame."""
+        """The objects in view in frame ``index``, their drawn extent
+        (:meth:`SceneObject.truth_box`) clipped to the frame."""
         out = []
         for o in self.objects:
-            b = boxes.clip(o.box(index), (self.width, self.height))
+            b = boxes.clip(o.truth_box(index), (self.width, self.height))
             area = boxes.area(b)
             if area <= 0:
                 continue
@@ -245,7 +260,7 @@ class Scene:
         head, torso, legs = o.tones
         parts = (
             ((0.5 * w - 0.17 * w, 0.0, 0.5 * w + 0.17 * w, 0.15 * h), head),
-            ((0.12 * w, 0.16 * h, 0.88 * w, 0.55 * h), torso),
+            ((FIGURE_X[0] * w, 0.16 * h, FIGURE_X[1] * w, 0.55 * h), torso),
             ((0.5 * w + swing - leg, 0.56 * h, 0.5 * w + swing + leg, float(h)), legs),
             ((0.5 * w - swing - leg, 0.56 * h, 0.5 * w - swing + leg, float(h)), legs),
         )

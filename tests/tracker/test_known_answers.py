@@ -272,6 +272,25 @@ def test_scene_copied_with_replace_after_rendering_keeps_its_frame_size() -> Non
     assert base.frame(0).shape == (200, 320)
 
 
+@pytest.mark.parametrize("frame", [3, 17, 40])
+def test_a_walkers_truth_is_the_extent_of_what_is_drawn(frame: int) -> None:
+    # A walker on a ground plane, legs swinging: its ground-truth box is the box of the
+    # pixels the figure changed (the torso's width, not its sprite's), as an annotator
+    # would draw it.
+    walker = SceneObject(
+        1, (40, 100), ((0, 60.0, 200.0), (60, 260.0, 210.0)), walker=True, ground=(0.6, 30.0)
+    )
+    scene = Scene(width=320, height=240, frames=60, objects=(walker,))
+    empty = Scene(width=320, height=240, frames=60)
+    diff = np.abs(scene.frame(frame).astype(int) - empty.frame(frame).astype(int)) > 0
+    ys, xs = np.nonzero(diff)
+    drawn = (float(xs.min()), float(ys.min()), float(xs.max() + 1), float(ys.max() + 1))
+    truth = scene.ground_truth(frame)[0].box
+    assert max(abs(a - b) for a, b in zip(drawn, truth, strict=True)) <= 1.5
+    sprite = walker.box(frame)
+    assert (truth[2] - truth[0]) < 0.8 * (sprite[2] - sprite[0])
+
+
 def test_large_frames_are_processed_reduced_and_answered_in_their_own_pixels() -> None:
     # 800x600 with the default processing width (384): processed at 400x300 (factor 2).
     obj = SceneObject(1, (40, 100), ((0, 60.0, 200.0), (60, 540.0, 200.0)))
