@@ -43,7 +43,6 @@ PATH_POINTS = 20  # the latest places kept
 SNAPSHOT_EVERY_S = 2.0
 SNAPSHOT_GAIN = 1.1  # a view this much better replaces the picture kept
 MAX_KEPT = 3  # distinct pictures kept per stream
-BORDER_PX = 2.0  # a box this close to the frame's edge is cut by it
 
 
 @dataclass(frozen=True)
@@ -71,10 +70,17 @@ class _Live:
 
 
 def view_score(
-    box: tuple[float, float, float, float], state: TrackState, width: int, height: int
+    box: tuple[float, float, float, float],
+    state: TrackState,
+    width: int,
+    height: int,
+    edge_px: float = boxes.EDGE_PX,
 ) -> float:
-    """How well a box shows its object, for the choice of the snapshot (module docstring)."""
-    cut = boxes.touches_border(box, (width, height), BORDER_PX)
+    """How well a box shows its object, for the choice of the snapshot (module docstring);
+    ``edge_px``: a box side this close to the frame's edge is cut by it (the tracker's rule,
+    :data:`tracker.boxes.EDGE_PX`, in the pixels of the frame: times the tracker's
+    processing factor where it reduces the frame)."""
+    cut = boxes.touches_border(box, (width, height), edge_px)
     return boxes.area(box) * (0.5 if cut else 1.0) * (0.7 if state == "estimated" else 1.0)
 
 
@@ -94,11 +100,13 @@ class Events:
         width: int,
         height: int,
         grab: Callable[[], Any] | None = None,
+        edge_px: float = boxes.EDGE_PX,
     ) -> list[EventMessage]:
         """The ``event`` messages of this frame. ``tracks``: the reported ones; ``analytics``:
         :meth:`service.zones.Analytics.update`'s per-track dict (empty without zones or
         lines); ``grab()``: this frame's picture for the snapshots, called at most once,
-        only when an event needs it (None: no snapshots)."""
+        only when an event needs it (None: no snapshots); ``edge_px``: as for
+        :func:`view_score`."""
         messages: list[EventMessage] = []
         picture: list[Any] = []  # grabbed once, shared by the events that keep it
         kept = set()
@@ -119,7 +127,7 @@ class Events:
                 if changes:
                     messages.append(_message("update", live, changes))
             if grab is not None:
-                score = view_score(tr.box, tr.state, width, height)
+                score = view_score(tr.box, tr.state, width, height, edge_px)
                 first = not live.snapped and live.best is None
                 room = bool(picture) or len(kept) < MAX_KEPT or first
                 if score > 0 and score >= live.best_score * SNAPSHOT_GAIN and room:

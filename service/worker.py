@@ -27,7 +27,16 @@ import cv2
 import numpy as np
 import numpy.typing as npt
 
-from tracker import FrameResult, NuisancePicture, Track, Tracker, TrackerConfig, reduced_size
+from tracker import (
+    FrameResult,
+    NuisancePicture,
+    Track,
+    Tracker,
+    TrackerConfig,
+    boxes,
+    processing_factor,
+    reduced_size,
+)
 
 from .events import Events, SnapshotDue
 from .frames import Frame, Source, SourceError
@@ -420,9 +429,11 @@ class Worker:
                 self._fps_out.tick(time.monotonic())
                 if picture is not None:
                     self._nuisance = picture
-            self._emit(frame, result)
+            # The tracker's frame-edge rule, in the pixels of the frame it answers in.
+            edge_px = boxes.EDGE_PX * processing_factor(result.width, result.height, tracker.config)
+            self._emit(frame, result, edge_px)
 
-    def _emit(self, frame: Frame, result: FrameResult) -> None:
+    def _emit(self, frame: Frame, result: FrameResult, edge_px: float) -> None:
         analytics = self._analytics
         tracks = analytics.visible(result.tracks, result.width, result.height)
         per_track: dict[int, TrackAnalytics] = {}
@@ -435,6 +446,7 @@ class Worker:
             result.width,
             result.height,
             None if self._snapshots is None else lambda: frame.bgr(self.timing.snapshot_max_px),
+            edge_px,
         )
         for event in events:
             self._publish(event)

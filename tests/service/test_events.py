@@ -22,7 +22,7 @@ from service.events import (
     view_score,
 )
 from service.zones import Analytics
-from tracker import Track, demo_scene
+from tracker import Track, boxes, demo_scene
 
 from .conftest import Server, collect, wait_until
 from .test_zones import FPS, GATE, STOP_ZONE, _gt_tracks
@@ -122,6 +122,11 @@ def test_the_snapshot_is_the_best_view_taken_at_a_bounded_rate() -> None:
     whole, cut = (100, 100, 200, 300), (0, 100, 130, 360)  # cut: 1.7 x larger, at the edge
     assert view_score(whole, "moving", 640, 480) > view_score(cut, "moving", 640, 480)
     assert view_score(whole, "moving", 640, 480) > view_score(whole, "estimated", 640, 480)
+    # A 1920-wide frame tracked at a fifth of its size: a box the tracker cut at its right
+    # edge ends up to 5 px short of the frame's, and is cut for the choice too.
+    near = (1700.0, 100.0, 1916.0, 900.0)
+    assert view_score(near, "moving", 1920, 1080) == boxes.area(near)
+    assert view_score(near, "moving", 1920, 1080, edge_px=5.0) == boxes.area(near) / 2
 
 
 def test_a_crowd_keeps_at_most_max_kept_pictures_and_every_object_gets_one() -> None:
