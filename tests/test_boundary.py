@@ -7,8 +7,10 @@ from __future__ import annotations
 import ast
 import json
 import pkgutil
+import shutil
 import subprocess
 import sys
+import zipfile
 from pathlib import Path
 
 import pytest
@@ -149,3 +151,24 @@ def test_the_check_catches_a_private_import(tmp_path: Path) -> None:
         "m.py: from tracker.objects",
         "m.py: from tracker.window",
     ]
+
+
+def test_the_wheel_holds_the_library_and_the_service_not_the_harness(tmp_path: Path) -> None:
+    # Built from a copy of what the package is made of (no build folder of earlier builds).
+    src = tmp_path / "src"
+    src.mkdir()
+    for name in ("pyproject.toml", "README.md"):
+        shutil.copy(REPO / name, src / name)
+    for name in ("tracker", "service"):
+        shutil.copytree(REPO / name, src / name, ignore=shutil.ignore_patterns("__pycache__"))
+    subprocess.run(
+        [sys.executable, "-m", "pip", "wheel", "-q", "--no-deps", "--no-build-isolation"]
+        + [str(src), "-w", str(tmp_path / "wheel")],
+        check=True,
+        capture_output=True,
+        timeout=300,
+    )
+    (wheel,) = (tmp_path / "wheel").glob("flowsentry-*.whl")
+    names = zipfile.ZipFile(wheel).namelist()
+    assert {"tracker/pipeline.py", "tracker/py.typed", "service/app.py"} <= set(names)
+    assert not [n for n in names if n.startswith(("tracker/eval/", "tracker/baselines/"))]
