@@ -60,6 +60,7 @@ from __future__ import annotations
 import math
 from collections.abc import Callable
 from dataclasses import dataclass, field
+from typing import Literal
 
 import numpy as np
 import numpy.typing as npt
@@ -69,6 +70,15 @@ from .appearance import PersonScorer
 from .config import TrackerConfig
 from .detections import Detection, MaskOf, detect
 from .foreground import Blob
+from .matching import (
+    greedy_assignment,
+    group_medians,
+    moved_together,
+    others_reach,
+    point_detections,
+    same_way,
+    track_index,
+)
 from .nuisance import NuisanceMap
 from .scale import PersonScale
 from .types import Box, Track
@@ -80,8 +90,19 @@ Template = tuple[Box, npt.NDArray[np.uint8], npt.NDArray[np.uint8]]
 background's pixels in it then."""
 
 
+Phase = Literal["tentative", "seen", "merged", "lost", "gone"]
+"""Where a track is in its life (:attr:`_Track.phase`): ``tentative`` until it is confirmed
+(stage 6); then, each frame, ``seen`` (matched to a detection of its own), ``merged``
+(inside another object's detection), ``lost`` (no detection: it follows its points or
+its velocity, for ``track_max_lost_frames`` at most); ``gone`` once joined into another
+track (dropped at the end of the frame)."""
+
+
 @dataclass
 class _Track:
+    """A track's memory across frames (the object layer's own; :class:`Track` is what is
+    reported)."""
+
     id: int
     box: Box
     size: tuple[float, float]
@@ -117,6 +138,17 @@ class _Track:
     # stopped, the frame's and the background's pixels in it then, and whether it stays.
     template: Template | None = None
     staying: bool = False
+
+    @property
+    def phase(self) -> Phase:
+        """Its :data:`Phase`, from the flags and counters the stages set."""
+        if self.gone:
+            return "gone"
+        if not self.confirmed:
+            return "tentative"
+        if self.merged:
+            return "merged"
+        return "lost" if self.lost else "seen"
 
 
 @dataclass(frozen=True)
@@ -179,127 +211,9 @@ class _Frame:
     out_track: npt.NDArray[np.int32]  # (N,) track id of each point this frame
 
 
-def greedy_assignment(score: npt.NDArray[np.float64], min_score: float) -> dict[int, int]:
-    """One-to-one ``{row: column}`` pairs taken best score first, while >= ``min_score``.
-
-    The library depends on numpy and OpenCV only (no scipy Hungarian); with the few tracks
-    and detections of a frame, best-first matching is what most online trackers use.
-    """
-    out: dict[int, int] = {}
-    if score.size == 0:
-        return out
-    cols = score.shape[1]
-    flat = score.ravel().tolist()
-    taken: set[int] = set()
-    # Every pair once, best first (ties in row-major order, as argmax would take them).
-    for i in np.argsort(-score, axis=None, kind="stable").tolist():
-        if flat[i] < min_score:
-            break
-        r, c = divmod(i, cols)
-        if r in out or c in taken:
-            continue
-        out[r] = c
-        taken.add(c)
-    return out
-
-
-def _track_index(point_track: npt.NDArray[np.int32], ids: list[int]) -> npt.NDArray[np.intp]:
-    """(N,) index into the tracks (whose ids are ``ids``) of each point's track, -1 none."""
-    out = np.full(point_track.shape[0], -1, np.intp)
-    if not ids:
-        return out
-    order = np.argsort(ids, kind="stable")
-    sorted_ids = np.asarray(ids)[order]
-    pos = np.minimum(np.searchsorted(sorted_ids, point_track), len(ids) - 1)
-    found = sorted_ids[pos] == point_track
-    out[found] = order[pos[found]]
-    return out
-
-
-def _group_medians(
-    index: npt.NDArray[np.intp],
-    sel: npt.NDArray[np.bool_],
-    values: npt.NDArray[np.float32],
-    n_groups: int,
-) -> list[tuple[float, float] | None]:
-    """Per group (``index`` into ``n_groups``, -1 none), the median (x and y apart) of the
-    ``values`` (N, 2) of its points where ``sel``; None for a group with fewer than two:
-    :func:`tracker.flow.column_median` of each group, all groups at once (one sort per
-    axis of the points sorted by group)."""
-    out: list[tuple[float, float] | None] = [None] * n_groups
-    sel = (index >= 0) & sel
-    g = index[sel]
-    if g.size < 2:
-        return out
-    f = values[sel]
-    counts = np.bincount(g, minlength=n_groups)
-    starts = np.cumsum(counts) - counts
-    two = np.flatnonzero(counts >= 2)
-    lo = starts[two] + (counts[two] - 1) // 2
-    hi = starts[two] + counts[two] // 2
-    med = []
-    for axis in (0, 1):
-        v = f[np.lexsort((f[:, axis], g)), axis]
-        med.append(((v[lo] + v[hi]) / 2).tolist())
-    for ti, mx, my in zip(two.tolist(), med[0], med[1], strict=True):
-        out[ti] = (mx, my)
-    return out
-
-
-def _others_reach(ti: int, box: Box, pred: list[Box]) -> bool:
-    """Whether the prediction of a track other than ``ti`` overlaps ``box``."""
-    return any(j != ti and boxes.intersection_area(p, box) > 0 for j, p in enumerate(pred))
-
-
-def _moved_together(
-    ma: tuple[float, float] | None, mb: tuple[float, float] | None, alpha_px: float, share: float
-) -> bool:
-    """Whether two window displacements (pixels) agree: within ``share`` of the larger
-    one, or within alpha (two still objects agree)."""
-    if ma is None or mb is None:
-        return False
-    diff = math.hypot(ma[0] - mb[0], ma[1] - mb[1])
-    return diff <= max(share * max(math.hypot(*ma), math.hypot(*mb)), alpha_px)
-
-
 def _heading(t: _Track) -> tuple[float, float]:
     """A track's mean velocity since it was born, pixels per frame."""
     return (t.drift[0] / max(t.age, 1), t.drift[1] / max(t.age, 1))
-
-
-def _same_way(
-    a: tuple[float, float], b: tuple[float, float], angle_deg: float, standstill: float
-) -> bool:
-    """Whether velocities ``a`` and ``b`` (pixels per frame) head the same way, within
-    ``angle_deg``; either one moving less than ``standstill`` goes any way."""
-    na, nb = math.hypot(*a), math.hypot(*b)
-    if min(na, nb) < standstill:
-        return True
-    return (a[0] * b[0] + a[1] * b[1]) / (na * nb) >= math.cos(math.radians(angle_deg))
-
-
-def _point_detections(
-    point_blob: npt.NDArray[np.int32], xy: npt.NDArray[np.float32], dets: list[Detection]
-) -> npt.NDArray[np.int32]:
-    """(N,) the detection each point belongs to (-1 none): the one made of its blob; where
-    a blob was split into several, the first whose box holds the point (``xy``: (N, 2))."""
-    n_blobs = max((max(d.blobs) for d in dets), default=-1) + 1
-    owner = np.full(n_blobs + 1, -1, np.int32)  # blob + 1 -> detection, -2 shared
-    for k, d in enumerate(dets):
-        for b in d.blobs:
-            owner[b + 1] = k if owner[b + 1] == -1 else -2
-    out = owner[np.minimum(point_blob + 1, n_blobs)]
-    out[point_blob < 0] = -1
-    shared = np.flatnonzero(out == -2)
-    if shared.size:
-        split = [k for k, d in enumerate(dets) if d.split]
-        inside = boxes.centres_inside(
-            np.asarray([dets[k].box for k in split], np.float64), xy[shared]
-        )
-        for row, k in enumerate(split):
-            inside[row] &= np.isin(point_blob[shared], dets[k].blobs)
-        out[shared] = np.where(inside.any(axis=0), np.asarray(split)[np.argmax(inside, axis=0)], -1)
-    return out
 
 
 class ObjectTracker:
@@ -402,8 +316,8 @@ class ObjectTracker:
             big=[
                 d.area >= min_area and self._person_sized(d) and self._compact(d.box) for d in dets
             ],
-            point_det=_point_detections(obs.point_blob, xy, dets),
-            index=_track_index(obs.point_track, [t.id for t in self.tracks]),
+            point_det=point_detections(obs.point_blob, xy, dets),
+            index=track_index(obs.point_track, [t.id for t in self.tracks]),
             pred=[],
             flows=[],
             assigned={},
@@ -431,7 +345,7 @@ class ObjectTracker:
 
     def _predict(self, fr: _Frame) -> None:
         cam = None if fr.obs.camera is None else fr.obs.camera.tolist()
-        fr.flows = _group_medians(fr.index, fr.obs.reported, fr.obs.flow, len(self.tracks))
+        fr.flows = group_medians(fr.index, fr.obs.reported, fr.obs.flow, len(self.tracks))
         for t, flow in zip(self.tracks, fr.flows, strict=True):
             dx, dy = flow if flow is not None else (0.0, 0.0) if t.staying else t.velocity
             fr.pred.append(boxes.shifted(boxes.warp_centre(t.box, cam), dx, dy))
@@ -655,7 +569,7 @@ class ObjectTracker:
         if self.scorer is None or gray is None:
             return
         for t in self.tracks:
-            if t.confirmed and not (t.gone or t.lost or t.merged) and self.frame >= t.next_look:
+            if t.phase == "seen" and self.frame >= t.next_look:
                 self._score(t, gray, self.look_every)
 
     def _verdict(self, t: _Track) -> bool | None:
@@ -683,7 +597,7 @@ class ObjectTracker:
         c, h = boxes.centre(t.box), boxes.height(t.box)
         born, heading = self.frame - t.age, _heading(t)  # age: frames since its birth
         found: tuple[float, _Track] | None = None
-        alive = [o for o in self.tracks if o.confirmed and (o.lost or o.merged)]
+        alive = [o for o in self.tracks if o.phase in ("lost", "merged")]
         for o in alive + [o for _, o in self.ended]:
             if o is t or o.gone or o.seen >= born:
                 continue
@@ -694,7 +608,7 @@ class ObjectTracker:
             ):
                 continue
             vx, vy = _heading(o)
-            if not _same_way(
+            if not same_way(
                 (vx, vy),
                 heading,
                 self.cfg.track_relink_angle_deg,
@@ -755,7 +669,7 @@ class ObjectTracker:
         fits one person; elsewhere, whether no other track's prediction reaches into it."""
         if self.scale.knows(box[3]):
             return self.scale.holds_one(box)
-        return not _others_reach(ti, box, fr.pred)
+        return not others_reach(ti, box, fr.pred)
 
     def _join_duplicates(self, fr: _Frame) -> None:
         """Stage 7: stacked tracks whose points moved together over the window become one
@@ -773,13 +687,13 @@ class ObjectTracker:
         ]
         if not pairs:
             return
-        motion = _group_medians(fr.index, fr.obs.reported, fr.obs.window_motion, len(self.tracks))
+        motion = group_medians(fr.index, fr.obs.reported, fr.obs.window_motion, len(self.tracks))
         for a, b in pairs:
             ta, tb = self.tracks[a], self.tracks[b]
             if (
                 ta.gone
                 or tb.gone
-                or not _moved_together(
+                or not moved_together(
                     motion[a], motion[b], fr.obs.alpha_px, self.cfg.track_duplicate_motion
                 )
             ):
@@ -807,7 +721,7 @@ class ObjectTracker:
 
     def _births(self, fr: _Frame) -> None:
         taken = set(fr.assigned.values()) | {d for v in fr.extra.values() for d in v}
-        observed = [t.box for t in self.tracks if t.confirmed and t.lost == 0 and not t.gone]
+        observed = [t.box for t in self.tracks if t.phase in ("seen", "merged")]
         moving = fr.obs.moving
         for di, d in enumerate(fr.dets):
             if di in taken or not fr.obs.allow_new or not fr.big[di]:
@@ -830,7 +744,7 @@ class ObjectTracker:
         if self.frame % self.cfg.scale_sample_every_frames:
             return
         for ti, t in enumerate(self.tracks[: len(fr.pred)]):
-            if t.gone or not (t.confirmed and t.moving and t.lost == 0 and not t.merged):
+            if t.phase != "seen" or not t.moving:
                 continue
             if ti not in fr.assigned:
                 continue
@@ -845,7 +759,7 @@ class ObjectTracker:
                 continue
             if fr.dets[fr.assigned[ti]].split:
                 continue  # its size came from the scale: learning it back would feed a bias
-            if _others_reach(ti, b, fr.pred):
+            if others_reach(ti, b, fr.pred):
                 continue
             if self._stacked(ti, b, fr):
                 continue

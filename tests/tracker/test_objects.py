@@ -151,7 +151,7 @@ def test_gradual_brightening_that_floods_the_mask_is_flagged(gain_compensation: 
 
 
 def test_greedy_assignment_takes_the_best_free_pair_first() -> None:
-    from tracker.objects import greedy_assignment
+    from tracker.matching import greedy_assignment
 
     score = np.array([[0.9, 0.8, 0.0], [0.85, 0.1, 0.0], [0.0, 0.0, 0.04]])
     # 0.9 takes row 0 / column 0; row 1's best free column is 1 (0.1); row 2 is below 0.05.
@@ -160,7 +160,7 @@ def test_greedy_assignment_takes_the_best_free_pair_first() -> None:
 
 
 def test_greedy_assignment_matches_repeated_argmax_on_random_scores_with_ties() -> None:
-    from tracker.objects import greedy_assignment
+    from tracker.matching import greedy_assignment
 
     def by_argmax(score: np.ndarray, min_score: float) -> dict[int, int]:
         s, out = score.copy(), {}
