@@ -33,8 +33,8 @@ across a horizontal line such jumps were most of the crossings counted (docs/tra
 
 from __future__ import annotations
 
+import bisect
 import math
-import statistics
 from collections import deque
 from collections.abc import Iterable, Mapping
 from dataclasses import dataclass, field
@@ -139,9 +139,21 @@ class LineState:
 
     bottom: _Run = field(default_factory=_Run)  # the bottom centre
     top: _Run = field(default_factory=_Run)  # the top plus the usual height
-    heights: deque[float] = field(default_factory=deque)
+    heights: deque[float] = field(default_factory=deque)  # the last ones, oldest first
+    ranked: list[float] = field(default_factory=list)  # the same, in increasing order
     side: Side | None = None  # the side both estimates last agreed on
     last_on_side: Point | None = None  # the last bottom centre on that side
+
+
+def _usual_height(state: LineState, h: float, frames: int) -> float:
+    """The median of the track's last ``frames`` box heights, ``h`` (this frame's) the
+    newest (kept sorted as they come: no sort per frame)."""
+    state.heights.append(h)
+    bisect.insort(state.ranked, h)
+    while len(state.heights) > frames:
+        del state.ranked[bisect.bisect_left(state.ranked, state.heights.popleft())]
+    r, n = state.ranked, len(state.ranked)
+    return r[n // 2] if n % 2 else (r[n // 2 - 1] + r[n // 2]) / 2.0
 
 
 def step(state: LineState, line: Line, box: Box, width: int, height: int) -> Direction | None:
@@ -153,10 +165,7 @@ def step(state: LineState, line: Line, box: Box, width: int, height: int) -> Dir
     _follow(state.bottom, s, line.min_crossing)
     agreed = state.bottom.side
     if line.height_frames > 0:
-        state.heights.append(h)
-        while len(state.heights) > line.height_frames:
-            state.heights.popleft()
-        usual = statistics.median(state.heights)
+        usual = _usual_height(state, h, line.height_frames)
         top = ((box[0] + box[2]) / 2.0 / width, min(box[1] + usual, height) / height)
         _follow(state.top, _side(line, top, line.band * usual, width, height), line.min_crossing)
         agreed = agreed if agreed == state.top.side else None

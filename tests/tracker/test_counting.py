@@ -4,10 +4,14 @@ evaluation scores with; known answers on boxes whose paths are known."""
 from __future__ import annotations
 
 import dataclasses
+import random
+import statistics
+
+import pytest
 
 from service.zones import Analytics
 from tracker import Track, demo_scene
-from tracker.counting import Line, count_tracks
+from tracker.counting import Line, LineState, _usual_height, count_tracks
 from tracker.eval import counting
 
 W, H = 320, 240
@@ -67,6 +71,16 @@ def test_a_walker_towards_the_camera_across_a_line_counts_once() -> None:
     alone = count_tracks({1: path}, dataclasses.replace(floor, height_frames=0), W, H)
     assert alone.as_dict() == {"in": 0, "out": 1}
     assert 0 <= c.events[0][0] - alone.events[0][0] <= counting.MATCH_FRAMES
+
+
+def test_the_usual_height_is_the_median_of_the_last_heights() -> None:
+    rng = random.Random(7)
+    state, seen = LineState(), []
+    for _ in range(500):
+        h = rng.choice([rng.uniform(10.0, 200.0), 50.0])  # repeated values too
+        seen.append(h)
+        assert _usual_height(state, h, 25) == pytest.approx(statistics.median(seen[-25:]))
+    assert len(state.heights) == len(state.ranked) == 25
 
 
 def test_the_service_counts_with_the_same_rule() -> None:
