@@ -110,11 +110,9 @@ class _Run:
     run: int = 0
 
 
-def _side(line: Line, p: Point, band_px: float, width: int, height: int) -> Side | None:
-    """Which side of ``line`` place ``p`` is on (None: within ``band_px`` of it)."""
-    ax, ay = line.a[0] * width, line.a[1] * height
-    dx, dy = (line.b[0] - line.a[0]) * width, (line.b[1] - line.a[1]) * height
-    dist = (dx * (p[1] * height - ay) - dy * (p[0] * width - ax)) / max(math.hypot(dx, dy), 1e-9)
+def _side(dist: float, band_px: float) -> Side | None:
+    """The side of a line a place ``dist`` pixels from it is on (signed: negative is left;
+    None: within ``band_px`` of it)."""
     if abs(dist) < band_px:
         return None
     return "left" if dist < 0 else "right"
@@ -159,16 +157,27 @@ def _usual_height(state: LineState, h: float, frames: int) -> float:
 def step(state: LineState, line: Line, box: Box, width: int, height: int) -> Direction | None:
     """Follow a track's side of ``line`` with its ``box`` this frame (the frame is ``width``
     x ``height``); the direction of a crossing counted now."""
-    h = box[3] - box[1]
-    p = place(box, width, height)
-    s = _side(line, p, line.band * h, width, height)
+    x1, y1, x2, y2 = box
+    h, cx, bottom = y2 - y1, (x1 + x2) / 2.0, min(y2, height)
+    ax, ay = line.a[0] * width, line.a[1] * height
+    dx, dy = (line.b[0] - line.a[0]) * width, (line.b[1] - line.a[1]) * height
+    norm = max(math.hypot(dx, dy), 1e-9)
+    across = dy * (
+        cx - ax
+    )  # the signed distance of a place at row y: (dx (y - ay) - across) / norm
+    s = _side((dx * (bottom - ay) - across) / norm, line.band * h)
     _follow(state.bottom, s, line.min_crossing)
     agreed = state.bottom.side
     if line.height_frames > 0:
         usual = _usual_height(state, h, line.height_frames)
-        top = ((box[0] + box[2]) / 2.0 / width, min(box[1] + usual, height) / height)
-        _follow(state.top, _side(line, top, line.band * usual, width, height), line.min_crossing)
+        top = min(y1 + usual, height)
+        _follow(
+            state.top,
+            _side((dx * (top - ay) - across) / norm, line.band * usual),
+            line.min_crossing,
+        )
         agreed = agreed if agreed == state.top.side else None
+    p = (cx / width, bottom / height)
     way: Direction | None = None
     if agreed is not None and agreed != state.side:
         if state.side is not None and segments_cross(state.last_on_side or p, p, line.a, line.b):
