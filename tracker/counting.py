@@ -162,9 +162,8 @@ def step(state: LineState, line: Line, box: Box, width: int, height: int) -> Dir
     ax, ay = line.a[0] * width, line.a[1] * height
     dx, dy = (line.b[0] - line.a[0]) * width, (line.b[1] - line.a[1]) * height
     norm = max(math.hypot(dx, dy), 1e-9)
-    across = dy * (
-        cx - ax
-    )  # the signed distance of a place at row y: (dx (y - ay) - across) / norm
+    # The signed distance of a place at row y: (dx (y - ay) - across) / norm.
+    across = dy * (cx - ax)
     s = _side((dx * (bottom - ay) - across) / norm, line.band * h)
     _follow(state.bottom, s, line.min_crossing)
     agreed = state.bottom.side
