@@ -86,17 +86,13 @@ def _lines(name: str, field: str, values: tuple[Any, ...]) -> tuple[str, dict[st
     sets = {name: counting.auto_lines(truth, w, h)}
     if name in counting.PROTOCOL_LINES:
         sets[f"{name}, PAPER.md's lines"] = list(counting.PROTOCOL_LINES[name])
+    tracks = counting.tracks_of(pred)
     out: dict[str, Any] = {}
     for label, lines in sets.items():
         out[label] = {}
         for v in values:
             ls = [dataclasses.replace(line, **{field: v}) for line in lines]
-            out[label][v] = {
-                "all": counting.score(truth, counting.tracks_of(pred), ls, w, h),
-                "h": counting.score(
-                    truth, counting.tracks_of(pred), [x for x in ls if x.name[0] == "h"], w, h
-                ),
-            }
+            out[label][v] = counting.score(truth, tracks, ls, w, h)
     return name, out
 
 
@@ -115,20 +111,27 @@ def line_table(names: list[str], field: str, values: tuple[Any, ...], head: str)
         "|---" * (len(real) + 6) + "|",
     ]
 
-    def pooled(key: str, v: Any) -> float:
-        rs = [r[v][key] for n, r in res.items() if n in suite.RANDOM_SCENES]
-        err = sum((1 - r["accuracy"]) * r["crossings"] for r in rs if r["crossings"])
-        return 1 - err / max(sum(r["crossings"] for r in rs), 1)
+    def pooled(v: Any, kinds: str = "vh") -> float:
+        """The random scenes' accuracy over their lines whose name starts with one of
+        ``kinds`` (``v``ertical, ``h``orizontal), errors and crossings summed."""
+        err = total = 0
+        for n, r in res.items():
+            for ln in r[v]["lines"] if n in suite.RANDOM_SCENES else []:
+                if ln["line"][0] in kinds:
+                    t, p = ln["truth"], ln["tracker"]
+                    err += abs(t["in"] - p["in"]) + abs(t["out"] - p["out"])
+                    total += t["in"] + t["out"]
+        return 1 - err / max(total, 1)
 
     for v in values:
-        acc = {n: r[v]["all"]["accuracy"] for n, r in res.items() if r[v]["all"]["crossings"]}
+        acc = {n: r[v]["accuracy"] for n, r in res.items() if r[v]["crossings"]}
         rnd = sorted(a for n, a in acc.items() if n in suite.RANDOM_SCENES)
         syn = " / ".join(f"{acc.get(n, float('nan')):.2f}" for n in suite.SCENES)
         rows.append(
             f"| {v:g} | "
             + " | ".join(f"{acc.get(n, float('nan')):.2f}" for n in real)
             + f" | {syn} | {np.mean(rnd):.2f} | {np.mean(rnd[: max(1, len(rnd) // 10)]):.2f} | "
-            f"{pooled('all', v):.2f} | {pooled('h', v):.2f} |"
+            f"{pooled(v):.2f} | {pooled(v, 'h'):.2f} |"
         )
     return rows
 

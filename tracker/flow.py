@@ -20,7 +20,7 @@ from .config import TrackerConfig
 
 def column_median(a: npt.NDArray[np.float32]) -> npt.NDArray[np.float32]:
     """``np.median(a, axis=0)`` for a small (K >= 1, D) array, without its overhead (it is
-    called every frame; :func:`tracker.objects._median_flows` computes the same per
+    called every frame; :func:`tracker.matching.group_medians` computes the same per
     track)."""
     s = np.sort(a, axis=0)
     k = s.shape[0]
