@@ -1,14 +1,15 @@
-"""The figures behind ten choices of docs/tracker.md, on the clips of the suite
+"""The figures behind eleven choices of docs/tracker.md, on the clips of the suite
 (``python -m tracker.eval suite``): the counting lines' dead band and second estimate of
 the feet (tracker/counting.py),
 the rules against nuisance motion (a minimum travel, the appearance check:
 tracker/appearance.py, the nuisance map: tracker/nuisance.py),
 the shadow rule's ratio (tracker/foreground.py), the reported boxes' vertical envelope,
 the relinking memory, a track's remembered size, the stay rule and a merged track's kept
-velocity (tracker/objects.py), the global gain divided out (tracker/foreground.py).
+velocity, the reported box's columns (tracker/objects.py), the global gain divided out
+(tracker/foreground.py).
 
     .venv/bin/python benchmarks/choices.py [band] [height] [rules] [shadow] [envelope] [relink]
-        [sizes] [stay] [merge] [gain]
+        [sizes] [stay] [merge] [gain] [columns]
 
 1. The band: the tracker's defaults run once on every clip with ground-truth tracks (real
    clips, synthetic and random scenes); each band scored on the lines the ground truth
@@ -36,6 +37,8 @@ velocity (tracker/objects.py), the global gain divided out (tracker/foreground.p
 9. A merged track's kept velocity (``track_merge_velocity_frames``): each memory on the
    same clips as 7.
 10. The global gain (``foreground_gain_compensation``): off and on, on the same clips as 7.
+11. The reported box's columns (``track_centre_on_foreground``, ``track_width_smoothing``):
+    each setting on the same clips as 7.
 
 The data folder is $FLOWSENTRY_DATA (default ../shared/data). Prints markdown tables.
 """
@@ -322,6 +325,21 @@ GAINS: Settings = (
     ("on (default)", {"foreground_gain_compensation": True}),
 )
 
+COLUMNS: Settings = (
+    (
+        "the mask's extent, this frame's width",
+        {"track_centre_on_foreground": False, "track_width_smoothing": 0.0},
+    ),
+    ("centred, this frame's width", {"track_width_smoothing": 0.0}),
+    ("centred, width smoothing 0.3", {"track_width_smoothing": 0.3}),
+    ("centred, width smoothing 0.5", {"track_width_smoothing": 0.5}),
+    ("centred, width smoothing 0.7 (defaults)", {}),
+    (
+        "the mask's extent, width smoothing 0.5",
+        {"track_centre_on_foreground": False, "track_width_smoothing": 0.5},
+    ),
+)
+
 
 def settings_table(names: list[str], settings: Settings, head: str, tag: str) -> list[str]:
     """Per setting: IoU-0.5 F, IDF1 and counts per real clip, the street's F, the random
@@ -389,6 +407,7 @@ TABLES = (
     "stay",
     "merge",
     "gain",
+    "columns",
 )
 
 
@@ -408,6 +427,7 @@ def main() -> int:
         ("stay", STAYS, "stay ratio"),
         ("merge", MERGES, "merge velocity frames"),
         ("gain", GAINS, "global gain divided out"),
+        ("columns", COLUMNS, "the box's columns"),
     ):
         if table in wanted:
             names = suite.load(_box_clips(clips), variants=())

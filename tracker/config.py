@@ -170,6 +170,13 @@ class TrackerConfig:
     # moved on with the track (1 = this frame's box as it is): feet and heads in and out of
     # the foreground do not make the box jump (docs/tracker.md, "The box's envelope").
     track_envelope_frames: int = 4
+    # A reported box's columns: centred on the foreground inside it in frames it was
+    # measured (a stride or a swinging arm widens the mask to one side; the person stands
+    # at its mass), and its width this weight on the width reported the frame before plus
+    # the rest on this frame's (0 = this frame's as it is; docs/tracker.md, "The box's
+    # columns").
+    track_centre_on_foreground: bool = True
+    track_width_smoothing: float = 0.7
     # A track seen standing (stopped, still in the foreground) that the foreground then
     # lets go of stays while its box looks more like it did when it stopped than like the
     # background there: mean |now - then| < this x mean |now - background| (0 = off: the
@@ -407,6 +414,7 @@ class TrackerConfig:
             "track_min_travel_fraction": (0.0, 100.0, True),
             "track_partial_area": (0.0, 1.0, True),
             "track_size_smoothing": (0.0, 1.0, True),
+            "track_width_smoothing": (0.0, 1.0, True),
             "track_stay_ratio": (0.0, 1.0, True),
             "nuisance_prior_points": (0.0, 1e9, True),
             "nuisance_travel_fraction": (0.0, 100.0, True),
@@ -498,6 +506,7 @@ class TrackerConfig:
             "compensate_camera_motion",
             "appearance_check",
             "foreground_gain_compensation",
+            "track_centre_on_foreground",
         )
         for name in bools:
             _check(isinstance(getattr(self, name), bool), name, "a bool", getattr(self, name))

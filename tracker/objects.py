@@ -52,7 +52,9 @@ Per frame, :meth:`ObjectTracker.update` runs these stages in order:
 10. **Report.** A confirmed track is reported while it moves or ``frames_left > 0`` (held
     only once it has moved for tau frames); without a detection, only while the estimator
     holds at least two of its points or the stay rule keeps it; and only with a box
-    plausible for a person at its row.
+    plausible for a person at its row. The box reported is steadier than the one
+    tracked: its rows the envelope of its last few frames' edges, its columns centred
+    on the foreground inside it, its width smoothed.
 """
 
 from __future__ import annotations
@@ -126,6 +128,9 @@ class _Track:
     # Its last boxes' top and bottom edges, each moved on by the track's velocity since
     # (for the reported box's vertical envelope, ``track_envelope_frames``).
     edges: list[tuple[float, float]] = field(default_factory=list)
+    # The width its box was reported with the frame before (0: none yet;
+    # ``track_width_smoothing``).
+    shown_width: float = 0.0
     # The appearance check's scores of its box so far (sum, count) and the frame of the
     # next one (tracker/appearance.py).
     look_sum: float = 0.0
@@ -216,6 +221,17 @@ def _heading(t: _Track) -> tuple[float, float]:
     return (t.drift[0] / max(t.age, 1), t.drift[1] / max(t.age, 1))
 
 
+def foreground_centre(mask_of: MaskOf, n_blobs: int, box: Box, default: float) -> float:
+    """The column, frame pixels, at the mean of the foreground of the frame's ``n_blobs``
+    blobs inside ``box``; ``default`` where there is none."""
+    mask, (ox, _oy), f = mask_of(list(range(n_blobs)), box)
+    cols = mask.sum(axis=0, dtype=np.float64)
+    total = float(cols.sum())
+    if total <= 0:
+        return default
+    return ox + f * float(cols @ (np.arange(len(cols)) + 0.5)) / total
+
+
 class ObjectTracker:
     """Track memory across frames: ids, boxes, the track-level estimator, the person scale.
 
@@ -288,7 +304,7 @@ class ObjectTracker:
         self._look_again(fr)
         self._learn_scale(fr)
         self._forget()
-        shown = {t.id: boxes.clip(self._enveloped(t), obs.frame_wh) for t in self.tracks}
+        shown = {t.id: boxes.clip(self._shown(t, obs), obs.frame_wh) for t in self.tracks}
         reported = tuple(
             Track(
                 id=t.id,
@@ -538,8 +554,21 @@ class ObjectTracker:
         t.box = box
         return True
 
+    def _shown(self, t: _Track, obs: Observations) -> Box:
+        """This frame's reported box (called once a frame for every track): its rows the
+        envelope (:meth:`_enveloped`), its columns centred on the foreground inside it
+        where it was measured this frame, its width smoothed from frame to frame
+        (``track_centre_on_foreground``, ``track_width_smoothing``)."""
+        x1, y1, x2, y2 = self._enveloped(t)
+        cx = (x1 + x2) / 2
+        if self.cfg.track_centre_on_foreground and t.seen == self.frame and obs.blobs:
+            cx = foreground_centre(obs.mask_of, len(obs.blobs), (x1, y1, x2, y2), cx)
+        a = self.cfg.track_width_smoothing if t.shown_width > 0 else 0.0
+        t.shown_width = w = a * t.shown_width + (1 - a) * (x2 - x1)
+        return (cx - w / 2, y1, cx + w / 2, y2)
+
     def _enveloped(self, t: _Track) -> Box:
-        """This frame's reported box: its columns as they are, its rows the envelope of the
+        """The box with its columns as they are, its rows the envelope of the
         last ``envelope`` frames' top and bottom edges, each moved on with the track since
         (a head or feet in and out of the foreground from frame to frame do not make the
         box jump). Called once a frame for every track: it remembers this frame's edges."""

@@ -236,12 +236,14 @@ def test_each_event_has_a_snapshot_of_its_object(server: Server, demo_video: Pat
         image = cv2.imdecode(np.frombuffer(r.content, np.uint8), cv2.IMREAD_COLOR)
         assert (image.shape[1], image.shape[0]) == (e["width"], e["height"])
         # The box is drawn in green where the object was (the largest view: within the
-        # latest box's size, somewhere on its path).
+        # latest box's size, somewhere on its path). Its lines straddle the box's edges:
+        # the green spans the box plus one line's thickness (service/worker.py).
         green = (image[:, :, 1] > 150) & (image[:, :, 0] < 90) & (image[:, :, 2] < 90)
         ys, xs = np.nonzero(green)
         assert len(xs) > 50, e["id"]
-        w, h = xs.max() - xs.min(), ys.max() - ys.min()
-        assert w * h <= e["max_area"] * 1.5 and w * h >= e["max_area"] * 0.5
+        line = max(2, round(max(image.shape[:2]) / 400))
+        w, h = xs.max() - xs.min() - line, ys.max() - ys.min() - line
+        assert e["max_area"] * 0.5 <= w * h <= e["max_area"] * 1.5, (w, h, e["max_area"])
     assert server.http.get("/v1/events/nope/snapshot.jpg").status_code == 404
 
 

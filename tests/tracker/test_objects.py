@@ -10,7 +10,7 @@ from tracker import Tracker, TrackerConfig
 from tracker.counting import Line, count_tracks
 from tracker.eval import counting
 from tracker.foreground import Foreground
-from tracker.objects import ObjectTracker, _Track
+from tracker.objects import ObjectTracker, Observations, _Track, foreground_centre
 from tracker.synth import Scene, SceneObject, street_scene
 
 
@@ -196,6 +196,70 @@ def test_the_reported_box_is_the_envelope_of_its_last_edges() -> None:
     assert ot._enveloped(t)[3] == pytest.approx(108.0)  # 104 + 2 + 2, three frames back
     off = ObjectTracker(TrackerConfig(track_envelope_frames=1), 240)
     assert off._enveloped(t) == t.box
+
+
+def test_the_reported_box_is_centred_on_its_foreground() -> None:
+    """A stride to the right widens the mask's box; the person stands at the mass of the
+    foreground, not at the middle of its extent."""
+    bg = np.full((240, 320), 100, np.uint8)
+    fg = Foreground(work_width=320)
+    for _ in range(30):
+        fg.update(bg, None)
+    img = bg.copy()
+    img[60:140, 150:165] = 200  # the body: 15 x 80 pixels around column 157.5
+    img[120:140, 165:185] = 200  # a leg striding right: 20 x 20 pixels around 175
+    fg.update(img, None)
+    box = (150.0, 60.0, 185.0, 140.0)
+    centre = foreground_centre(fg.mask_of, len(fg.blobs), box, 167.5)
+    assert centre == pytest.approx((1200 * 157.5 + 400 * 175) / 1600, abs=0.5)
+    assert foreground_centre(fg.mask_of, len(fg.blobs), (0.0, 0.0, 40.0, 40.0), 20.0) == 20.0
+
+
+def _observations(fg: Foreground) -> Observations:
+    none = np.zeros(0, np.int32)
+    return Observations(
+        blobs=fg.blobs,
+        mask_of=fg.mask_of,
+        point_blob=none,
+        point_track=none,
+        flow=np.zeros((0, 2), np.float32),
+        window_motion=np.zeros((0, 2), np.float32),
+        moving=np.zeros(0, bool),
+        reported=np.zeros(0, bool),
+        camera=None,
+        allow_new=True,
+        frame_wh=(320, 240),
+        alpha_px=1.0,
+        nuisance=None,
+    )
+
+
+@pytest.mark.parametrize("centre", [True, False])
+def test_the_reported_width_is_smoothed_and_its_centre_follows_the_foreground(
+    centre: bool,
+) -> None:
+    bg = np.full((240, 320), 100, np.uint8)
+    fg = Foreground(work_width=320)
+    for _ in range(30):
+        fg.update(bg, None)
+    img = bg.copy()
+    img[60:140, 150:170] = 200
+    fg.update(img, None)
+    config = TrackerConfig(
+        track_envelope_frames=1, track_centre_on_foreground=centre, track_width_smoothing=0.5
+    )
+    ot = ObjectTracker(config, 240)
+    t = _Track(1, (150.0, 60.0, 170.0, 140.0), (20.0, 80.0), seen=ot.frame)
+    assert ot._shown(t, _observations(fg)) == (150.0, 60.0, 170.0, 140.0)
+    # Twice as wide, all of it to the left of the foreground: half the change of width
+    # (smoothing 0.5), centred on the foreground (column 160) or on the box (150).
+    t.box = (130.0, 60.0, 170.0, 140.0)
+    cx = 160.0 if centre else 150.0
+    assert ot._shown(t, _observations(fg)) == pytest.approx((cx - 15, 60.0, cx + 15, 140.0))
+    # Not measured this frame: the box's own centre.
+    ot.frame += 1
+    x1, _, x2, _ = ot._shown(t, _observations(fg))
+    assert (x1 + x2) / 2 == pytest.approx(150.0) and x2 - x1 == pytest.approx(35.0)
 
 
 def test_an_enveloped_box_stays_inside_the_frame() -> None:
