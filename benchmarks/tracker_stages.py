@@ -5,8 +5,9 @@
 
 Each stage is timed by wrapping the function that implements it (single-threaded OpenCV,
 frames decoded and resized beforehand); "other" is the rest of ``step`` (bookkeeping between
-the stages; the appearance check's HOG scores are timed apart from the object layer that
-calls them, with their number per frame). The bare-LK reference of the speed table (one
+the stages; the appearance check's HOG scores and the reported boxes' placing on their
+foreground are timed apart from the object layer that calls them, the scores with their
+number per frame). The bare-LK reference of the speed table (one
 ``calcOpticalFlowPyrLK`` per frame on 200 Shi-Tomasi points, 15x15, 2 levels) is timed
 before each run; the run with the median ratio is printed (``--set``: a changed
 ``TrackerConfig``, e.g. ``foreground_width_px=384``). Then the background models
@@ -45,6 +46,7 @@ from tracker.window import MovingWindow  # noqa: E402
 
 OBJECTS = "objects (matching, tracks)"
 _LOOKS = "appearance check (HOG scores; inside the objects)"
+_COLUMNS = "reported boxes placed on their foreground (inside the objects)"
 STAGES = [
     (pipeline, "track_points", "LK flow + forward-backward check"),
     (pipeline, "estimate_camera_motion", "camera motion fit"),
@@ -59,6 +61,7 @@ STAGES = [
     (pipeline.Tracker, "_seed_in_blobs", "corners seeded in blobs"),
     (pipeline.Tracker, "_seed", "corner reset"),
     (appearance.PersonScorer, "score", _LOOKS),
+    (ObjectTracker, "_shown", _COLUMNS),
 ]
 
 
@@ -108,7 +111,7 @@ def main() -> int:
         for f in frames:
             tracker.step(f)
         total = (time.perf_counter() - t0) * 1000 / len(frames)
-        acc[OBJECTS] -= acc[_LOOKS]  # the scores are timed apart
+        acc[OBJECTS] -= acc[_LOOKS] + acc[_COLUMNS]  # timed apart
         looks.append(CALLS[_LOOKS] / len(frames))
         runs.append(
             (total / bare, bare, total, {k: v * 1000 / len(frames) for k, v in acc.items()})

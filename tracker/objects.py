@@ -304,11 +304,13 @@ class ObjectTracker:
         self._look_again(fr)
         self._learn_scale(fr)
         self._forget()
-        shown = {t.id: boxes.clip(self._shown(t, obs), obs.frame_wh) for t in self.tracks}
+        # Every track's box steadied every frame (it remembers its edges and width); only
+        # the reported ones are placed on their foreground.
+        steady = {t.id: self._steadied(t) for t in self.tracks}
         reported = tuple(
             Track(
                 id=t.id,
-                box=shown[t.id],
+                box=boxes.clip(self._shown(t, *steady[t.id], obs), obs.frame_wh),
                 state="moving" if t.moving else "estimated",
                 estimator_frames_left=t.frames_left,
                 n_points=t.n_points,
@@ -554,18 +556,24 @@ class ObjectTracker:
         t.box = box
         return True
 
-    def _shown(self, t: _Track, obs: Observations) -> Box:
-        """This frame's reported box (called once a frame for every track): its rows the
-        envelope (:meth:`_enveloped`), its columns centred on the foreground inside it
-        where it was measured this frame, its width smoothed from frame to frame
-        (``track_centre_on_foreground``, ``track_width_smoothing``)."""
-        x1, y1, x2, y2 = self._enveloped(t)
+    def _steadied(self, t: _Track) -> tuple[Box, float]:
+        """``t``'s box with its rows the envelope (:meth:`_enveloped`), and the width to
+        report it with, smoothed from frame to frame (``track_width_smoothing``). Called
+        once a frame for every track: it remembers this frame's edges and width."""
+        box = self._enveloped(t)
+        a = self.cfg.track_width_smoothing if t.shown_width > 0 else 0.0
+        t.shown_width = a * t.shown_width + (1 - a) * boxes.width(box)
+        return box, t.shown_width
+
+    def _shown(self, t: _Track, box: Box, width: float, obs: Observations) -> Box:
+        """The reported box: ``box``'s rows, ``width`` wide, centred where ``box`` is or,
+        where ``t`` was measured this frame, at the mean column of the foreground inside
+        ``box`` (``track_centre_on_foreground``)."""
+        x1, y1, x2, y2 = box
         cx = (x1 + x2) / 2
         if self.cfg.track_centre_on_foreground and t.seen == self.frame and obs.blobs:
-            cx = foreground_centre(obs.mask_of, len(obs.blobs), (x1, y1, x2, y2), cx)
-        a = self.cfg.track_width_smoothing if t.shown_width > 0 else 0.0
-        t.shown_width = w = a * t.shown_width + (1 - a) * (x2 - x1)
-        return (cx - w / 2, y1, cx + w / 2, y2)
+            cx = foreground_centre(obs.mask_of, len(obs.blobs), box, cx)
+        return (cx - width / 2, y1, cx + width / 2, y2)
 
     def _enveloped(self, t: _Track) -> Box:
         """The box with its columns as they are, its rows the envelope of the

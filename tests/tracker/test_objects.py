@@ -250,15 +250,16 @@ def test_the_reported_width_is_smoothed_and_its_centre_follows_the_foreground(
     )
     ot = ObjectTracker(config, 240)
     t = _Track(1, (150.0, 60.0, 170.0, 140.0), (20.0, 80.0), seen=ot.frame)
-    assert ot._shown(t, _observations(fg)) == (150.0, 60.0, 170.0, 140.0)
+    assert ot._shown(t, *ot._steadied(t), _observations(fg)) == (150.0, 60.0, 170.0, 140.0)
     # Twice as wide, all of it to the left of the foreground: half the change of width
     # (smoothing 0.5), centred on the foreground (column 160) or on the box (150).
     t.box = (130.0, 60.0, 170.0, 140.0)
     cx = 160.0 if centre else 150.0
-    assert ot._shown(t, _observations(fg)) == pytest.approx((cx - 15, 60.0, cx + 15, 140.0))
+    shown = ot._shown(t, *ot._steadied(t), _observations(fg))
+    assert shown == pytest.approx((cx - 15, 60.0, cx + 15, 140.0))
     # Not measured this frame: the box's own centre.
     ot.frame += 1
-    x1, _, x2, _ = ot._shown(t, _observations(fg))
+    x1, _, x2, _ = ot._shown(t, *ot._steadied(t), _observations(fg))
     assert (x1 + x2) / 2 == pytest.approx(150.0) and x2 - x1 == pytest.approx(35.0)
 
 
