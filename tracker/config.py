@@ -172,9 +172,9 @@ class TrackerConfig:
     track_envelope_frames: int = 4
     # A reported box's columns: centred on the foreground inside it in frames it was
     # measured (a stride or a swinging arm widens the mask to one side; the person stands
-    # at its mass), and its width this weight on the width reported the frame before plus
-    # the rest on this frame's (0 = this frame's as it is; docs/tracker.md, "The box's
-    # columns").
+    # at its mass), and its width this weight on its smoothed width of the frame before
+    # plus the rest on this frame's (0 = this frame's as it is; docs/tracker.md, "The
+    # box's columns").
     track_centre_on_foreground: bool = True
     track_width_smoothing: float = 0.7
     # A track seen standing (stopped, still in the foreground) that the foreground then

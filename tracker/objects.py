@@ -90,6 +90,9 @@ Patches = Callable[[Box], tuple[npt.NDArray[np.uint8], npt.NDArray[np.uint8]] | 
 Template = tuple[Box, npt.NDArray[np.uint8], npt.NDArray[np.uint8]]
 """The stay rule's memory of a track: its box when it stopped, the frame's and the
 background's pixels in it then."""
+ColumnsOf = Callable[[Box], tuple[npt.NDArray[np.intp], float, float]]
+"""``box -> (pixels of the blobs per column, frame x of the first column, frame pixels per
+column)`` (:meth:`tracker.foreground.Foreground.columns_of`)."""
 
 
 Phase = Literal["tentative", "seen", "merged", "lost", "gone"]
@@ -128,7 +131,7 @@ class _Track:
     # Its last boxes' top and bottom edges, each moved on by the track's velocity since
     # (for the reported box's vertical envelope, ``track_envelope_frames``).
     edges: list[tuple[float, float]] = field(default_factory=list)
-    # The width its box was reported with the frame before (0: none yet;
+    # The smoothed width its reported box was given the frame before (0: none yet;
     # ``track_width_smoothing``).
     shown_width: float = 0.0
     # The appearance check's scores of its box so far (sum, count) and the frame of the
@@ -178,6 +181,8 @@ class Observations:
     gray : the frame itself (for the appearance check; None: not scored).
     patches : a box's pixels in the frame and in the background model (for the stay rule;
         None: not used), :meth:`tracker.foreground.Foreground.patches`.
+    columns_of : the blobs' pixels per column inside a box (to place the reported boxes;
+        None: not placed).
     """
 
     blobs: list[Blob]
@@ -195,6 +200,7 @@ class Observations:
     nuisance: NuisanceMap | None = None
     gray: npt.NDArray[np.uint8] | None = None
     patches: Patches | None = None
+    columns_of: ColumnsOf | None = None
 
 
 @dataclass
@@ -221,15 +227,14 @@ def _heading(t: _Track) -> tuple[float, float]:
     return (t.drift[0] / max(t.age, 1), t.drift[1] / max(t.age, 1))
 
 
-def foreground_centre(mask_of: MaskOf, n_blobs: int, box: Box, default: float) -> float:
-    """The column, frame pixels, at the mean of the foreground of the frame's ``n_blobs``
-    blobs inside ``box``; ``default`` where there is none."""
-    mask, (ox, _oy), f = mask_of(list(range(n_blobs)), box)
-    cols = mask.sum(axis=0, dtype=np.float64)
-    total = float(cols.sum())
+def foreground_centre(columns_of: ColumnsOf, box: Box, default: float) -> float:
+    """The column, frame pixels, at the mean of the frame's blobs' pixels inside ``box``;
+    ``default`` where there are none."""
+    cols, x0, f = columns_of(box)
+    total = int(cols.sum())
     if total <= 0:
         return default
-    return ox + f * float(cols @ (np.arange(len(cols)) + 0.5)) / total
+    return x0 + f * float(cols @ (np.arange(len(cols)) + 0.5)) / total
 
 
 class ObjectTracker:
@@ -571,8 +576,9 @@ class ObjectTracker:
         ``box`` (``track_centre_on_foreground``)."""
         x1, y1, x2, y2 = box
         cx = (x1 + x2) / 2
-        if self.cfg.track_centre_on_foreground and t.seen == self.frame and obs.blobs:
-            cx = foreground_centre(obs.mask_of, len(obs.blobs), box, cx)
+        columns_of = obs.columns_of if self.cfg.track_centre_on_foreground else None
+        if columns_of is not None and t.seen == self.frame and obs.blobs:
+            cx = foreground_centre(columns_of, box, cx)
         return (cx - width / 2, y1, cx + width / 2, y2)
 
     def _enveloped(self, t: _Track) -> Box:

@@ -210,9 +210,9 @@ def test_the_reported_box_is_centred_on_its_foreground() -> None:
     img[120:140, 165:185] = 200  # a leg striding right: 20 x 20 pixels around 175
     fg.update(img, None)
     box = (150.0, 60.0, 185.0, 140.0)
-    centre = foreground_centre(fg.mask_of, len(fg.blobs), box, 167.5)
+    centre = foreground_centre(fg.columns_of, box, 167.5)
     assert centre == pytest.approx((1200 * 157.5 + 400 * 175) / 1600, abs=0.5)
-    assert foreground_centre(fg.mask_of, len(fg.blobs), (0.0, 0.0, 40.0, 40.0), 20.0) == 20.0
+    assert foreground_centre(fg.columns_of, (0.0, 0.0, 40.0, 40.0), 20.0) == 20.0
 
 
 def _observations(fg: Foreground) -> Observations:
@@ -231,6 +231,7 @@ def _observations(fg: Foreground) -> Observations:
         frame_wh=(320, 240),
         alpha_px=1.0,
         nuisance=None,
+        columns_of=fg.columns_of,
     )
 
 
