@@ -493,14 +493,16 @@ class Foreground:
         mask: npt.NDArray[np.uint8] = wanted[blob]
         return mask, (float((c1 + ox) * f), float((r1 + oy) * f)), f
 
-    def columns_of(self, box: Box) -> tuple[npt.NDArray[np.intp], float, float]:
-        """How many pixels of the frame's blobs each working column inside ``box`` (frame
-        pixels) holds; the frame position of its first column; and the frame pixels per
-        working pixel."""
+    def centre_column(self, box: Box) -> float | None:
+        """The column, frame pixels, at the mean of the frame's blobs' pixels inside
+        ``box`` (frame pixels); None where there are none."""
         f, ox = self.factor, self._origin[0]
         c1, r1, c2, r2 = _cells(box, f, self._origin, self.labels.shape)
         cols = (self._remap[self.labels[r1:r2, c1:c2]] > 0).sum(axis=0, dtype=np.intp)
-        return cols, float((c1 + ox) * f), f
+        total = int(cols.sum())
+        if total <= 0:
+            return None
+        return float((c1 + ox) * f) + f * float(cols @ (np.arange(len(cols)) + 0.5)) / total
 
     def patches(self, box: Box) -> tuple[npt.NDArray[np.uint8], npt.NDArray[np.uint8]] | None:
         """The last frame's and the background model's pixels inside ``box`` (frame

@@ -90,9 +90,6 @@ Patches = Callable[[Box], tuple[npt.NDArray[np.uint8], npt.NDArray[np.uint8]] | 
 Template = tuple[Box, npt.NDArray[np.uint8], npt.NDArray[np.uint8]]
 """The stay rule's memory of a track: its box when it stopped, the frame's and the
 background's pixels in it then."""
-ColumnsOf = Callable[[Box], tuple[npt.NDArray[np.intp], float, float]]
-"""``box -> (pixels of the blobs per column, frame x of the first column, frame pixels per
-column)`` (:meth:`tracker.foreground.Foreground.columns_of`)."""
 
 
 Phase = Literal["tentative", "seen", "merged", "lost", "gone"]
@@ -181,8 +178,9 @@ class Observations:
     gray : the frame itself (for the appearance check; None: not scored).
     patches : a box's pixels in the frame and in the background model (for the stay rule;
         None: not used), :meth:`tracker.foreground.Foreground.patches`.
-    columns_of : the blobs' pixels per column inside a box (to place the reported boxes;
-        None: not placed).
+    centre_column : the column at the mean of the blobs' pixels inside a box, None where
+        there are none (:meth:`tracker.foreground.Foreground.centre_column`; to place the
+        reported boxes; None: not placed).
     """
 
     blobs: list[Blob]
@@ -200,7 +198,7 @@ class Observations:
     nuisance: NuisanceMap | None = None
     gray: npt.NDArray[np.uint8] | None = None
     patches: Patches | None = None
-    columns_of: ColumnsOf | None = None
+    centre_column: Callable[[Box], float | None] | None = None
 
 
 @dataclass
@@ -225,16 +223,6 @@ class _Frame:
 def _heading(t: _Track) -> tuple[float, float]:
     """A track's mean velocity since it was born, pixels per frame."""
     return (t.drift[0] / max(t.age, 1), t.drift[1] / max(t.age, 1))
-
-
-def foreground_centre(columns_of: ColumnsOf, box: Box, default: float) -> float:
-    """The column, frame pixels, at the mean of the frame's blobs' pixels inside ``box``;
-    ``default`` where there are none."""
-    cols, x0, f = columns_of(box)
-    total = int(cols.sum())
-    if total <= 0:
-        return default
-    return x0 + f * float(cols @ (np.arange(len(cols)) + 0.5)) / total
 
 
 class ObjectTracker:
@@ -574,11 +562,13 @@ class ObjectTracker:
         """The reported box: ``box``'s rows, ``width`` wide, centred where ``box`` is or,
         where ``t`` was measured this frame, at the mean column of the foreground inside
         ``box`` (``track_centre_on_foreground``)."""
-        x1, y1, x2, y2 = box
-        cx = (x1 + x2) / 2
-        columns_of = obs.columns_of if self.cfg.track_centre_on_foreground else None
-        if columns_of is not None and t.seen == self.frame and obs.blobs:
-            cx = foreground_centre(columns_of, box, cx)
+        _, y1, _, y2 = box
+        cx: float | None = None
+        placed = self.cfg.track_centre_on_foreground and t.seen == self.frame and obs.blobs
+        if placed and obs.centre_column is not None:
+            cx = obs.centre_column(box)
+        if cx is None:
+            cx = boxes.centre(box)[0]
         return (cx - width / 2, y1, cx + width / 2, y2)
 
     def _enveloped(self, t: _Track) -> Box:

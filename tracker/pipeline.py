@@ -277,7 +277,7 @@ class Tracker:
             nuisance=self._nuisance,
             gray=gray if cfg.appearance_check else None,
             patches=self._fg.patches if cfg.track_stay_ratio > 0 else None,
-            columns_of=self._fg.columns_of,
+            centre_column=self._fg.centre_column,
         )
         assert self._objects is not None
         self._track_of, tracks = self._objects.update(obs, self._xy)

@@ -10,7 +10,7 @@ from tracker import Tracker, TrackerConfig
 from tracker.counting import Line, count_tracks
 from tracker.eval import counting
 from tracker.foreground import Foreground
-from tracker.objects import ObjectTracker, Observations, _Track, foreground_centre
+from tracker.objects import ObjectTracker, Observations, _Track
 from tracker.synth import Scene, SceneObject, street_scene
 
 
@@ -210,9 +210,8 @@ def test_the_reported_box_is_centred_on_its_foreground() -> None:
     img[120:140, 165:185] = 200  # a leg striding right: 20 x 20 pixels around 175
     fg.update(img, None)
     box = (150.0, 60.0, 185.0, 140.0)
-    centre = foreground_centre(fg.columns_of, box, 167.5)
-    assert centre == pytest.approx((1200 * 157.5 + 400 * 175) / 1600, abs=0.5)
-    assert foreground_centre(fg.columns_of, (0.0, 0.0, 40.0, 40.0), 20.0) == 20.0
+    assert fg.centre_column(box) == pytest.approx((1200 * 157.5 + 400 * 175) / 1600, abs=0.5)
+    assert fg.centre_column((0.0, 0.0, 40.0, 40.0)) is None
 
 
 def _observations(fg: Foreground) -> Observations:
@@ -231,7 +230,7 @@ def _observations(fg: Foreground) -> Observations:
         frame_wh=(320, 240),
         alpha_px=1.0,
         nuisance=None,
-        columns_of=fg.columns_of,
+        centre_column=fg.centre_column,
     )
 
 
