@@ -487,6 +487,10 @@ class TrackerConfig:
                 and v <= hi
             )
             _check(ok, name, f"a finite number in {'[' if lo_incl else '('}{lo}, {hi}]", v)
+        for name in ("track_size_smoothing", "track_width_smoothing", "track_velocity_smoothing"):
+            # The weight of the value before: at 1 a new one never gets in.
+            v = getattr(self, name)
+            _check(not v >= 1.0, name, "below 1 (1 would never take a new value)", v)
         for small, big in (
             ("foreground_spread_min", "foreground_spread_max"),
             ("foreground_gain_min_ratio", "foreground_gain_max_ratio"),

@@ -31,6 +31,9 @@ def test_defaults_are_the_papers_where_it_gives_them() -> None:
         ("corner_generator", "sift"),
         ("corner_generator", None),
         ("harris_k", 0.0),
+        ("track_width_smoothing", 1.0),
+        ("track_size_smoothing", 1.0),
+        ("track_velocity_smoothing", 1.0),
     ],
 )
 def test_invalid_values_raise_with_the_field_and_the_value(field: str, value: object) -> None:
