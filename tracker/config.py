@@ -177,6 +177,10 @@ class TrackerConfig:
     # box's columns").
     track_centre_on_foreground: bool = True
     track_width_smoothing: float = 0.7
+    # The tracked box too (the one matched, predicted and followed), of tracks the
+    # appearance check calls a person (``Track.person``): centred on the foreground inside
+    # it in frames it is measured (docs/tracker.md, "The box's columns").
+    track_centre_people: bool = True
     # A track seen standing (stopped, still in the foreground) that the foreground then
     # lets go of stays while its box looks more like it did when it stopped than like the
     # background there: mean |now - then| < this x mean |now - background| (0 = off: the
@@ -511,6 +515,7 @@ class TrackerConfig:
             "appearance_check",
             "foreground_gain_compensation",
             "track_centre_on_foreground",
+            "track_centre_people",
         )
         for name in bools:
             _check(isinstance(getattr(self, name), bool), name, "a bool", getattr(self, name))

@@ -220,6 +220,16 @@ class _Frame:
     out_track: npt.NDArray[np.int32]  # (N,) track id of each point this frame
 
 
+def _centred(box: Box, obs: Observations) -> Box:
+    """``box`` moved sideways to stand at the mean column of the foreground inside it (as
+    it is where there is none)."""
+    cx = obs.centre_column(box) if obs.centre_column is not None else None
+    if cx is None:
+        return box
+    d = cx - boxes.centre(box)[0]
+    return (box[0] + d, box[1], box[2] + d, box[3])
+
+
 def _heading(t: _Track) -> tuple[float, float]:
     """A track's mean velocity since it was born, pixels per frame."""
     return (t.drift[0] / max(t.age, 1), t.drift[1] / max(t.age, 1))
@@ -872,7 +882,8 @@ class ObjectTracker:
         than the remembered size (partly hidden: the box keeps its size, placed at the
         prediction and moved to contain what is seen; but not when the box is one person
         and the remembered size is more than one: the track held a group) or much larger
-        while not alone (the box keeps its size inside it)."""
+        while not alone (the box keeps its size inside it). A person's box (by the
+        appearance check) is then centred on its foreground (``track_centre_people``)."""
         t, pred = self.tracks[ti], fr.pred[ti]
         t.seen = self.frame
         remembered = t.size[0] * t.size[1]
@@ -895,6 +906,8 @@ class ObjectTracker:
             w, h = boxes.width(box), boxes.height(box)
             a = self.size_smoothing
             t.size = (a * t.size[0] + (1 - a) * w, a * t.size[1] + (1 - a) * h)
+        if self.cfg.track_centre_people and self._verdict(t):
+            box = _centred(box, fr.obs)
         self._follow(t, box, fr.flows[ti])
         t.seen_box = t.box
 

@@ -20,14 +20,14 @@ TOL = 0.03
 # MOT17-09 moves by up to +-0.04 when the run starts a frame later (docs/tracker.md): a wider
 # tolerance there, still far below what a real regression costs.
 TOL_MOT = 0.045
-HIT_STREET, IOU_STREET = 0.860, 0.823
-HIT_MOT, IOU_MOT = 0.717, 0.623
+HIT_STREET, IOU_STREET = 0.855, 0.826
+HIT_MOT, IOU_MOT = 0.732, 0.658
 
 
 def test_demo_scene_accuracy() -> None:
     ev = run(Tracker(), scene_clip(demo_scene()), "proposed", with_ids=True).evaluation
-    assert ev.hit.f1 == pytest.approx(0.978, abs=TOL)
-    assert ev.iou50.f1 == pytest.approx(0.952, abs=TOL)
+    assert ev.hit.f1 == pytest.approx(0.980, abs=TOL)
+    assert ev.iou50.f1 == pytest.approx(0.954, abs=TOL)
 
 
 def test_pets09_small_accuracy(pets: tuple[Path, Path]) -> None:
@@ -35,8 +35,8 @@ def test_pets09_small_accuracy(pets: tuple[Path, Path]) -> None:
     clip = prepare(video, gt, size=(384, 288))
     assert sum(len(v) for v in clip.gt.values()) == 4650
     ev = run(Tracker(), clip, "proposed", with_ids=False).evaluation
-    assert ev.hit.f1 == pytest.approx(0.933, abs=TOL)
-    assert ev.iou50.f1 == pytest.approx(0.849, abs=TOL)
+    assert ev.hit.f1 == pytest.approx(0.931, abs=TOL)
+    assert ev.iou50.f1 == pytest.approx(0.879, abs=TOL)
 
 
 def test_street_scene_accuracy() -> None:

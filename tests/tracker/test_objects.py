@@ -6,11 +6,11 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from tracker import Tracker, TrackerConfig
+from tracker import Tracker, TrackerConfig, boxes
 from tracker.counting import Line, count_tracks
 from tracker.eval import counting
 from tracker.foreground import Foreground
-from tracker.objects import ObjectTracker, Observations, _Track
+from tracker.objects import ObjectTracker, Observations, _Frame, _Track
 from tracker.synth import Scene, SceneObject, street_scene
 
 
@@ -261,6 +261,34 @@ def test_the_reported_width_is_smoothed_and_its_centre_follows_the_foreground(
     ot.frame += 1
     x1, _, x2, _ = ot._shown(t, *ot._steadied(t), _observations(fg))
     assert (x1 + x2) / 2 == pytest.approx(150.0) and x2 - x1 == pytest.approx(35.0)
+
+
+@pytest.mark.parametrize(("person", "on"), [(True, True), (False, True), (True, False)])
+def test_a_persons_tracked_box_is_centred_on_its_foreground(person: bool, on: bool) -> None:
+    """The box a track follows, of a track the appearance check calls a person, stands at
+    the mass of the foreground inside its detection; anything else's stays as measured."""
+    bg = np.full((240, 320), 100, np.uint8)
+    fg = Foreground(work_width=320)
+    for _ in range(30):
+        fg.update(bg, None)
+    img = bg.copy()
+    img[60:140, 150:165] = 200  # the body
+    img[120:140, 165:185] = 200  # a leg striding right
+    fg.update(img, None)
+    ot = ObjectTracker(TrackerConfig(track_centre_people=on), 240)
+    box = (150.0, 60.0, 185.0, 140.0)
+    t = _Track(1, box, (35.0, 80.0))
+    t.looks, t.look_sum = 1, (0.0 if person else -5.0)  # one look: above or below the cut
+    ot.tracks = [t]
+    none = np.zeros(0, np.int32)
+    fr = _Frame(
+        _observations(fg), [], [], none, none.astype(np.intp), [box], [None], {}, {}, {}, none
+    )
+    ot._observe(0, box, fr)
+    mass = fg.centre_column(box)
+    assert mass is not None and mass < 165.0  # left of the box's middle (167.5)
+    assert boxes.centre(t.box)[0] == pytest.approx(mass if person and on else 167.5)
+    assert boxes.width(t.box) == pytest.approx(35.0)
 
 
 def test_an_enveloped_box_stays_inside_the_frame() -> None:
