@@ -481,20 +481,20 @@ class TrackerConfig:
             "foreground_gain_min_ratio": (0.0, 100.0, False),
             "foreground_gain_max_ratio": (0.0, 100.0, False),
         }
+        # Weights of the value before: their top is open (at 1 a new value never gets in).
+        open_top = {"track_size_smoothing", "track_width_smoothing", "track_velocity_smoothing"}
         for name, (lo, hi, lo_incl) in floats.items():
             v = getattr(self, name)
+            hi_incl = name not in open_top
             ok = (
                 isinstance(v, int | float)
                 and not isinstance(v, bool)
                 and math.isfinite(v)
                 and (lo <= v if lo_incl else lo < v)
-                and v <= hi
+                and (v <= hi if hi_incl else v < hi)
             )
-            _check(ok, name, f"a finite number in {'[' if lo_incl else '('}{lo}, {hi}]", v)
-        for name in ("track_size_smoothing", "track_width_smoothing", "track_velocity_smoothing"):
-            # The weight of the value before: at 1 a new one never gets in.
-            v = getattr(self, name)
-            _check(not v >= 1.0, name, "below 1 (1 would never take a new value)", v)
+            span = f"{'[' if lo_incl else '('}{lo}, {hi}{']' if hi_incl else ')'}"
+            _check(ok, name, f"a finite number in {span}", v)
         for small, big in (
             ("foreground_spread_min", "foreground_spread_max"),
             ("foreground_gain_min_ratio", "foreground_gain_max_ratio"),
