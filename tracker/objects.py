@@ -180,7 +180,7 @@ class Observations:
         None: not used), :meth:`tracker.foreground.Foreground.patches`.
     centre_column : the column at the mean of the blobs' pixels inside a box, None where
         there are none (:meth:`tracker.foreground.Foreground.centre_column`; to place the
-        reported boxes; None: not placed).
+        reported boxes and people's tracked boxes; None: not placed).
     """
 
     blobs: list[Blob]
@@ -220,10 +220,15 @@ class _Frame:
     out_track: npt.NDArray[np.int32]  # (N,) track id of each point this frame
 
 
+def _mass_column(box: Box, obs: Observations) -> float | None:
+    """The mean column of the foreground inside ``box`` (None: none there, or not asked)."""
+    return obs.centre_column(box) if obs.centre_column is not None else None
+
+
 def _centred(box: Box, obs: Observations) -> Box:
     """``box`` moved sideways to stand at the mean column of the foreground inside it (as
     it is where there is none)."""
-    cx = obs.centre_column(box) if obs.centre_column is not None else None
+    cx = _mass_column(box, obs)
     if cx is None:
         return box
     d = cx - boxes.centre(box)[0]
@@ -573,10 +578,8 @@ class ObjectTracker:
         where ``t`` was measured this frame, at the mean column of the foreground inside
         ``box`` (``track_centre_on_foreground``)."""
         _, y1, _, y2 = box
-        cx: float | None = None
         placed = self.cfg.track_centre_on_foreground and t.seen == self.frame and obs.blobs
-        if placed and obs.centre_column is not None:
-            cx = obs.centre_column(box)
+        cx = _mass_column(box, obs) if placed else None
         if cx is None:
             cx = boxes.centre(box)[0]
         return (cx - width / 2, y1, cx + width / 2, y2)
