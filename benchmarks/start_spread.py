@@ -10,8 +10,12 @@ cannot tell two settings apart when they differ by less. This runs the suite's r
 the MOT17-09 variants (10 fps, 640x360) and the synthetic street scene from each of the
 first ``--starts`` frames, cold, and prints per clip the mean, spread and range of IoU-0.5 F
 and the mean hit F, IDF1 and line counts' accuracy, for the defaults and, with ``--set``,
-for a changed configuration (the same start frames: a paired comparison). Clips are read
-from $FLOWSENTRY_DATA.
+for a changed configuration (the same start frames: a paired comparison). The CDnet clips
+(per-pixel truth, from their originals and their video) follow in a table of their own:
+false tracks and all tracks summed over the starts, the mean false boxes per 100 frames
+and share of truth regions found (:mod:`tracker.eval.nuisance`); a camera started with
+cars in view sees their ghosts, which a run from frame 0 may not. Clips are read from
+$FLOWSENTRY_DATA.
 """
 
 from __future__ import annotations
@@ -42,7 +46,7 @@ def prepare(changes: list[tuple[str, Any]]) -> tuple[list[SuiteClip], list[str],
     defaults, then the changed one)."""
     TrackerConfig().replace(**dict(changes))  # validated before anything runs
     cv2.setNumThreads(1)
-    clips = [c for c in discover(data_dir()) if c.name in CLIPS]
+    clips = [c for c in discover(data_dir()) if c.name in CLIPS or c.cdnet is not None]
     names = load(clips, CHOSEN_VARIANTS)
     return clips, names, [()] + ([tuple(changes)] if changes else [])
 
@@ -51,6 +55,30 @@ def _accuracy(run: dict[str, Any]) -> float:
     """A run's line counts' accuracy (NaN where its clip has no crossings)."""
     acc = run.get("counting", {}).get("accuracy")
     return float("nan") if acc is None else float(acc)
+
+
+def nuisance_rows(runs: list[dict[str, Any]], names: list[str], configs: Configs) -> list[str]:
+    """The CDnet clips' table: per configuration, false tracks / tracks summed over the
+    starts, mean false boxes per 100 frames, mean share of truth regions found."""
+    out = [
+        "| CDnet clip | " + " | ".join(str(dict(c)) if c else "defaults" for c in configs) + " |"
+    ]
+    out.append("|---|" + "---|" * len(configs))
+    for n in names:
+        cells = []
+        for params in configs:
+            nz = [
+                r["nuisance"]
+                for r in runs
+                if r["clip"] == n and tuple(r["params"].items()) == params
+            ]
+            cells.append(
+                f"false {sum(z['false_tracks'] for z in nz)} / {sum(z['tracks'] for z in nz)}, "
+                f"{np.mean([z['false_boxes_per_100'] for z in nz]):.1f} false boxes / 100 "
+                f"frames, found {np.mean([z['found'] for z in nz]):.3f}"
+            )
+        out.append(f"| {n} | " + " | ".join(cells) + " |")
+    return out
 
 
 def main() -> int:
@@ -75,7 +103,7 @@ def main() -> int:
     )
     print(header)
     print("|---|---|" + ("---|---|" if args.changes else ""))
-    for n in names:
+    for n in (n for n in names if not n.startswith("CDnet")):
         cells, means, idf1s, counts = [], [], [], []
         for params in configs:
             mine = sorted(
@@ -102,6 +130,9 @@ def main() -> int:
                 f"counts {counts[1].mean() - counts[0].mean():+.2f}"
             )
         print(f"| {n} | " + " | ".join(cells) + " |")
+    print(
+        "\n" + "\n".join(nuisance_rows(runs, [n for n in names if n.startswith("CDnet")], configs))
+    )
     print(f"\n({time.perf_counter() - t0:.0f} s)", file=sys.stderr)
     return 0
 

@@ -60,6 +60,12 @@ def test_discover_finds_clips_with_seqinfo_video_and_gt(tmp_path: Path) -> None:
     (cdnet / "input").mkdir(parents=True)
     (cdnet / "groundtruth").mkdir()
     assert [c.name for c in discover(tmp_path) if c.cdnet] == ["CDnet tree"]
+    (cdnet / "tree.mp4").write_bytes(b"")  # a compressed copy: scored as a row of its own
+    both = [c for c in discover(tmp_path) if c.cdnet]
+    assert [(c.name, c.video) for c in both] == [
+        ("CDnet tree", None),
+        ("CDnet tree (tree.mp4)", cdnet / "tree.mp4"),
+    ]
 
 
 def test_suite_command_scores_every_clip_beside_mog2(tmp_path: Path) -> None:

@@ -190,7 +190,7 @@ def _first_reports(
 def run_study(data: Path, workers: int) -> dict[str, Any]:
     """Steps 1-3 of the module docstring on every real clip under ``data``."""
     cv2.setNumThreads(1)  # before decoding: the pool's forked workers must not inherit threads
-    clips = [c for c in discover(data, "basic") if c.video is not None]
+    clips = [c for c in discover(data, "basic") if c.video is not None and c.cdnet is None]
     if not clips:
         raise ValueError(f"no clip with a video and ground truth under {data}")
     names = load(clips, variants=())

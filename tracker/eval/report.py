@@ -99,7 +99,8 @@ def _suite_section(doc: dict[str, Any]) -> list[str]:
         "from a person's first ground-truth box to their first box at IoU >= 0.5, the "
         "median over people, in seconds at the clip's rate. Then the line counts "
         "(`tracker/eval/counting.py`) and the nuisance motion, on the clips with per-pixel "
-        "truth (CDnet) and the nuisance scenes (`tracker/eval/nuisance.py`).",
+        "truth (CDnet: each clip from its JPEG originals and again from its H.264 copy, "
+        "as a camera sends it) and the nuisance scenes (`tracker/eval/nuisance.py`).",
         "",
         *suite.markdown(doc["suite"]),
     ]

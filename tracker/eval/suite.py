@@ -63,7 +63,8 @@ class SuiteClip:
     video: Path | None = None
     gts: tuple[tuple[str, Path], ...] = ()
     scene: str | None = None
-    cdnet: Path | None = None  # a CDnet-layout folder (per-pixel truth, no boxes)
+    # A CDnet-layout folder (per-pixel truth, no boxes); its frames from ``video`` if set.
+    cdnet: Path | None = None
 
     @property
     def kind(self) -> str:
@@ -139,8 +140,12 @@ def discover(data: Path, scenes: str = "all") -> list[SuiteClip]:
     for name, video, xml in caviar_clips(data):
         out.append(SuiteClip(name, 25.0, video, (("all", xml),)))
     for folder in sorted(data.rglob("groundtruth")) if data.is_dir() else []:
-        if (folder.parent / "input").is_dir():
-            out.append(SuiteClip(f"CDnet {folder.parent.name}", 25.0, cdnet=folder.parent))
+        cd = folder.parent
+        if (cd / "input").is_dir():
+            out.append(SuiteClip(f"CDnet {cd.name}", 25.0, cdnet=cd))
+            # The same frames as a camera sends them: the folder's compressed copy, if any.
+            for video in sorted(f for f in cd.iterdir() if f.suffix.lower() in VIDEO_SUFFIXES)[:1]:
+                out.append(SuiteClip(f"CDnet {cd.name} ({video.name})", 25.0, video, cdnet=cd))
     out += [SuiteClip(name, SYNTHETIC_FPS, scene=name) for name in SCENE_SETS[scenes]]
     return out
 
@@ -166,6 +171,10 @@ def load(clips: list[SuiteClip], variants: tuple[Variant, ...] = VARIANTS) -> li
         elif c.cdnet is not None:
             print(f"reading {c.cdnet} ...", file=sys.stderr)
             frames, labels = nuisance.read_cdnet(c.cdnet)
+            if c.video is not None:
+                frames = [cv2.cvtColor(f, cv2.COLOR_BGR2GRAY) for f in load_video(c.video)]
+                if len(frames) != len(labels):
+                    raise ValueError(f"{c.video}: {len(frames)} frames, {len(labels)} truth masks")
             _LOADED.clips[c.name] = [Clip(c.name, frames, {}, {})]
             _LOADED.labels[c.name] = labels
         else:
