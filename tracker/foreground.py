@@ -272,6 +272,7 @@ class Foreground:
         self.labels: npt.NDArray[np.integer[Any]] = np.zeros((0, 0), np.int32)
         self._origin = (0, 0)
         self._remap = np.zeros(1, np.int32)
+        self._kept = np.zeros(1, np.uint8)  # per label: 1 where it is a kept blob's
         self.blobs: list[Blob] = []
 
     def relight(self, gray: npt.NDArray[np.uint8]) -> None:
@@ -417,6 +418,7 @@ class Foreground:
         keep = np.flatnonzero(stats[1:, 4] >= min_area) + 1
         self._remap = np.zeros(n, np.int32)
         self._remap[keep] = np.arange(1, keep.size + 1, dtype=np.int32)
+        self._kept = (self._remap > 0).astype(np.uint8)
         self.labels = labels
         scale = np.array([f, f, f, f, f * f])
         for x, y, bw, bh, area in (stats[keep] * scale).tolist():
@@ -498,11 +500,14 @@ class Foreground:
         ``box`` (frame pixels); None where there are none."""
         f, ox = self.factor, self._origin[0]
         c1, r1, c2, r2 = _cells(box, f, self._origin, self.labels.shape)
-        cols = (self._remap[self.labels[r1:r2, c1:c2]] > 0).sum(axis=0, dtype=np.intp)
-        total = int(cols.sum())
+        if c2 <= c1 or r2 <= r1:
+            return None
+        kept = self._kept[self.labels[r1:r2, c1:c2]]
+        total = cv2.countNonZero(kept)
         if total <= 0:
             return None
-        return float((c1 + ox) * f) + f * float(cols @ (np.arange(len(cols)) + 0.5)) / total
+        cols = kept.sum(axis=0, dtype=np.intp)
+        return float((c1 + ox) * f) + f * float(np.dot(np.arange(c2 - c1) + 0.5, cols)) / total
 
     def patches(self, box: Box) -> tuple[npt.NDArray[np.uint8], npt.NDArray[np.uint8]] | None:
         """The last frame's and the background model's pixels inside ``box`` (frame
