@@ -134,6 +134,11 @@ class TrackerConfig:
     distance_threshold_px: float = 4.0
     # Memorized estimator, eq. (4): tau = estimation_frames.
     estimation_frames: int = 10
+    # tau for a track the appearance check calls a person (``Track.person``) and for its
+    # points, and (``track_max_lost_frames`` 0) its longest life without a detection:
+    # a person hidden behind another is held longer than a swaying branch. 0 =
+    # estimation_frames (docs/tracker.md, "Chosen values and why": off by default).
+    person_estimation_frames: int = 0
 
     # Camera-motion compensation: a robust similarity fit on all tracked points each frame.
     compensate_camera_motion: bool = True
@@ -147,7 +152,8 @@ class TrackerConfig:
     camera_min_points: int = 8
 
     # Tracks (tracker/objects.py): a track without a blob is kept at most this many frames
-    # (and while its estimator runs); 0 = estimation_frames.
+    # (and while its estimator runs); 0 = its tau (estimation_frames, or
+    # person_estimation_frames for a person).
     track_max_lost_frames: int = 0
     # A track is reported once it has been seen moving in this many frames, and once its
     # points have carried it this fraction of its smaller side from where it was born (their
@@ -186,6 +192,11 @@ class TrackerConfig:
     # background there: mean |now - then| < this x mean |now - background| (0 = off: the
     # estimator's tau alone; docs/tracker.md, "Staying").
     track_stay_ratio: float = 0.3
+    # A track is seen standing (its countdown paused, its stay template taken) only while
+    # its detection holds ``track_lost_min_points`` of the points that came with it (moved
+    # while they belonged to a track); off: any point. A track that slid onto a ghost
+    # holds none (docs/tracker.md, "Nuisance motion": over start frames).
+    track_stand_carried: bool = True
     # A track inside another object's detection while the two move against each other (two
     # people crossing) keeps the velocity it had when it went in, for up to this many
     # frames (0 = off: its velocity follows its box clamped into the shared detection;
@@ -228,7 +239,9 @@ class TrackerConfig:
     # Matching (stage 3): a track takes the detection that scores at least
     # ``track_match_min_score`` (IoU with its prediction, plus ``track_vote_weight`` x the
     # share of its points inside); a lost track claims ``track_near_score`` on a detection
-    # whose centre is within ``track_near_fraction`` of its larger side of the prediction.
+    # whose centre is within ``track_near_fraction`` of the prediction's, measured across
+    # in its larger side and up and down in its height (for a person, taller than wide, a
+    # circle of that fraction of its height).
     track_match_min_score: float = 0.05
     track_vote_weight: float = 0.5
     track_near_score: float = 0.06
@@ -356,6 +369,7 @@ class TrackerConfig:
             "lk_max_iterations": (1, 1000),
             "window_frames": (1, 1000),
             "estimation_frames": (0, 100_000),
+            "person_estimation_frames": (0, 100_000),
             "track_max_lost_frames": (0, 100_000),
             "guard_min_points": (1, 100_000),
             "foreground_width_px": (16, 100_000),
@@ -516,6 +530,7 @@ class TrackerConfig:
             "foreground_gain_compensation",
             "track_centre_on_foreground",
             "track_centre_people",
+            "track_stand_carried",
         )
         for name in bools:
             _check(isinstance(getattr(self, name), bool), name, "a bool", getattr(self, name))

@@ -12,7 +12,9 @@ import numpy.typing as npt
 
 
 def update_estimator(
-    estimator: npt.NDArray[np.int32], moving: npt.NDArray[np.bool_], tau: int
+    estimator: npt.NDArray[np.int32],
+    moving: npt.NDArray[np.bool_],
+    tau: int | npt.NDArray[np.int32],
 ) -> npt.NDArray[np.int32]:
     """One step of eq. (4).
 
@@ -20,13 +22,13 @@ def update_estimator(
     ----------
     estimator : (N,) int32, ``E[t-1]`` in frames.
     moving : (N,) bool, ``D[t]``.
-    tau : estimation time in frames.
+    tau : estimation time in frames, one for all points or (N,) one per point.
 
     Returns
     -------
     (N,) int32, ``E[t]``.
     """
-    out: npt.NDArray[np.int32] = np.where(
-        moving, np.int32(tau), np.maximum(estimator - 1, 0)
-    ).astype(np.int32)
+    out: npt.NDArray[np.int32] = np.where(moving, tau, np.maximum(estimator - 1, 0)).astype(
+        np.int32
+    )
     return out

@@ -31,17 +31,19 @@ Per frame, :meth:`ObjectTracker.update` runs these stages in order:
    when it is one object (where the person scale knows the row, it fits one person;
    elsewhere no other track is near it), otherwise the box keeps its size inside it.
 6. **Estimator.** A track's ``frames_left`` is eq. (4) at track level: tau while one of its
-   points is moving, counted down otherwise, but not while a track that has moved for tau
-   frames is still seen standing in its own detection (a person who stopped stays reported
-   while the foreground shows them), nor, after that, while its box still looks more like
+   points is moving (``person_estimation_frames`` once it looks like a person, where set),
+   counted down otherwise, but not while a track that has moved for tau frames is still
+   seen standing in its own detection with points that came with it (a person who stopped
+   stays reported while the foreground shows them; a ghost's points never moved with an
+   object: ``track_stand_carried``), nor, after that, while its box still looks more like
    it did when it was seen standing than like the background there (the stay rule,
    ``track_stay_ratio``: the background model lets a standing person go within seconds;
    the track stays in that box until the person walks on or the background is back). A
-   track is confirmed once it has been seen moving in
-   ``min_moving_frames`` frames (a detection whose points never move, such as a ghost, is
-   not an object) and its points have carried it a fraction of its size from where it was
-   born (a swaying branch's flow cancels out), or, sooner, once its box looks like a
-   person (:mod:`tracker.appearance`; scored again about once a second for the verdict).
+   track is confirmed once it has been seen moving in ``min_moving_frames`` frames (a
+   detection whose points never move, such as a ghost, is not an object) and its points
+   have carried it a fraction of its size from where it was born (a swaying branch's flow
+   cancels out), or, sooner, once its box looks like a person (:mod:`tracker.appearance`;
+   scored again about once a second for the verdict).
 7. **Duplicates.** Two tracks stacked into one upright object whose points moved together
    over the window (legs and torso of one walker differ in instantaneous flow, not in
    displacement over the window) become one: the older id keeps the union.
@@ -114,6 +116,7 @@ class _Track:
     lost: int = 0
     moving_frames: int = 0  # frames matched to a detection in which one of its points moved
     n_points: int = 0
+    n_carried: int = 0  # of its points, those that came with it (Observations.carried)
     moving: bool = False
     confirmed: bool = False
     merged: bool = False
@@ -170,6 +173,7 @@ class Observations:
     window_motion : (N, 2) float32, each point's displacement over its moving window,
         pixels (camera motion removed).
     moving, reported : (N,) bool, the moving-window and estimator states of the points.
+    carried : (N,) bool, the points that have moved while they belonged to a track.
     camera : the 2x3 camera motion of this frame (None: unknown or none).
     allow_new : False while the change guard is up (no track is born).
     frame_wh : frame size, pixels.
@@ -191,6 +195,7 @@ class Observations:
     window_motion: npt.NDArray[np.float32]
     moving: npt.NDArray[np.bool_]
     reported: npt.NDArray[np.bool_]
+    carried: npt.NDArray[np.bool_]
     camera: npt.NDArray[np.float64] | None
     allow_new: bool
     frame_wh: tuple[int, int]
@@ -247,8 +252,9 @@ class ObjectTracker:
     ----------
     config : the tracker's settings; the object layer reads ``estimation_frames`` (tau,
         eq. 4 at track level), ``track_min_moving_frames`` (frames a track must have been
-        seen moving before it is reported), ``track_max_lost_frames`` (frames a confirmed
-        track survives without a detection; 0 = tau), ``min_object_area_fraction``
+        seen moving before it is reported), ``person_estimation_frames`` (tau of a track
+        that looks like a person, and of its points), ``track_max_lost_frames`` (frames a
+        confirmed track survives without a detection; 0 = its tau), ``min_object_area_fraction``
         (smallest detection that can be an object on its own), ``object_max_elongation``
         (the thinnest), ``track_min_travel_fraction`` and the ``nuisance_*`` settings
         (how far a track's points must have carried it from where it was born before it
@@ -266,7 +272,7 @@ class ObjectTracker:
         self.cfg = config  # the finer rules are read from it where they apply
         self.tau = config.estimation_frames
         self.min_moving_frames = config.track_min_moving_frames
-        self.max_lost = config.track_max_lost_frames or config.estimation_frames
+        self.person_tau = config.person_estimation_frames or config.estimation_frames
         self.min_area_fraction = config.min_object_area_fraction
         self.max_elongation = config.object_max_elongation
         self.min_travel_fraction = config.track_min_travel_fraction
@@ -398,13 +404,17 @@ class ObjectTracker:
         votes = np.bincount(index[sel] * nd + pdet[sel], minlength=nt * nd)
         rows = np.flatnonzero(voting)
         score[rows] += self.cfg.track_vote_weight * votes.reshape(nt, nd)[rows] / n_own[rows, None]
-        # A lost track's weak claim on a detection near its prediction.
+        # A lost track's weak claim on a detection near its prediction: across, within a
+        # fraction of its larger side; up and down, of its height (an object moves on the
+        # ground: a wide vehicle's claim does not reach into the tree above it).
         centres = np.array([boxes.centre(d.box) for d in dets])
         for ti, t in enumerate(tracks):
             if t.lost and t.confirmed:
                 c = boxes.centre(fr.pred[ti])
-                near = np.hypot(centres[:, 0] - c[0], centres[:, 1] - c[1])
-                near = near <= self.cfg.track_near_fraction * max(t.size)
+                near = np.hypot(
+                    (centres[:, 0] - c[0]) / max(t.size), (centres[:, 1] - c[1]) / t.size[1]
+                )
+                near = near <= self.cfg.track_near_fraction
                 score[ti] = np.where(
                     near & (score[ti] < self.cfg.track_near_score),
                     self.cfg.track_near_score,
@@ -504,16 +514,21 @@ class ObjectTracker:
                 by_own[ti] = 2
                 t.lost += 1
             t.box = boxes.clip(t.box, fr.obs.frame_wh)
-        n_points, n_moving = self._count_members(fr, by_det, by_own)
+        n_points, n_moving, n_carried = self._count_members(fr, by_det, by_own)
         for ti, t in enumerate(self.tracks):
-            t.n_points = n_points[ti]
+            t.n_points, t.n_carried = n_points[ti], n_carried[ti]
             t.moving = n_moving[ti] >= (1 if t.lost == 0 else self.cfg.track_lost_min_points)
             t.moving_frames += int(t.moving and t.lost == 0)
             if t.moving:
-                t.frames_left = self.tau
+                t.frames_left = self._tau(t)
                 t.template, t.staying = None, False
             else:
-                seen = t.lost == 0 and not t.merged and t.moving_frames >= self.tau and t.n_points
+                seen = (
+                    t.lost == 0
+                    and not t.merged
+                    and t.moving_frames >= self.tau
+                    and self._stands_with_its_points(t)
+                )
                 still = math.hypot(*t.velocity) <= self.cfg.track_stay_still_speed * boxes.height(
                     t.box
                 )
@@ -532,8 +547,17 @@ class ObjectTracker:
                 far = need <= 0 or (t.age >= self.travel_frames and t.travel >= need * min(t.size))
                 if far or (t.lost == 0 and self._looks_like_person(t, fr.obs.gray)):
                     t.confirmed = True
-                    t.frames_left = self.tau
+                    t.frames_left = self._tau(t)
                     self._relink(ti, fr)
+
+    def _stands_with_its_points(self, t: _Track) -> bool:
+        """Whether the detection ``t`` is seen standing in holds points that came with it
+        (``track_stand_carried``): a person who stopped brought theirs; a track that slid
+        onto a ghost (the road where a car of the first frames' background drove off) holds
+        the ghost's, which never moved with any object."""
+        if not self.cfg.track_stand_carried:
+            return t.n_points > 0
+        return t.n_carried >= self.cfg.track_lost_min_points
 
     def _template(self, t: _Track, obs: Observations) -> Template | None:
         """``t``'s box now, with copies of the frame's and the background's pixels in it
@@ -618,6 +642,21 @@ class ObjectTracker:
             if t.phase == "seen" and self.frame >= t.next_look:
                 self._score(t, gray, self.look_every)
 
+    def _tau(self, t: _Track) -> int:
+        """Track ``t``'s tau: ``person_estimation_frames`` once it looks like a person."""
+        return self.person_tau if self._verdict(t) else self.tau
+
+    def point_tau(self, track_of: npt.NDArray[np.int32]) -> int | npt.NDArray[np.int32]:
+        """Each point's tau (eq. 4) from the track it was in (``track_of``, -1 none): a
+        person's points are held as long as the person."""
+        if self.person_tau == self.tau:
+            return self.tau
+        people = [t.id for t in self.tracks if self._verdict(t)]
+        if not people:
+            return self.tau
+        held = np.isin(track_of, np.array(people, np.int32))
+        return np.where(held, np.int32(self.person_tau), np.int32(self.tau)).astype(np.int32)
+
     def _verdict(self, t: _Track) -> bool | None:
         """Whether ``t`` looks like a person so far (None: not looked at)."""
         if self.scorer is None or not t.looks:
@@ -688,10 +727,10 @@ class ObjectTracker:
 
     def _count_members(
         self, fr: _Frame, by_det: npt.NDArray[np.intp], by_own: npt.NDArray[np.int8]
-    ) -> tuple[list[int], list[int]]:
-        """Points and moving points of each track (a point may count for two: the track
-        whose detection it is in, and its own merged or lost track); each point's track
-        id this frame is the first of the two in track order."""
+    ) -> tuple[list[int], list[int], list[int]]:
+        """Points, moving points and carried points of each track (a point may count for
+        two: the track whose detection it is in, and its own merged or lost track); each
+        point's track id this frame is the first of the two in track order."""
         nt = len(self.tracks)
         pdet, index = fr.point_det, fr.index
         via_det = by_det[pdet]  # pdet == -1 picks slot nd: -1
@@ -699,16 +738,19 @@ class ObjectTracker:
         counts_own = ((own == 1) & (pdet >= 0)) | ((own == 2) & fr.obs.reported)
         via_own = np.where(counts_own, index, -1)
         moving = fr.obs.moving
+        carried = fr.obs.carried
         n_points = np.zeros(nt, np.intp)
         n_moving = np.zeros(nt, np.intp)
+        n_carried = np.zeros(nt, np.intp)
         for claim in (via_det, via_own):
             ok = claim >= 0
             n_points += np.bincount(claim[ok], minlength=nt)
             n_moving += np.bincount(claim[ok & moving], minlength=nt)
+            n_carried += np.bincount(claim[ok & carried], minlength=nt)
         first = np.minimum(np.where(via_det >= 0, via_det, nt), np.where(via_own >= 0, via_own, nt))
         ids = np.array([t.id for t in self.tracks] + [-1], np.int32)
         fr.out_track[:] = ids[first]
-        return n_points.tolist(), n_moving.tolist()
+        return n_points.tolist(), n_moving.tolist(), n_carried.tolist()
 
     def _alone(self, ti: int, box: Box, fr: _Frame) -> bool:
         """Whether ``box`` is one object: where the person scale knows its row, whether it
@@ -866,7 +908,7 @@ class ObjectTracker:
             if not t.confirmed and t.lost > self.cfg.track_tentative_max_lost:
                 self.suppressed += int(t.moving_frames >= self.min_moving_frames)
                 continue
-            lost_long = t.lost > self.max_lost and not t.staying
+            lost_long = t.lost > (self.cfg.track_max_lost_frames or self._tau(t)) and not t.staying
             if t.confirmed and t.lost > 0 and (t.frames_left == 0 or lost_long):
                 self.ended.append((self.frame, t))
                 continue

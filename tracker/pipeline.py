@@ -142,6 +142,8 @@ class Tracker:
         self._moving = np.zeros(0, bool)
         self._heading = np.zeros((0, 2), np.float32)  # unit direction when last moving
         self._track_of = np.zeros(0, np.int32)
+        # Whether each point has moved while it belonged to a track (it came with an object).
+        self._carried = np.zeros(0, bool)
         self._window = MovingWindow(cfg.window_frames)
         self._objects: ObjectTracker | None = None  # made for the first frame's size
         self._nuisance: NuisanceMap | None = None  # likewise
@@ -250,7 +252,10 @@ class Tracker:
             np.zeros(len(self._xy), bool) if flags else window_moving(window_motion, self._alpha_px)
         )
         self._moving = moving
-        self._estimator = update_estimator(self._estimator, moving, cfg.estimation_frames)
+        self._carried |= moving & (self._track_of >= 0)
+        assert self._objects is not None
+        tau = self._objects.point_tau(self._track_of)
+        self._estimator = update_estimator(self._estimator, moving, tau)
         reported = moving | (self._estimator > 0)
         assert self._nuisance is not None
         if not flags:
@@ -270,6 +275,7 @@ class Tracker:
             window_motion=window_motion,
             moving=moving,
             reported=reported,
+            carried=self._carried,
             camera=matrix,
             allow_new=not flags,
             frame_wh=(w, h),
@@ -279,7 +285,6 @@ class Tracker:
             patches=self._fg.patches if cfg.track_stay_ratio > 0 else None,
             centre_column=self._fg.centre_column,
         )
-        assert self._objects is not None
         self._track_of, tracks = self._objects.update(obs, self._xy)
 
         self._prev, self._prev_level = gray, level
@@ -422,6 +427,7 @@ class Tracker:
         self._estimator = self._estimator[ok]
         self._moving = self._moving[ok]
         self._track_of = self._track_of[ok]
+        self._carried = self._carried[ok]
 
     def _seed(self, gray: npt.NDArray[np.uint8]) -> None:
         self._since_reset = 0
@@ -441,6 +447,7 @@ class Tracker:
         self._moving = np.concatenate([self._moving, np.zeros(m, bool)])
         self._heading = np.concatenate([self._heading, np.zeros((m, 2), np.float32)])
         self._track_of = np.concatenate([self._track_of, np.full(m, -1, np.int32)])
+        self._carried = np.concatenate([self._carried, np.zeros(m, bool)])
 
     def _result(
         self, tracks: tuple[Track, ...], motion: GlobalMotion, flags: tuple[FrameFlag, ...]

@@ -58,6 +58,14 @@ def test_estimator_counts_down_exactly_tau() -> None:
     assert seq == [2, 1, 0, 0, 0]
 
 
+def test_estimator_takes_a_tau_per_point() -> None:
+    tau = np.array([3, 1], np.int32)
+    e = update_estimator(np.zeros(2, np.int32), np.array([True, True]), tau)
+    assert e.tolist() == [3, 1]
+    e = update_estimator(e, np.array([False, False]), tau)
+    assert e.tolist() == [2, 0]
+
+
 def _walker_scene(**kw: object) -> Scene:
     obj = SceneObject(1, (16, 40), ((0, 20.0, 60.0), (60, 200.0, 60.0)))
     return Scene(width=320, height=200, frames=60, objects=(obj,), **kw)  # type: ignore[arg-type]

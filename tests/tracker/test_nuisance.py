@@ -4,10 +4,13 @@ claim, and the rule measured on a swaying tree with and without a walker behind 
 
 from __future__ import annotations
 
+from pathlib import Path
+
 import numpy as np
 import pytest
 
 from tracker import NuisancePicture, Tracker, TrackerConfig
+from tracker.eval.nuisance import read_cdnet, score
 from tracker.nuisance_fx import NUISANCE_KINDS, Nuisance
 from tracker.synth import Scene, nuisance_scene, random_scene
 
@@ -170,3 +173,19 @@ def test_ripples_come_out_as_slivers_that_the_elongation_setting_drops() -> None
     ids, n_boxes = _reported(Tracker(TrackerConfig(object_max_elongation=6.0)), s)
     assert len(loose_ids) >= 3
     assert len(ids) <= 1 and n_boxes <= len(s) / 100
+
+
+@pytest.mark.parametrize("carried", [True, False])
+def test_no_box_stays_on_the_ghost_of_a_car_that_was_in_the_first_frame(
+    cdnet_highway: Path, carried: bool
+) -> None:
+    """Started at frame 4 of CDnet `highway`, a car of the first frame is in the background
+    model; where it drove off, the road shows as foreground (a ghost) for seconds. A
+    passing car's track slid onto it and stood there, held by its points and then by the
+    stay rule, for 200 frames (`track_stand_carried` off); standing needs points that
+    came with the track."""
+    frames, labels = read_cdnet(cdnet_highway)
+    tracker = Tracker(TrackerConfig(track_stand_carried=carried))
+    pred = {i: [(t.id, t.box) for t in tracker.step(frames[i]).tracks] for i in range(4, 301)}
+    false_boxes = score(labels, pred, list(range(4, 301)))["false_boxes_per_100"]
+    assert false_boxes < 30 if carried else false_boxes > 60, false_boxes

@@ -8,6 +8,7 @@ import pytest
 
 from tracker import Tracker, TrackerConfig, boxes
 from tracker.counting import Line, count_tracks
+from tracker.detections import Detection
 from tracker.eval import counting
 from tracker.foreground import Foreground
 from tracker.objects import ObjectTracker, Observations, _Frame, _Track
@@ -225,6 +226,7 @@ def _observations(fg: Foreground) -> Observations:
         window_motion=np.zeros((0, 2), np.float32),
         moving=np.zeros(0, bool),
         reported=np.zeros(0, bool),
+        carried=np.zeros(0, bool),
         camera=None,
         allow_new=True,
         frame_wh=(320, 240),
@@ -291,6 +293,22 @@ def test_a_persons_tracked_box_is_centred_on_its_foreground(person: bool, on: bo
     assert boxes.width(t.box) == pytest.approx(35.0)
 
 
+@pytest.mark.parametrize("person", [True, False])
+def test_a_person_and_its_points_are_held_for_person_estimation_frames(person: bool) -> None:
+    ot = ObjectTracker(TrackerConfig(estimation_frames=10, person_estimation_frames=25), 240)
+    t = _Track(7, (100.0, 60.0, 120.0, 140.0), (20.0, 80.0))
+    t.looks, t.look_sum = 1, (0.0 if person else -5.0)  # one look: above or below the cut
+    ot.tracks = [t]
+    tau = ot.point_tau(np.array([7, -1, 3], np.int32))
+    assert np.broadcast_to(tau, 3).tolist() == [25 if person else 10, 10, 10]
+    # Lost for longer than tau and still held by its estimator: only a person lives on.
+    t.confirmed, t.lost, t.frames_left = True, 15, 5
+    ot._forget()
+    assert ot.tracks == ([t] if person else [])
+    # Off (the default): one tau for every point.
+    assert ObjectTracker(TrackerConfig(), 240).point_tau(np.array([7], np.int32)) == 10
+
+
 def test_an_enveloped_box_stays_inside_the_frame() -> None:
     """A walker leaving through the bottom edge: the envelope moved on with it must not
     reach past the frame."""
@@ -353,3 +371,38 @@ def test_walkers_meeting_at_a_line_cross_it_with_their_own_velocity() -> None:
     # Off, the merged track learns the other walker's motion and turns back with it.
     got, want = _street_counts(0)
     assert got != want, (got, want)
+
+
+@pytest.mark.parametrize(("size", "above"), [((80.0, 40.0), False), ((20.0, 60.0), True)])
+def test_a_lost_tracks_claim_reaches_up_and_down_by_its_height(
+    size: tuple[float, float], above: bool
+) -> None:
+    """A lost track claims a detection near its prediction: across within 0.75 of its
+    larger side, up and down of its height. A wide vehicle's claim does not reach the
+    crown of the tree 40 px above it (it did, by 0.75 x its width); a person 60 px tall
+    reaches as far as before."""
+    bg = np.full((240, 320), 100, np.uint8)
+    fg = Foreground(work_width=320)
+    fg.update(bg, None)
+    ot = ObjectTracker(TrackerConfig(), 240)
+    w, h = size
+    box = (150.0 - w / 2, 150.0 - h / 2, 150.0 + w / 2, 150.0 + h / 2)
+    t = _Track(1, box, size, confirmed=True, lost=1)
+    ot.tracks = [t]
+    crown = Detection((140.0, 100.0, 160.0, 120.0), (0,), 400.0)  # centre 40 px above
+    none = np.zeros(0, np.int32)
+    fr = _Frame(
+        _observations(fg),
+        [crown],
+        [True],
+        none,
+        none.astype(np.intp),
+        [box],
+        [None],
+        {},
+        {},
+        {},
+        none,
+    )
+    ot._match(fr)
+    assert fr.assigned == ({0: 0} if above else {})
