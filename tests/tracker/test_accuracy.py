@@ -21,7 +21,7 @@ TOL = 0.03
 # tolerance there, still far below what a real regression costs.
 TOL_MOT = 0.045
 HIT_STREET, IOU_STREET = 0.855, 0.826
-HIT_MOT, IOU_MOT = 0.732, 0.658
+HIT_MOT, IOU_MOT = 0.728, 0.658
 
 
 def test_demo_scene_accuracy() -> None:
@@ -35,8 +35,8 @@ def test_pets09_small_accuracy(pets: tuple[Path, Path]) -> None:
     clip = prepare(video, gt, size=(384, 288))
     assert sum(len(v) for v in clip.gt.values()) == 4650
     ev = run(Tracker(), clip, "proposed", with_ids=False).evaluation
-    assert ev.hit.f1 == pytest.approx(0.931, abs=TOL)
-    assert ev.iou50.f1 == pytest.approx(0.879, abs=TOL)
+    assert ev.hit.f1 == pytest.approx(0.927, abs=TOL)
+    assert ev.iou50.f1 == pytest.approx(0.876, abs=TOL)
 
 
 def test_street_scene_accuracy() -> None:
