@@ -89,7 +89,8 @@ def main() -> int:
     if args.starts < 1:
         ap.error("--starts must be >= 1")
     t0 = time.perf_counter()
-    _, names, configs = prepare(args.changes)
+    clips, names, configs = prepare(args.changes)
+    cdnet = [c.name for c in clips if c.cdnet is not None]
     jobs: list[Job] = [
         (n, "proposed", params, s) for n in names for params in configs for s in range(args.starts)
     ]
@@ -103,7 +104,7 @@ def main() -> int:
     )
     print(header)
     print("|---|---|" + ("---|---|" if args.changes else ""))
-    for n in (n for n in names if not n.startswith("CDnet")):
+    for n in (n for n in names if n not in cdnet):
         cells, means, idf1s, counts = [], [], [], []
         for params in configs:
             mine = sorted(
@@ -130,9 +131,7 @@ def main() -> int:
                 f"counts {counts[1].mean() - counts[0].mean():+.2f}"
             )
         print(f"| {n} | " + " | ".join(cells) + " |")
-    print(
-        "\n" + "\n".join(nuisance_rows(runs, [n for n in names if n.startswith("CDnet")], configs))
-    )
+    print("\n" + "\n".join(nuisance_rows(runs, cdnet, configs)))
     print(f"\n({time.perf_counter() - t0:.0f} s)", file=sys.stderr)
     return 0
 

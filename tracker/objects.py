@@ -116,7 +116,6 @@ class _Track:
     lost: int = 0
     moving_frames: int = 0  # frames matched to a detection in which one of its points moved
     n_points: int = 0
-    n_carried: int = 0  # of its points, those that came with it (Observations.carried)
     moving: bool = False
     confirmed: bool = False
     merged: bool = False
@@ -516,7 +515,7 @@ class ObjectTracker:
             t.box = boxes.clip(t.box, fr.obs.frame_wh)
         n_points, n_moving, n_carried = self._count_members(fr, by_det, by_own)
         for ti, t in enumerate(self.tracks):
-            t.n_points, t.n_carried = n_points[ti], n_carried[ti]
+            t.n_points = n_points[ti]
             t.moving = n_moving[ti] >= (1 if t.lost == 0 else self.cfg.track_lost_min_points)
             t.moving_frames += int(t.moving and t.lost == 0)
             if t.moving:
@@ -527,7 +526,7 @@ class ObjectTracker:
                     t.lost == 0
                     and not t.merged
                     and t.moving_frames >= self.tau
-                    and self._stands_with_its_points(t)
+                    and self._stands_with_its_points(t, n_carried[ti])
                 )
                 still = math.hypot(*t.velocity) <= self.cfg.track_stay_still_speed * boxes.height(
                     t.box
@@ -550,14 +549,14 @@ class ObjectTracker:
                     t.frames_left = self._tau(t)
                     self._relink(ti, fr)
 
-    def _stands_with_its_points(self, t: _Track) -> bool:
+    def _stands_with_its_points(self, t: _Track, carried: int) -> bool:
         """Whether the detection ``t`` is seen standing in holds points that came with it
-        (``track_stand_carried``): a person who stopped brought theirs; a track that slid
-        onto a ghost (the road where a car of the first frames' background drove off) holds
-        the ghost's, which never moved with any object."""
+        (``carried`` of them: ``track_stand_carried``): a person who stopped brought theirs;
+        a track that slid onto a ghost (the road where a car of the first frames' background
+        drove off) holds the ghost's, which never moved with any object."""
         if not self.cfg.track_stand_carried:
             return t.n_points > 0
-        return t.n_carried >= self.cfg.track_lost_min_points
+        return carried >= self.cfg.track_lost_min_points
 
     def _template(self, t: _Track, obs: Observations) -> Template | None:
         """``t``'s box now, with copies of the frame's and the background's pixels in it
