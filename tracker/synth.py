@@ -160,17 +160,31 @@ class Scene:
 
     def ground_truth(self, index: int) -> list[GtObject]:
         """The objects in view in frame ``index``, their drawn extent
-        (:meth:`SceneObject.truth_box`) clipped to the frame."""
+        (:meth:`SceneObject.truth_box`) moved with the camera's shake and clipped to the
+        frame."""
         out = []
+        dx, dy = self._shake(np.random.default_rng((self.seed, index)))
         for o in self.objects:
-            b = boxes.clip(o.truth_box(index), (self.width, self.height))
+            b = boxes.clip(boxes.shifted(o.truth_box(index), dx, dy), (self.width, self.height))
             area = boxes.area(b)
             if area <= 0:
                 continue
-            hidden = sum(boxes.intersection_area(b, oc) for oc in self.occluders)
+            hidden = sum(
+                boxes.intersection_area(b, boxes.shifted(oc, dx, dy)) for oc in self.occluders
+            )
             p0, p1 = o.box(max(index - 1, 0)), o.box(index)
             out.append(GtObject(o.id, b, max(0.0, 1.0 - hidden / area), p0 != p1))
         return out
+
+    def _shake(self, rng: np.random.Generator) -> tuple[int, int]:
+        """The camera's shake in a frame (``jitter_px``), whole pixels, the first draw of
+        the frame's generator: the whole picture (background, objects, occluders, shadows)
+        and the truth move by it, as when a camera shakes."""
+        if self.jitter_px <= 0:
+            return 0, 0
+        r = int(np.floor(self.jitter_px))
+        dx, dy = (int(v) for v in rng.integers(-r, r + 1, size=2))
+        return dx, dy
 
     def frame(self, index: int) -> npt.NDArray[np.uint8]:
         """The (height, width) uint8 frame ``index``."""
@@ -179,11 +193,8 @@ class Scene:
         rng = np.random.default_rng((self.seed, index))
         pad = int(np.ceil(self.jitter_px)) + 1
         bg = self.background()
-        dx = dy = 0
-        if self.jitter_px > 0:
-            r = int(np.floor(self.jitter_px))
-            dx, dy = (int(v) for v in rng.integers(-r, r + 1, size=2))
-        img = bg[pad + dy : pad + dy + self.height, pad + dx : pad + dx + self.width].copy()
+        dx, dy = self._shake(rng)
+        img = bg[pad - dy : pad - dy + self.height, pad - dx : pad - dx + self.width].copy()
         for layer in self.nuisance:
             if layer.behind:
                 layer.draw(img, index, self.frames)

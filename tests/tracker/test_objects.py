@@ -31,13 +31,13 @@ def test_foreground_alignment_follows_integer_shifts_despite_a_noisy_fit() -> No
     for i, frame in enumerate(scene):
         camera = None
         if i:
-            # the content moves by -(shift): the scene crops the background at +shift
-            dx = -(shifts[i][0] - shifts[i - 1][0]) + noise.normal(0, 0.2)
-            dy = -(shifts[i][1] - shifts[i - 1][1]) + noise.normal(0, 0.2)
+            # the whole picture moves by the frame's shift (Scene._shake)
+            dx = shifts[i][0] - shifts[i - 1][0] + noise.normal(0, 0.2)
+            dy = shifts[i][1] - shifts[i - 1][1] + noise.normal(0, 0.2)
             camera = _shift_matrix(dx, dy)
         fg.update(frame, camera)
         if i:
-            truth = (-(shifts[i][0] - shifts[0][0]), -(shifts[i][1] - shifts[0][1]))
+            truth = (shifts[i][0] - shifts[0][0], shifts[i][1] - shifts[0][1])
             assert fg._offset == truth, i
         if i > 20:
             assert fg.blobs == [], i  # aligned: the still background gives no foreground
