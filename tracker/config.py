@@ -197,6 +197,11 @@ class TrackerConfig:
     # while they belonged to a track); off: any point. A track that slid onto a ghost
     # holds none (docs/tracker.md, "Nuisance motion": over start frames).
     track_stand_carried: bool = True
+    # The estimator holds a track that stopped only once it has been reported moving: a
+    # swaying branch confirmed at the end of a swing is never announced as a held box out
+    # of nowhere (docs/tracker.md, "Nuisance motion": over start frames); off: any
+    # confirmed track that has moved for tau frames.
+    track_hold_reported: bool = True
     # A track inside another object's detection while the two move against each other (two
     # people crossing) keeps the velocity it had when it went in, for up to this many
     # frames (0 = off: its velocity follows its box clamped into the shared detection;
@@ -531,6 +536,7 @@ class TrackerConfig:
             "track_centre_on_foreground",
             "track_centre_people",
             "track_stand_carried",
+            "track_hold_reported",
         )
         for name in bools:
             _check(isinstance(getattr(self, name), bool), name, "a bool", getattr(self, name))

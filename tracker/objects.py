@@ -52,9 +52,9 @@ Per frame, :meth:`ObjectTracker.update` runs these stages in order:
 9. **Scale.** Confirmed, moving, isolated tracks inside the frame teach the person scale
    (:class:`tracker.scale.PersonScale`) what an upright object looks like at their row.
 10. **Report.** A confirmed track is reported while it moves or ``frames_left > 0`` (held
-    only once it has moved for tau frames); without a detection, only while the estimator
-    holds at least two of its points or the stay rule keeps it; and only with a box
-    plausible for a person at its row. The box reported is steadier than the one
+    only once it has moved for tau frames and been reported moving); without a detection,
+    only while the estimator holds at least two of its points or the stay rule keeps it;
+    and only with a box plausible for a person at its row. The box reported is steadier than the one
     tracked: its rows the envelope of its last few frames' edges, its columns centred
     on the foreground inside it, its width smoothed.
 """
@@ -145,6 +145,8 @@ class _Track:
     # stopped, the frame's and the background's pixels in it then, and whether it stays.
     template: Template | None = None
     staying: bool = False
+    # Whether it has been reported in the moving state (``track_hold_reported``).
+    shown_moving: bool = False
 
     @property
     def phase(self) -> Phase:
@@ -320,6 +322,11 @@ class ObjectTracker:
         # Every track's box steadied every frame (it remembers its edges and width); only
         # the reported ones are placed on their foreground.
         steady = {t.id: self._steadied(t) for t in self.tracks}
+        shown = [
+            t for t in sorted(self.tracks, key=lambda t: t.id) if self._reportable(t, obs.frame_wh)
+        ]
+        for t in shown:
+            t.shown_moving = t.shown_moving or t.moving
         reported = tuple(
             Track(
                 id=t.id,
@@ -330,8 +337,7 @@ class ObjectTracker:
                 age=t.age,
                 person=self._verdict(t),
             )
-            for t in sorted(self.tracks, key=lambda t: t.id)
-            if self._reportable(t, obs.frame_wh)
+            for t in shown
         )
         return fr.out_track, reported
 
@@ -856,11 +862,14 @@ class ObjectTracker:
         """Stage 10: a confirmed track is reported while it moves; while it does not, the
         estimator holds it (``frames_left > 0``) once it has been seen moving in at least
         tau frames (a track that barely moved is more often a fragment, a reflection or a
-        ghost than a person who stopped). Without a detection it needs points the
-        estimator holds; and its box must be plausible for a person at its row."""
+        ghost than a person who stopped) and, with ``track_hold_reported``, once it has been
+        reported moving (a branch confirmed at the end of a swing is not). Without a
+        detection it needs points the estimator holds; and its box must be plausible for a
+        person at its row."""
         if not t.confirmed:
             return False
         held = t.frames_left > 0 and t.moving_frames >= self.tau
+        held = held and (t.shown_moving or not self.cfg.track_hold_reported)
         if not (t.moving or held):
             return False
         if t.lost and t.n_points < self.cfg.track_lost_min_points and not t.staying:

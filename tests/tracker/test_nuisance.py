@@ -189,3 +189,19 @@ def test_no_box_stays_on_the_ghost_of_a_car_that_was_in_the_first_frame(
     pred = {i: [(t.id, t.box) for t in tracker.step(frames[i]).tracks] for i in range(4, 301)}
     false_boxes = score(labels, pred, list(range(4, 301)))["false_boxes_per_100"]
     assert false_boxes < 30 if carried else false_boxes > 60, false_boxes
+
+
+@pytest.mark.parametrize("hold_reported", [True, False])
+def test_no_track_is_first_reported_as_held(hold_reported: bool) -> None:
+    """A branch or a piece confirmed at the end of its motion used to be reported as a held
+    ("estimated") box that had never been reported moving (`track_hold_reported` off; on
+    random scene 8 one such track). The estimator holds only what was announced moving."""
+    scene = random_scene(8)
+    tracker = Tracker(TrackerConfig(track_hold_reported=hold_reported))
+    first: dict[int, str] = {}
+    for frame in scene:
+        for t in tracker.step(frame).tracks:
+            first.setdefault(t.id, t.state)
+    held_first = [tid for tid, state in first.items() if state == "estimated"]
+    assert len(first) > 3
+    assert held_first == [] if hold_reported else held_first, first
