@@ -280,16 +280,17 @@ def test_scene_copied_with_replace_after_rendering_keeps_its_frame_size() -> Non
     assert base.frame(0).shape == (200, 320)
 
 
+@pytest.mark.parametrize("jitter_px", [0.0, 3.0])
 @pytest.mark.parametrize("frame", [3, 17, 40])
-def test_a_walkers_truth_is_the_extent_of_what_is_drawn(frame: int) -> None:
+def test_a_walkers_truth_is_the_extent_of_what_is_drawn(frame: int, jitter_px: float) -> None:
     # A walker on a ground plane, legs swinging: its ground-truth box is the box of the
     # pixels the figure changed (the torso's width, not its sprite's), as an annotator
-    # would draw it.
+    # would draw it; on a shaking camera the figure and its truth shake together.
     walker = SceneObject(
         1, (40, 100), ((0, 60.0, 200.0), (60, 260.0, 210.0)), walker=True, ground=(0.6, 30.0)
     )
-    scene = Scene(width=320, height=240, frames=60, objects=(walker,))
-    empty = Scene(width=320, height=240, frames=60)
+    scene = Scene(width=320, height=240, frames=60, objects=(walker,), jitter_px=jitter_px)
+    empty = Scene(width=320, height=240, frames=60, jitter_px=jitter_px)
     diff = np.abs(scene.frame(frame).astype(int) - empty.frame(frame).astype(int)) > 0
     ys, xs = np.nonzero(diff)
     drawn = (float(xs.min()), float(ys.min()), float(xs.max() + 1), float(ys.max() + 1))
