@@ -189,7 +189,14 @@ def test_events_are_stored_and_served_filtered_and_paged(server: Server, demo_vi
         assert {k: v for k, v in stored[event_id].items() if k in want} == want
     starts = [e["start_time"] for e in page["events"]]
     assert starts == sorted(starts, reverse=True)  # newest first
-    assert server.http.get(f"/v1/events/{page['events'][0]['id']}").json() == page["events"][0]
+    # One event read on its own is the one listed; its snapshot may have been written in
+    # between (the flag is set once the picture is stored), never unwritten.
+    listed = page["events"][0]
+    single = server.http.get(f"/v1/events/{listed['id']}").json()
+    assert {k: v for k, v in single.items() if k != "has_snapshot"} == {
+        k: v for k, v in listed.items() if k != "has_snapshot"
+    }
+    assert single["has_snapshot"] or not listed["has_snapshot"]
     # Filters.
     in_stop = _events(server, zone="stop")["events"]
     assert in_stop and all("stop" in e["entered_zones"] for e in in_stop)
