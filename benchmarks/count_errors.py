@@ -1,0 +1,177 @@
+"""Where the line counts go wrong: each missed and each extra crossing given its reason.
+
+    .venv/bin/python benchmarks/count_errors.py [--set name=value ...] [--only TEXT]
+
+Runs the tracker (the defaults, or with ``--set`` that configuration) from frame 0 on every
+clip of the suite with ground-truth tracks (the real clips, their variants, the synthetic,
+nuisance and random scenes; ``--only`` keeps the rows whose name holds TEXT), counts their
+lines as ``tracker.eval`` does (the lines the truth crosses most, the product's rule,
+crossings paired one-to-one within ``MATCH_FRAMES``: :mod:`tracker.eval.counting`), and
+sorts what is not paired:
+
+* a true crossing missed: **not tracked** (no box of the tracker's at IoU >= 0.3 on the
+  person in the ``NEAR_FRAMES`` either side of it), **id changed** (two or more of the
+  tracker's ids on them there: the crossing starts on one track and ends on another), or
+  **tracked, not counted** (one id on them throughout: a box over a group that crosses as
+  one, a count held back by the rule or made later than ``MATCH_FRAMES``);
+* a crossing counted that is none: **no person** (its box at IoU < 0.1 with every truth
+  box), **back and forth** (the same track counted the other way on the same line within
+  ``BACK_FRAMES``), **piece** (IoU 0.1-0.5 with the nearest person), **late or early**
+  (the person at IoU >= 0.5 crossed that way, but more than ``MATCH_FRAMES`` and at most
+  ``LATE_FRAMES`` away), or **a person who did not cross** (that way, then: a box that
+  took another person's id, or a bottom edge that jumped).
+
+Prints one table: the real clips and their variants one by one, the synthetic and the
+nuisance scenes with walkers together, the 40 random scenes together. Clips from
+$FLOWSENTRY_DATA.
+"""
+
+from __future__ import annotations
+
+import argparse
+import sys
+import time
+from collections import Counter
+from typing import Any
+
+import cv2
+
+from tracker import TrackerConfig, boxes
+from tracker.counting import Direction, count_tracks
+from tracker.eval import counting
+from tracker.eval.paths import data_dir
+from tracker.eval.runner import make_method, pool_map, setting
+from tracker.eval.suite import clip_has_boxes, discover, load, row_clips
+
+NEAR_FRAMES = 15  # either side of a true crossing: who tracks the person there
+BACK_FRAMES = 50  # a crossing the other way by the same track within this: back and forth
+LATE_FRAMES = 40  # a true crossing of the same person within this: counted late or early
+MISSED = ("not tracked", "id changed", "tracked, not counted")
+EXTRA = ("no person", "back and forth", "piece", "late or early", "a person who did not cross")
+
+Per = dict[int, dict[int, Any]]  # {frame: {id: box}}
+
+
+def _best(frame_boxes: dict[int, Any], box: Any) -> tuple[float, int | None]:
+    """The highest IoU of ``box`` with ``frame_boxes`` and whose box it is."""
+    scores = [(boxes.iou(box, b), i) for i, b in frame_boxes.items()]
+    return max(scores) if scores else (0.0, None)
+
+
+def _missed(gt: Per, pred: Per, frame: int, gid: int) -> str:
+    """Why the true crossing of person ``gid`` at ``frame`` was not counted."""
+    ids = set()
+    for f in range(frame - NEAR_FRAMES, frame + NEAR_FRAMES + 1):
+        person = gt.get(f, {}).get(gid)
+        if person is not None:
+            v, pid = _best(pred.get(f, {}), person)
+            if v >= 0.3:
+                ids.add(pid)
+    return MISSED[0] if not ids else MISSED[1] if len(ids) > 1 else MISSED[2]
+
+
+Event = tuple[int, int, Direction]  # frame, id, way
+
+
+def _extra(gt: Per, pred: Per, event: Event, counted: list[Event], truth: list[Event]) -> str:
+    """Why the tracker's crossing ``event`` (frame, id, way) pairs with no true one."""
+    frame, tid, way = event
+    v, gid = _best(gt.get(frame, {}), pred[frame][tid])
+    if v < 0.1:
+        return EXTRA[0]
+    if any(t == tid and w != way and abs(f - frame) <= BACK_FRAMES for f, t, w in counted):
+        return EXTRA[1]
+    if v < 0.5:
+        return EXTRA[2]
+    if any(g == gid and w == way and abs(f - frame) <= LATE_FRAMES for f, g, w in truth):
+        return EXTRA[3]
+    return EXTRA[4]
+
+
+def attribute(name: str, by_id: Per, gt: Per, size: tuple[int, int]) -> Counter[str]:
+    """The true crossings, those counted, paired, and each reason, on one clip."""
+    out: Counter[str] = Counter()
+    truth_tracks = counting.tracks_of({f: list(v.items()) for f, v in gt.items()})
+    pred_tracks = counting.tracks_of({f: list(v.items()) for f, v in by_id.items()})
+    for line in counting.auto_lines(truth_tracks, *size):
+        t = count_tracks(truth_tracks, counting.truth_line(line), *size)
+        p = count_tracks(pred_tracks, line, *size)
+        true_paired, counted_paired = counting.pairs(t, p), counting.pairs(p, t)
+        out["true crossings"] += len(t.events)
+        out["counted"] += len(p.events)
+        out["paired"] += len(true_paired)
+        for i, (f, gid, _) in enumerate(t.events):
+            if i not in true_paired:
+                out[_missed(gt, by_id, f, gid)] += 1
+        for j, e in enumerate(p.events):
+            if j not in counted_paired:
+                out[_extra(gt, by_id, e, p.events, t.events)] += 1
+    return out
+
+
+def _run(job: tuple[str, tuple[tuple[str, Any], ...]]) -> tuple[str, Counter[str] | None]:
+    """One clip's reasons (None: it has no ground-truth boxes)."""
+    cv2.setNumThreads(1)
+    name, params = job
+    clips, _ = row_clips(name)
+    if not clip_has_boxes(clips):
+        return name, None
+    tracker = make_method("proposed", dict(params))
+    tracker.reset()
+    by_id: Per = {}
+    for i, frame in enumerate(clips[0].frames):
+        by_id[i] = {t.id: t.box for t in tracker.step(frame).tracks}
+    gt: Per = {f: dict(v) for f, v in clips[-1].gt.items()}  # the full truth: hidden people count
+    return name, attribute(name, by_id, gt, clips[0].size)
+
+
+def group(name: str) -> str:
+    """The table's row a clip is summed into."""
+    if name.startswith("random"):
+        return "40 random scenes"
+    if name.startswith(("nuisance", "synthetic")):
+        return "synthetic and nuisance scenes with walkers"
+    return name
+
+
+def table(results: list[tuple[str, Counter[str]]], order: list[str]) -> list[str]:
+    """The markdown table: a row per real clip and variant, one per group of scenes."""
+    rows: dict[str, Counter[str]] = {}
+    for name in order:
+        for n, c in results:
+            if n == name:
+                rows.setdefault(group(n), Counter()).update(c)
+    head = ["row", "true crossings", "counted", "paired", *MISSED, *EXTRA]
+    lines = ["| " + " | ".join(head) + " |", "|" + "---|" * len(head)]
+    for g, c in rows.items():
+        cells = [g] + [str(c[k]) for k in head[1:]]
+        lines.append("| " + " | ".join(cells) + " |")
+    return lines
+
+
+def main() -> int:
+    """Run, sort, print."""
+    ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    ap.add_argument("--set", type=setting, action="append", default=[], dest="changes")
+    ap.add_argument("--only", default="", help="only the rows whose name holds this text")
+    ap.add_argument("--workers", type=int, default=2)
+    args = ap.parse_args()
+    TrackerConfig().replace(**dict(args.changes))  # validated before anything runs
+    cv2.setNumThreads(1)  # before the workers fork (tracker.eval.runner.pool_map)
+    t0 = time.perf_counter()
+    clips = [c for c in discover(data_dir()) if c.cdnet is None]
+    names = [n for n in load(clips) if args.only in n]
+    jobs = [(n, tuple(args.changes)) for n in names]
+    results = [(n, c) for n, c in pool_map(_run, jobs, args.workers, "count errors") if c]
+    if not results:
+        print(f"error: no clip with ground-truth tracks matches {args.only!r}", file=sys.stderr)
+        return 2
+    changed = ", ".join(f"`{k}` {v}" for k, v in args.changes) or "the defaults"
+    print(f"\nLine-count errors by reason, {changed}, from frame 0:\n")
+    print("\n".join(table(results, names)))
+    print(f"\n({time.perf_counter() - t0:.0f} s)")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
