@@ -54,9 +54,9 @@ Per frame, :meth:`ObjectTracker.update` runs these stages in order:
 10. **Report.** A confirmed track is reported while it moves or ``frames_left > 0`` (held
     only once it has moved for tau frames and been reported moving); without a detection,
     only while the estimator holds at least two of its points or the stay rule keeps it;
-    and only with a box plausible for a person at its row. The box reported is steadier than the one
-    tracked: its rows the envelope of its last few frames' edges, its columns centred
-    on the foreground inside it, its width smoothed.
+    and only with a box plausible for a person at its row. The box reported is steadier
+    than the one tracked: its rows the envelope of its last few frames' edges, its columns
+    centred on the foreground inside it, its width smoothed.
 """
 
 from __future__ import annotations
