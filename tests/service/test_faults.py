@@ -55,20 +55,36 @@ def test_backoff_jitter_stays_in_its_bounds() -> None:
 def test_camera_back_at_another_resolution(server: Server, rtsp: Callable[..., RtspServer]) -> None:
     cam = rtsp()
     sid = server.http.post("/v1/streams", json={"url": cam.url}).json()["id"]
-    with server.ws(f"/v1/streams/{sid}/ws") as ws:
+    with server.ws(f"/v1/streams/{sid}/ws?points=true") as ws:
         collect(ws, lambda m: m["type"] == "frame" and m["width"] == 320, 30)
         cam.kill()
         collect(ws, lambda m: m["type"] == "status" and m["state"] == "reconnecting")
         rtsp(cam.port, size="640x480")
         collect(ws, lambda m: m["type"] == "status" and m["state"] == "running", 60)
+        # The tracker restarted at the new size: it answers in the new frame's pixels
+        # (points beyond the old width). Not its tracks: the camera's plain ball is reported
+        # in a few per cent of its frames at 640x480 (docs/tracker.md, Known limitations),
+        # and once (CI, 2026-12-24) in none of 1,500 after the reconnect.
         frames = collect(
-            ws, lambda m: m["type"] == "frame" and m["width"] == 640 and m["tracks"], 60
+            ws,
+            lambda m: (
+                m["type"] == "frame"
+                and m["width"] == 640
+                and any(x >= 320 for x, _ in m.get("points", {}).get("xy", []))
+            ),
+            60,
         )
-    last = frames[-1]
-    assert last["height"] == 480
+        t0 = time.monotonic()
+        frames += collect(ws, lambda m: time.monotonic() - t0 > 3.0)
+    new = [m for m in frames if m["type"] == "frame" and m["width"] == 640]
+    assert new and all(m["height"] == 480 for m in new)
+    assert all(
+        0 <= x <= 640 and 0 <= y <= 480 for m in new for x, y in m.get("points", {}).get("xy", [])
+    )
     assert all(
         0 <= t["box"][0] < t["box"][2] <= 640 and 0 <= t["box"][1] < t["box"][3] <= 480
-        for t in last["tracks"]
+        for m in new
+        for t in m["tracks"]
     )
     assert server.stream(sid)["state"] == "running"
 
