@@ -88,7 +88,7 @@ def _extra(gt: Per, pred: Per, event: Event, counted: list[Event], truth: list[E
     return EXTRA[4]
 
 
-def attribute(name: str, by_id: Per, gt: Per, size: tuple[int, int]) -> Counter[str]:
+def attribute(by_id: Per, gt: Per, size: tuple[int, int]) -> Counter[str]:
     """The true crossings, those counted, paired, and each reason, on one clip."""
     out: Counter[str] = Counter()
     truth_tracks = counting.tracks_of({f: list(v.items()) for f, v in gt.items()})
@@ -122,7 +122,7 @@ def _run(job: tuple[str, tuple[tuple[str, Any], ...]]) -> tuple[str, Counter[str
     for i, frame in enumerate(clips[0].frames):
         by_id[i] = {t.id: t.box for t in tracker.step(frame).tracks}
     gt: Per = {f: dict(v) for f, v in clips[-1].gt.items()}  # the full truth: hidden people count
-    return name, attribute(name, by_id, gt, clips[0].size)
+    return name, attribute(by_id, gt, clips[0].size)
 
 
 def group(name: str) -> str:
@@ -136,11 +136,11 @@ def group(name: str) -> str:
 
 def table(results: list[tuple[str, Counter[str]]], order: list[str]) -> list[str]:
     """The markdown table: a row per real clip and variant, one per group of scenes."""
+    by_name = dict(results)
     rows: dict[str, Counter[str]] = {}
     for name in order:
-        for n, c in results:
-            if n == name:
-                rows.setdefault(group(n), Counter()).update(c)
+        if name in by_name:
+            rows.setdefault(group(name), Counter()).update(by_name[name])
     head = ["row", "true crossings", "counted", "paired", *MISSED, *EXTRA]
     lines = ["| " + " | ".join(head) + " |", "|" + "---|" * len(head)]
     for g, c in rows.items():
