@@ -258,6 +258,10 @@ class TrackerConfig:
     track_merge_growth: float = 1.4
     track_fragment_cover: float = 0.6
     track_fragment_area: float = 0.3
+    # A fragment of an object at least as wide as tall must touch its detection grown by
+    # this share of its width and height on each side (0, the default: anywhere in the
+    # prediction; docs/tracker.md, "Nuisance motion": a setting for a road without trees).
+    track_fragment_reach: float = 0.0
     # A confirmed track's detection this many times its remembered area while not alone:
     # another object joined it; the size then grows by ``track_growth_step`` a frame.
     track_grown_area: float = 1.8
@@ -451,6 +455,7 @@ class TrackerConfig:
             "track_merge_growth": (0.0, 100.0, True),
             "track_fragment_cover": (0.0, 1.0, True),
             "track_fragment_area": (0.0, 100.0, True),
+            "track_fragment_reach": (0.0, 100.0, True),
             "track_grown_area": (0.0, 100.0, False),
             "track_growth_step": (0.0, 10.0, False),
             "track_velocity_smoothing": (0.0, 1.0, True),

@@ -460,10 +460,23 @@ class ObjectTracker:
                 if fr.big[di] and d.area >= self.cfg.track_fragment_area * fr.dets[dj].area:
                     continue  # an object of its own
                 cv = boxes.cover(d.box, fr.pred[ti])
-                if cv > best_cover:
+                if cv > best_cover and self._reaches(d.box, fr.dets[dj].box):
                     best, best_cover = ti, cv
             if best >= 0:
                 fr.extra.setdefault(best, []).append(di)
+
+    def _reaches(self, piece: Box, own: Box) -> bool:
+        """Whether ``piece`` may be a fragment of the object whose detection is ``own``:
+        always for an upright one (a person's pieces lie a gap apart) and where
+        ``track_fragment_reach`` is 0; for one at least as wide as tall, only where it
+        touches ``own`` grown by that share of its width and height on each side (a
+        car's box no longer takes in foliage or the next car within its prediction)."""
+        r = self.cfg.track_fragment_reach
+        if r <= 0 or boxes.width(own) < boxes.height(own):
+            return True
+        gx, gy = r * boxes.width(own), r * boxes.height(own)
+        grown = (own[0] - gx, own[1] - gy, own[2] + gx, own[3] + gy)
+        return boxes.intersection_area(piece, grown) > 0
 
     def _crossing_merges(self, fr: _Frame) -> set[int]:
         """The tracks inside another object's detection that move against that object:

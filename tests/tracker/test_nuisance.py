@@ -205,3 +205,18 @@ def test_no_track_is_first_reported_as_held(hold_reported: bool) -> None:
     held_first = [tid for tid, state in first.items() if state == "estimated"]
     assert len(first) > 3
     assert held_first == [] if hold_reported else held_first, first
+
+
+@pytest.mark.parametrize("reach", [0.0, 0.02])
+def test_a_car_keeps_to_its_own_foreground_with_the_fragment_reach(
+    cdnet_highway: Path, reach: float
+) -> None:
+    """On CDnet `highway` a car's track took in the foreground of the trees at the edge and of
+    the next car whenever they lay inside its prediction, and its box grew to twice the car
+    and kept growing (regions found by one box from frame 0: 0.31, measured). With
+    `track_fragment_reach` a fragment of a wide object must touch its detection (0.38)."""
+    frames, labels = read_cdnet(cdnet_highway)
+    tracker = Tracker(TrackerConfig(track_fragment_reach=reach))
+    pred = {i: [(t.id, t.box) for t in tracker.step(f).tracks] for i, f in enumerate(frames)}
+    found = score(labels, pred, list(range(len(frames))))["found"]
+    assert found > 0.35 if reach else found < 0.34, found
