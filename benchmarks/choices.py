@@ -1,5 +1,5 @@
 """The figures behind eleven choices of docs/tracker.md, on the clips of the suite
-(``python -m tracker.eval suite``): the counting lines' dead band and second estimate of
+(``python -m flowsentry_eval suite``): the counting lines' dead band and second estimate of
 the feet (tracker/counting.py),
 the rules against nuisance motion (a minimum travel, the appearance check:
 tracker/appearance.py, the nuisance map: tracker/nuisance.py),
@@ -13,8 +13,8 @@ velocity, the reported box's columns (tracker/objects.py), the global gain divid
 
 1. The band: the tracker's defaults run once on every clip with ground-truth tracks (real
    clips, synthetic and random scenes); each band scored on the lines the ground truth
-   crosses most (tracker/eval/counting.py). Random scenes: mean, worst tenth (4 of 40) and
-   pooled accuracy (errors and crossings summed over the 40), with the other line
+   crosses most (evaluation/flowsentry_eval/counting.py). Random scenes: mean, worst tenth
+   (4 of 40) and pooled accuracy (errors and crossings summed over the 40), with the other line
    settings at their defaults.
 2. The second estimate of the feet (``height_frames``): each length scored the same way on
    the same tracks, with the random scenes' horizontal lines pooled beside.
@@ -52,10 +52,9 @@ from typing import Any
 
 import cv2
 import numpy as np
-
-from tracker.eval import counting, suite
-from tracker.eval.paths import data_dir
-from tracker.eval.runner import make_method, pool_map
+from flowsentry_eval import counting, suite
+from flowsentry_eval.paths import data_dir
+from flowsentry_eval.runner import make_method, pool_map
 
 BANDS = (0.0, 0.02, 0.04, 0.06, 0.08, 0.12)
 HEIGHT_FRAMES = (0, 9, 15, 25, 35, 50)

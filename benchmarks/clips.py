@@ -11,14 +11,14 @@ import sys
 from pathlib import Path
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
-from tracker.eval.__main__ import parse_size as eval_size  # noqa: E402
-from tracker.eval.paths import pets_paths  # noqa: E402
+from flowsentry_eval.__main__ import parse_size as eval_size  # noqa: E402
+from flowsentry_eval.paths import pets_paths  # noqa: E402
 
 FPS = 25
 
 
 def parse_size(text: str) -> tuple[int, int]:
-    """``WxH`` -> (W, H) as ``tracker.eval`` reads a size, both even too (what libx264's
+    """``WxH`` -> (W, H) as ``flowsentry_eval`` reads a size, both even too (what libx264's
     yuv420p needs)."""
     try:
         w, h = eval_size(text)

@@ -30,16 +30,17 @@ import cv2
 import numpy as np
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
-from benchmarks.start_spread import CHOSEN_VARIANTS, prepare  # noqa: E402
-from tracker.counting import count_tracks  # noqa: E402
-from tracker.eval import counting  # noqa: E402
-from tracker.eval.metrics import TrackedBox, evaluate  # noqa: E402
-from tracker.eval.runner import (  # noqa: E402
+from flowsentry_eval import counting  # noqa: E402
+from flowsentry_eval.metrics import TrackedBox, evaluate  # noqa: E402
+from flowsentry_eval.runner import (  # noqa: E402
     make_method,
     pool_map,
     setting,
 )
-from tracker.eval.suite import row_clips  # noqa: E402
+from flowsentry_eval.suite import row_clips  # noqa: E402
+
+from benchmarks.start_spread import CHOSEN_VARIANTS, prepare  # noqa: E402
+from tracker.counting import count_tracks  # noqa: E402
 
 SECOND_BINS = (0, 1, 2, 3, 5)  # the missed crossings by second of the window: [0, 1), ...
 Window = tuple[str, tuple[tuple[str, Any], ...], int, int]  # clip, params, first, frames
@@ -47,7 +48,7 @@ Window = tuple[str, tuple[tuple[str, Any], ...], int, int]  # clip, params, firs
 
 def _missed_at(truth: counting.Tracks, pred: counting.Tracks, lines: list[Any], wh: Any) -> Any:
     """The frames of the true crossings that no crossing of the tracker's pairs off with
-    (:func:`tracker.eval.counting.pairs`), and of those that one does."""
+    (:func:`flowsentry_eval.counting.pairs`), and of those that one does."""
     missed: list[int] = []
     found: list[int] = []
     for line in lines:

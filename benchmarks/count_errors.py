@@ -5,8 +5,8 @@
 Runs the tracker (the defaults, or with ``--set`` that configuration) from frame 0 on every
 clip of the suite with ground-truth tracks (the real clips, their variants, the synthetic,
 nuisance and random scenes; ``--only`` keeps the rows whose name holds TEXT), counts their
-lines as ``tracker.eval`` does (the lines the truth crosses most, the product's rule,
-crossings paired one-to-one within ``MATCH_FRAMES``: :mod:`tracker.eval.counting`), and
+lines as ``flowsentry_eval`` does (the lines the truth crosses most, the product's rule,
+crossings paired one-to-one within ``MATCH_FRAMES``: :mod:`flowsentry_eval.counting`), and
 sorts what is not paired:
 
 * a true crossing missed: **not tracked** (no box of the tracker's at IoU >= 0.3 on the
@@ -35,13 +35,13 @@ from collections import Counter
 from typing import Any
 
 import cv2
+from flowsentry_eval import counting
+from flowsentry_eval.paths import data_dir
+from flowsentry_eval.runner import make_method, pool_map, setting
+from flowsentry_eval.suite import clip_has_boxes, discover, load, row_clips
 
 from tracker import TrackerConfig, boxes
 from tracker.counting import Direction, count_tracks
-from tracker.eval import counting
-from tracker.eval.paths import data_dir
-from tracker.eval.runner import make_method, pool_map, setting
-from tracker.eval.suite import clip_has_boxes, discover, load, row_clips
 
 NEAR_FRAMES = 15  # either side of a true crossing: who tracks the person there
 BACK_FRAMES = 50  # a crossing the other way by the same track within this: back and forth
@@ -157,7 +157,7 @@ def main() -> int:
     ap.add_argument("--workers", type=int, default=2)
     args = ap.parse_args()
     TrackerConfig().replace(**dict(args.changes))  # validated before anything runs
-    cv2.setNumThreads(1)  # before the workers fork (tracker.eval.runner.pool_map)
+    cv2.setNumThreads(1)  # before the workers fork (flowsentry_eval.runner.pool_map)
     t0 = time.perf_counter()
     clips = [c for c in discover(data_dir()) if c.cdnet is None]
     names = [n for n in load(clips) if args.only in n]

@@ -9,7 +9,7 @@ clip with ground truth, its frames decoded three ways:
 Clips: MOT17-09 as published (1920x1080 H.264, ``gt_vis025.txt``), and PETS09-S2L1
 re-encoded as a camera sends it (H.264, libx264 ``veryfast``, its own 768x576;
 ``benchmarks/clips.py``) since its AVI is MPEG-4 Part 2, which has no deblocking filter.
-Scores: IoU-0.5 F and hit-rule F (``tracker.eval.metrics``), each the mean of runs started
+Scores: IoU-0.5 F and hit-rule F (``flowsentry_eval.metrics``), each the mean of runs started
 cold at ``--starts`` frames spread over the first half of the clip (one run moves by up to
 0.1 with its start frame on MOT17-09, more than the decoding paths differ by).
 
@@ -27,8 +27,9 @@ from typing import Any
 import numpy as np
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
+from flowsentry_eval.paths import MOT17_09_DIR, data_dir, pets_paths  # noqa: E402
+
 from benchmarks.clips import pets_h264  # noqa: E402
-from tracker.eval.paths import MOT17_09_DIR, data_dir, pets_paths  # noqa: E402
 
 MODES = ("opencv", "pyav", "pyav fast")
 
@@ -67,10 +68,10 @@ def frames(video: Path, mode: str) -> tuple[list[Any], tuple[int, int]]:
 def score(video: Path, gt_path: Path, mode: str, starts: list[float]) -> dict[str, Any]:
     """IoU-0.5 and hit F from each of ``starts`` (fractions of the clip)."""
     import cv2
+    from flowsentry_eval.datasets import read_ground_truth
+    from flowsentry_eval.metrics import TrackedBox, evaluate
 
     from tracker import Tracker
-    from tracker.eval.datasets import read_ground_truth
-    from tracker.eval.metrics import TrackedBox, evaluate
 
     cv2.setNumThreads(1)
     gt = {f: [(g.track_id, g.box) for g in v] for f, v in read_ground_truth(gt_path).items()}

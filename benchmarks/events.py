@@ -27,6 +27,8 @@ import cv2
 import numpy as np
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
+from flowsentry_eval.paths import pets_paths  # noqa: E402
+
 from service.events import Events, SnapshotDue  # noqa: E402
 from service.frames import Frame  # noqa: E402
 from service.messages import TrackAnalytics  # noqa: E402
@@ -34,7 +36,6 @@ from service.model import WorkerTiming  # noqa: E402
 from service.worker import encode_snapshot  # noqa: E402
 from service.zones import Analytics, Line, Zone  # noqa: E402
 from tracker import Track, Tracker, TrackerConfig  # noqa: E402
-from tracker.eval.paths import pets_paths  # noqa: E402
 
 ZONES = [
     Zone(f"z{i}", ((x, 0.3), (x + 0.25, 0.3), (x + 0.25, 0.95), (x, 0.95)), loiter_s=5.0)

@@ -53,6 +53,8 @@ from typing import Any
 import cv2
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
+from flowsentry_eval.paths import ENV_VAR, data_dir  # noqa: E402
+
 from benchmarks.clips import parse_size, pets_h264  # noqa: E402
 from service.av_source import AvSource  # noqa: E402
 from service.events import Events  # noqa: E402
@@ -64,7 +66,6 @@ from service.urls import check_url  # noqa: E402
 from service.worker import Worker  # noqa: E402
 from service.zones import Analytics  # noqa: E402
 from tracker import Tracker, TrackerConfig  # noqa: E402
-from tracker.eval.paths import ENV_VAR, data_dir  # noqa: E402
 
 ROOT = Path(__file__).resolve().parents[1]
 DECODE, REFORMAT = "decode (PyAV, software)", "reformat (gray, processing size)"

@@ -20,10 +20,10 @@ import time
 
 import cv2
 import numpy as np
+from flowsentry_eval.paths import data_dir
+from flowsentry_eval.suite import _LOADED, Job, Variant, discover, load, run_jobs
 
 from tracker import TrackerConfig
-from tracker.eval.paths import data_dir
-from tracker.eval.suite import _LOADED, Job, Variant, discover, load, run_jobs
 
 RATES = {"MOT17-09": (1, 2, 3, 4), "PETS09-S2L1": (1, 2), "synthetic street": (1, 2)}
 SWEEP = {"window_frames": (5, 10, 20), "estimation_frames": (5, 10, 20)}

@@ -5,8 +5,8 @@
 For PETS09-S2L1 and MOT17-09: starts ``python -m service`` as a separate process (its
 media folder the clip's own folder), adds the clip as a ``file:`` stream with
 ``realtime: false`` and, as its lines, PAPER.md's lines and the lines the ground truth
-crosses most (``tracker.eval.counting``), waits for the end of the file and reads the
-stream's ``lines`` counters. Then the same clip through ``tracker.eval`` (frames decoded by
+crosses most (``flowsentry_eval.counting``), waits for the end of the file and reads the
+stream's ``lines`` counters. Then the same clip through ``flowsentry_eval`` (frames decoded by
 OpenCV, the library's ``Tracker`` with the same defaults, the same counting rule of
 ``tracker/counting.py``) and the crossings of the ground-truth tracks. Prints per line the
 truth's, the service's and the library's in / out, and per clip the accuracy of each
@@ -33,12 +33,13 @@ import cv2
 import httpx
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
+from flowsentry_eval import counting  # noqa: E402
+from flowsentry_eval.clip import prepare  # noqa: E402
+from flowsentry_eval.paths import MOT17_09_DIR, data_dir, pets_paths  # noqa: E402
+
 from benchmarks.service_streams import free_port  # noqa: E402
 from tracker import Tracker  # noqa: E402
 from tracker.counting import Line  # noqa: E402
-from tracker.eval import counting  # noqa: E402
-from tracker.eval.clip import prepare  # noqa: E402
-from tracker.eval.paths import MOT17_09_DIR, data_dir, pets_paths  # noqa: E402
 
 
 def clips(data: Path) -> list[tuple[str, Path, Path]]:

@@ -13,7 +13,7 @@ and the mean hit F, IDF1 and line counts' accuracy, for the defaults and, with `
 for a changed configuration (the same start frames: a paired comparison). The CDnet clips
 (per-pixel truth, from their originals and their video) follow in a table of their own:
 false tracks and all tracks summed over the starts, the mean false boxes per 100 frames
-and share of truth regions found (:mod:`tracker.eval.nuisance`); a camera started with
+and share of truth regions found (:mod:`flowsentry_eval.nuisance`); a camera started with
 cars in view sees their ghosts, which a run from frame 0 may not. Clips are read from
 $FLOWSENTRY_DATA.
 """
@@ -27,11 +27,11 @@ from typing import Any
 
 import cv2
 import numpy as np
+from flowsentry_eval.paths import data_dir
+from flowsentry_eval.runner import setting
+from flowsentry_eval.suite import VARIANTS, Job, SuiteClip, discover, load, run_jobs
 
 from tracker import TrackerConfig
-from tracker.eval.paths import data_dir
-from tracker.eval.runner import setting
-from tracker.eval.suite import VARIANTS, Job, SuiteClip, discover, load, run_jobs
 
 CLIPS = ("PETS09-S2L1", "MOT17-09", "synthetic street")
 CHOSEN_VARIANTS = tuple(v for v in VARIANTS if v.clip == "MOT17-09")

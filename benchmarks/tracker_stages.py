@@ -31,15 +31,16 @@ from typing import Any
 import cv2
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
-import tracker.pipeline as pipeline  # noqa: E402
-from tracker import Tracker, TrackerConfig, appearance, reduced_size  # noqa: E402
-from tracker.eval.__main__ import parse_size  # noqa: E402
-from tracker.eval.clip import prepare  # noqa: E402
-from tracker.eval.paths import pets_paths  # noqa: E402
-from tracker.eval.runner import (
+from flowsentry_eval.__main__ import parse_size  # noqa: E402
+from flowsentry_eval.clip import prepare  # noqa: E402
+from flowsentry_eval.paths import pets_paths  # noqa: E402
+from flowsentry_eval.runner import (
     bare_lk_ms,  # noqa: E402
     setting,  # noqa: E402
 )
+
+import tracker.pipeline as pipeline  # noqa: E402
+from tracker import Tracker, TrackerConfig, appearance, reduced_size  # noqa: E402
 from tracker.foreground import Foreground, SigmaDelta  # noqa: E402
 from tracker.objects import ObjectTracker  # noqa: E402
 from tracker.window import MovingWindow  # noqa: E402

@@ -14,11 +14,12 @@ import sys
 import time
 from typing import Any
 
+from flowsentry_eval.clip import prepare, scene_clip
+from flowsentry_eval.datasets import load_video
+from flowsentry_eval.paths import pets_paths
+from flowsentry_eval.runner import run
+
 from tracker import Tracker, TrackerConfig
-from tracker.eval.clip import prepare, scene_clip
-from tracker.eval.datasets import load_video
-from tracker.eval.paths import pets_paths
-from tracker.eval.runner import run
 from tracker.synth import Scene, demo_scene
 
 PETS_RUNS: list[tuple[str, tuple[int, int], dict[str, Any], float, str | None]] = [

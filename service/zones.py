@@ -89,7 +89,7 @@ class _Membership:
 
 # A track the tracker stops reporting for a while (held too briefly, a box implausible for
 # a frame) keeps its side of each line this long, seconds: back with the same id, a
-# crossing made across the gap counts, as tracker.eval counts the same tracks.
+# crossing made across the gap counts, as flowsentry_eval counts the same tracks.
 LINE_MEMORY_S = 10.0
 
 

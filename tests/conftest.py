@@ -11,8 +11,7 @@ import os
 from pathlib import Path
 
 import pytest
-
-from tracker.eval.paths import ENV_VAR, MOT17_09_DIR, data_dir, pets_paths
+from flowsentry_eval.paths import ENV_VAR, MOT17_09_DIR, data_dir, pets_paths
 
 
 def _need(path: Path, what: str) -> Path:

@@ -51,18 +51,12 @@ def _loaded_forbidden(modules: list[str]) -> list[str]:
 
 
 def tracker_modules() -> list[str]:
-    names = ["tracker"]
-    for info in pkgutil.walk_packages(tracker.__path__, "tracker."):
-        if info.name == "tracker.eval" or info.name.startswith("tracker.eval."):
-            continue
-        names.append(info.name)
-    return names
+    return ["tracker"] + [i.name for i in pkgutil.walk_packages(tracker.__path__, "tracker.")]
 
 
 def test_tracker_modules_are_found() -> None:
     names = tracker_modules()
     assert "tracker.pipeline" in names and "tracker.synth" in names
-    assert not any(n.startswith("tracker.eval") for n in names)
 
 
 def test_tracker_imports_no_web_stack() -> None:
@@ -131,8 +125,7 @@ def _private_uses(root: Path, package: str, also: tuple[str, ...] = ()) -> list[
     ("folder", "package", "also"),
     [
         ("service", "service", ()),
-        ("tracker/eval", "tracker.eval", ("tracker.baselines",)),  # the harness runs them
-        ("tracker/baselines", "tracker.baselines", ()),
+        ("evaluation/flowsentry_eval", "flowsentry_eval", ()),  # the baselines are inside
     ],
 )
 def test_only_the_public_api_is_used_from_outside_the_library(
@@ -147,7 +140,8 @@ def test_the_check_catches_a_private_import(tmp_path: Path) -> None:
     lines = ["from tracker.objects import ObjectTracker", "from ..window import x"]
     lines += ["from tracker import Tracker, boxes", "from .metrics import evaluate"]
     (tmp_path / "m.py").write_text("\n".join(lines) + "\n")
-    assert _private_uses(tmp_path, "tracker.eval") == [
+    # As if in a package inside the library (relative imports reach its modules).
+    assert _private_uses(tmp_path, "tracker.extra") == [
         "m.py: from tracker.objects",
         "m.py: from tracker.window",
     ]
@@ -159,7 +153,7 @@ def test_the_wheel_holds_the_library_and_the_service_not_the_harness(tmp_path: P
     src.mkdir()
     for name in ("pyproject.toml", "README.md"):
         shutil.copy(REPO / name, src / name)
-    for name in ("tracker", "service"):
+    for name in ("tracker", "service", "evaluation"):
         shutil.copytree(REPO / name, src / name, ignore=shutil.ignore_patterns("__pycache__"))
     subprocess.run(
         [sys.executable, "-m", "pip", "wheel", "-q", "--no-deps", "--no-build-isolation"]
@@ -171,4 +165,5 @@ def test_the_wheel_holds_the_library_and_the_service_not_the_harness(tmp_path: P
     (wheel,) = (tmp_path / "wheel").glob("flowsentry-*.whl")
     names = zipfile.ZipFile(wheel).namelist()
     assert {"tracker/pipeline.py", "tracker/py.typed", "service/app.py"} <= set(names)
-    assert not [n for n in names if n.startswith(("tracker/eval/", "tracker/baselines/"))]
+    assert not [n for n in names if n.startswith("flowsentry_eval")]
+    assert all(n.startswith(("tracker/", "service/", "flowsentry-")) for n in names), names

@@ -4,7 +4,7 @@ Defaults are the values the paper reports where it gives them (Choi et al. 2022,
 max corners 150-200, minimum corner distance 10 px, reset interval >= 60 frames, window of
 10 frames). The distance threshold ``alpha`` and the estimation time ``tau`` are not printed
 in the paper; ours, like the other main parameters, are the values the leave-one-clip-out
-sweep selects on every clip (``python -m tracker.eval loco``, ``docs/results.md``).
+sweep selects on every clip (``python -m flowsentry_eval loco``, ``docs/results.md``).
 """
 
 from __future__ import annotations
@@ -41,7 +41,7 @@ class TrackerConfig:
     # Feature points, regenerated every ``corner_reset_frames``: Shi-Tomasi corners (Shi &
     # Tomasi 1994), Harris corners, a regular grid every ``min_distance_px`` (which then
     # fixes their number: ``max_corners`` is ignored) or random points (tracker/corners.py).
-    # The generator study (python -m tracker.eval generators, docs/results.md) chose the
+    # The generator study (python -m flowsentry_eval generators, docs/results.md) chose the
     # generator and these values on every clip.
     corner_generator: CornerGenerator = "shi-tomasi"
     max_corners: int = 150

@@ -2,7 +2,7 @@
 
 The one home of the rule: the service counts with it (``service/zones.py``) and the
 evaluation computes the truth from ground-truth tracks and scores the tracker's crossings
-with it (``tracker.eval``), so the two cannot drift apart.
+with it (``flowsentry_eval``), so the two cannot drift apart.
 
 Coordinates are relative to the frame (0-1, x right, y down). A track's *place* is the
 bottom centre of its box (where the feet are: the convention of Frigate, supervision and

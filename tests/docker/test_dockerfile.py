@@ -57,9 +57,10 @@ def test_dockerfile_essentials() -> None:
 def test_the_image_gets_the_library_without_evaluation() -> None:
     lines = (REPO / ".dockerignore").read_text().splitlines()
     assert "!tracker/" in lines and "!service/" in lines
-    assert "tracker/eval/" in lines and "tracker/baselines/" in lines
-    # ... and the service never needs them (it imports only tracker.__all__: test_boundary).
-    assert lines.index("tracker/eval/") > lines.index("!tracker/")
+    # Everything else is left out, the evaluation (its own distribution) with it; the service
+    # never needs it (it imports only tracker.__all__: test_boundary).
+    assert lines.index("*") < lines.index("!tracker/")
+    assert not [x for x in lines if x.startswith("!evaluation")]
 
 
 def test_every_flowsentry_variable_is_a_setting() -> None:

@@ -14,7 +14,10 @@ from tests.eval.written import write_mot_clip
 
 def _cli(*args: str) -> subprocess.CompletedProcess[str]:
     return subprocess.run(
-        [sys.executable, "-m", "tracker.eval", *args], capture_output=True, text=True, timeout=600
+        [sys.executable, "-m", "flowsentry_eval", *args],
+        capture_output=True,
+        text=True,
+        timeout=600,
     )
 
 

@@ -1,5 +1,5 @@
-"""The feature-generator study (tracker/eval/generators.py): its sweep, its measures on a
-clip whose ground truth is exact, its selection rule and its command."""
+"""The feature-generator study (evaluation/flowsentry_eval/generators.py): its sweep, its
+measures on a clip whose ground truth is exact, its selection rule and its command."""
 
 from __future__ import annotations
 
@@ -10,12 +10,12 @@ import sys
 from pathlib import Path
 
 import numpy as np
+from flowsentry_eval import generators as gen
+from flowsentry_eval.clip import scene_clip
+from flowsentry_eval.suite import _LOADED
 
 from tests.eval.written import write_mot_clip
 from tracker import CORNER_GENERATORS, TrackerConfig, demo_scene, street_scene
-from tracker.eval import generators as gen
-from tracker.eval.clip import scene_clip
-from tracker.eval.suite import _LOADED
 
 DOCS = Path(__file__).resolve().parents[2] / "docs"
 
@@ -89,7 +89,7 @@ def test_the_command_merges_its_study_into_results_json(tmp_path: Path) -> None:
         (folder / "seqinfo.ini").write_text(f"[Sequence]\nname={name}\nframeRate=25\n")
     out.mkdir()
     shutil.copy(DOCS / "results.json", out / "results.json")
-    cmd = [sys.executable, "-m", "tracker.eval", "generators", "--data", str(data)]
+    cmd = [sys.executable, "-m", "flowsentry_eval", "generators", "--data", str(data)]
     r = subprocess.run([*cmd, "--out", str(out)], capture_output=True, text=True, timeout=600)
     assert r.returncode == 0, r.stderr
     doc = json.loads((out / "results.json").read_text())

@@ -5,9 +5,9 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+from flowsentry_eval.datasets import read_mot
+from flowsentry_eval.metrics import TrackedBox, count, evaluate, hota, iou_matrix, match
 
-from tracker.eval.datasets import read_mot
-from tracker.eval.metrics import TrackedBox, count, evaluate, hota, iou_matrix, match
 from tracker.types import Box
 
 

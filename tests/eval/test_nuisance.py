@@ -1,5 +1,5 @@
-"""Nuisance measures (tracker/eval/nuisance.py): known answers on tiny label masks, and the
-CDnet reader on the real clips."""
+"""Nuisance measures (evaluation/flowsentry_eval/nuisance.py): known answers on tiny label
+masks, and the CDnet reader on the real clips."""
 
 from __future__ import annotations
 
@@ -7,9 +7,9 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+from flowsentry_eval import nuisance
 
 from tracker import nuisance_scene
-from tracker.eval import nuisance
 
 
 def _labels(frames: int) -> list[nuisance.Labels]:

@@ -4,10 +4,11 @@ from __future__ import annotations
 
 from pathlib import Path
 
-from tracker.eval import paper
-from tracker.eval.datasets import load_video
-from tracker.eval.paths import caviar_clips
-from tracker.eval.report import _caviar_section
+from flowsentry_eval import paper
+from flowsentry_eval.datasets import load_video
+from flowsentry_eval.paths import caviar_clips
+from flowsentry_eval.report import _caviar_section
+
 from tracker.synth import Scene, SceneObject
 
 
@@ -94,7 +95,7 @@ def test_a_broken_caviar_video_stops_paper_at_once(data_root: Path, tmp_path: Pa
         [
             sys.executable,
             "-m",
-            "tracker.eval",
+            "flowsentry_eval",
             "paper",
             "--data",
             str(data),

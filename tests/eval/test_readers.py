@@ -3,8 +3,7 @@ from __future__ import annotations
 from pathlib import Path
 
 import pytest
-
-from tracker.eval.datasets import read_caviar, read_ground_truth, read_mot
+from flowsentry_eval.datasets import read_caviar, read_ground_truth, read_mot
 
 CAVIAR = """<?xml version="1.0"?>
 <dataset name="t">

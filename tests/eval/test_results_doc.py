@@ -6,7 +6,7 @@ from __future__ import annotations
 import json
 from pathlib import Path
 
-from tracker.eval.report import render_markdown
+from flowsentry_eval.report import render_markdown
 
 DOCS = Path(__file__).resolve().parents[2] / "docs"
 
@@ -15,6 +15,6 @@ def test_results_md_is_rendered_from_results_json() -> None:
     doc = json.loads((DOCS / "results.json").read_text())
     assert render_markdown(doc) == (DOCS / "results.md").read_text(), (
         "docs/results.md differs from what docs/results.json renders to: regenerate it with "
-        "python -m tracker.eval paper --out docs (or render_markdown on the committed JSON "
+        "python -m flowsentry_eval paper --out docs (or render_markdown on the committed JSON "
         "after a change to the report's text)"
     )

@@ -9,11 +9,11 @@ import sys
 from pathlib import Path
 
 import pytest
+from flowsentry_eval.loco import GRID, select
+from flowsentry_eval.metrics import first_reports
+from flowsentry_eval.suite import ALL_SCENES, SCENES, discover
 
 from tests.eval.written import write_mot_clip
-from tracker.eval.loco import GRID, select
-from tracker.eval.metrics import first_reports
-from tracker.eval.suite import ALL_SCENES, SCENES, discover
 from tracker.synth import demo_scene
 
 
@@ -74,7 +74,7 @@ def test_suite_command_scores_every_clip_beside_mog2(tmp_path: Path) -> None:
         [
             sys.executable,
             "-m",
-            "tracker.eval",
+            "flowsentry_eval",
             "suite",
             "--data",
             str(tmp_path / "data"),
@@ -108,7 +108,7 @@ def test_suite_set_runs_another_configuration_and_keeps_the_docs(tmp_path: Path)
     out = tmp_path / "out"
     out.mkdir()
     (out / "results.json").write_text('{"suite": "the committed run"}')
-    args = [sys.executable, "-m", "tracker.eval", "suite", "--data", str(tmp_path / "data")]
+    args = [sys.executable, "-m", "flowsentry_eval", "suite", "--data", str(tmp_path / "data")]
     r = subprocess.run(
         [*args, "--out", str(out), "--scenes", "basic", "--set", "window_frames=5"],
         capture_output=True,
@@ -132,7 +132,7 @@ def test_suite_set_runs_another_configuration_and_keeps_the_docs(tmp_path: Path)
 
 def test_suite_command_errors_on_a_missing_folder(tmp_path: Path) -> None:
     r = subprocess.run(
-        [sys.executable, "-m", "tracker.eval", "suite", "--data", str(tmp_path / "none")],
+        [sys.executable, "-m", "flowsentry_eval", "suite", "--data", str(tmp_path / "none")],
         capture_output=True,
         text=True,
         timeout=60,

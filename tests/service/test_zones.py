@@ -53,7 +53,7 @@ def test_a_line_counts_each_crossing_of_its_segment_once_and_by_direction() -> N
 def test_a_crossing_made_while_the_track_is_not_reported_still_counts() -> None:
     """The tracker may stop reporting a track for a few frames (a box implausible for a
     frame, a hold that lapsed) and report it again with the same id: a crossing across the
-    gap counts, as tracker.eval counts the same track; after a restart nothing carries."""
+    gap counts, as flowsentry_eval counts the same track; after a restart nothing carries."""
     scene = demo_scene()
     gap = range(168, 178)  # walker 1 crosses x = 0.6 in here
     for forget, want in ((False, {"in": 1, "out": 1}), (True, {"in": 0, "out": 1})):

@@ -10,10 +10,10 @@ from __future__ import annotations
 from pathlib import Path
 
 import pytest
+from flowsentry_eval.clip import prepare, scene_clip
+from flowsentry_eval.runner import run
 
 from tracker import Tracker
-from tracker.eval.clip import prepare, scene_clip
-from tracker.eval.runner import run
 from tracker.synth import demo_scene, street_scene
 
 TOL = 0.03

@@ -9,9 +9,9 @@ from pathlib import Path
 import cv2
 import numpy as np
 import pytest
+from flowsentry_eval.datasets import iter_video, read_ground_truth
 
 from tracker import Tracker, TrackerConfig, appearance, boxes
-from tracker.eval.datasets import iter_video, read_ground_truth
 
 
 def _auc(pos: list[float], neg: list[float]) -> float:

@@ -1,8 +1,14 @@
 from __future__ import annotations
 
 import pytest
+from flowsentry_eval.baselines import (
+    FarnebackBaseline,
+    HaarBaseline,
+    HOGBaseline,
+    LKBaseline,
+    MOG2Baseline,
+)
 
-from tracker.baselines import FarnebackBaseline, HaarBaseline, HOGBaseline, LKBaseline, MOG2Baseline
 from tracker.synth import demo_scene
 from tracker.types import FrameResult
 

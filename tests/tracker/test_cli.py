@@ -6,8 +6,7 @@ import sys
 from pathlib import Path
 
 import cv2
-
-from tracker.eval.datasets import read_mot
+from flowsentry_eval.datasets import read_mot
 
 
 def test_offline_cli_writes_video_jsonl_and_mot(tmp_path: Path) -> None:

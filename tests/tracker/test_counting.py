@@ -8,11 +8,11 @@ import random
 import statistics
 
 import pytest
+from flowsentry_eval import counting
 
 from service.zones import Analytics
 from tracker import Track, demo_scene
 from tracker.counting import Line, LineState, _usual_height, count_tracks
-from tracker.eval import counting
 
 W, H = 320, 240
 GATE = Line("gate", (0.5, 0.0), (0.5, 1.0), inbound="left")  # left of a->b (down) = right

@@ -8,9 +8,9 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+from flowsentry_eval.nuisance import read_cdnet, score
 
 from tracker import NuisancePicture, Tracker, TrackerConfig
-from tracker.eval.nuisance import read_cdnet, score
 from tracker.nuisance_fx import NUISANCE_KINDS, Nuisance
 from tracker.synth import Scene, nuisance_scene, random_scene
 

@@ -5,11 +5,11 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
+from flowsentry_eval import counting
 
 from tracker import Tracker, TrackerConfig, boxes
 from tracker.counting import Line, count_tracks
 from tracker.detections import Detection
-from tracker.eval import counting
 from tracker.foreground import Foreground
 from tracker.objects import ObjectTracker, Observations, _Frame, _Track
 from tracker.synth import Scene, SceneObject, street_scene

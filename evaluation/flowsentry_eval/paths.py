@@ -1,8 +1,9 @@
 """The one place that resolves the dataset folder.
 
-``FLOWSENTRY_DATA`` if set, else ``../shared/data`` relative to the repository root. Only
-command-line entry points and tests call this; the library itself never reads the
-environment.
+``FLOWSENTRY_DATA`` if set, else ``../shared/data`` relative to the current directory (a
+checkout's root, where every command of the README runs): a setting, never a guess from
+where this file is installed. Only command-line entry points and tests call this; the
+library itself never reads the environment.
 """
 
 from __future__ import annotations
@@ -11,7 +12,6 @@ import os
 from pathlib import Path
 
 ENV_VAR = "FLOWSENTRY_DATA"
-REPO_ROOT = Path(__file__).resolve().parents[2]
 PETS_DIR = Path("PETS2009") / "S2L1_View001"
 MOT17_09_DIR = Path("MOT17") / "MOT17-09"
 
@@ -21,7 +21,7 @@ def data_dir() -> Path:
     value = os.environ.get(ENV_VAR)
     if value:
         return Path(value).expanduser().resolve()
-    return (REPO_ROOT / ".." / "shared" / "data").resolve()
+    return (Path.cwd() / ".." / "shared" / "data").resolve()
 
 
 def pets_paths(root: Path | None = None) -> tuple[Path, Path]:

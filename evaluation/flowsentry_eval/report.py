@@ -6,8 +6,8 @@ import json
 from pathlib import Path
 from typing import Any
 
+from flowsentry_eval.baselines import HaarBaseline
 from tracker import TrackerConfig, processing_factor
-from tracker.baselines import HaarBaseline
 
 from . import generators, loco, suite
 from .published import PAPER, PAPER_CAVIAR, PAPER_NOISE
@@ -88,7 +88,7 @@ def _suite_section(doc: dict[str, Any]) -> list[str]:
     if "suite" not in doc:
         return []
     lines = [
-        "## Every clip (`python -m tracker.eval suite`)",
+        "## Every clip (`python -m flowsentry_eval suite`)",
         "",
         "The tracker's defaults and the plain MOG2 baseline (`MOG2Baseline()`, one setting "
         "for every camera) on every clip with ground truth in the data folder and on the "
@@ -98,16 +98,17 @@ def _suite_section(doc: dict[str, Any]) -> list[str]:
         "size, a swaying camera) below them, outside the averages. First report: frames "
         "from a person's first ground-truth box to their first box at IoU >= 0.5, the "
         "median over people, in seconds at the clip's rate. Then the line counts "
-        "(`tracker/eval/counting.py`) and the nuisance motion, on the clips with per-pixel "
+        "(`evaluation/flowsentry_eval/counting.py`) and the nuisance motion, on the clips "
+        "with per-pixel "
         "truth (CDnet: each clip from its JPEG originals and again from its H.264 copy, "
-        "as a camera sends it) and the nuisance scenes (`tracker/eval/nuisance.py`).",
+        "as a camera sends it) and the nuisance scenes (`evaluation/flowsentry_eval/nuisance.py`).",
         "",
         *suite.markdown(doc["suite"]),
     ]
     if "loco" in doc:
         lines += [
             "",
-            "## Leave-one-clip-out check of the defaults (`python -m tracker.eval loco`)",
+            "## Leave-one-clip-out check of the defaults (`python -m flowsentry_eval loco`)",
             "",
             "Each clip's IoU-0.5 F is the mean of runs started cold at "
             f"{', '.join(f'{s:.0%}' for s in doc['loco']['starts'])} of the clip.",
@@ -118,7 +119,7 @@ def _suite_section(doc: dict[str, Any]) -> list[str]:
 
 
 def speed_lines(doc: dict[str, Any], repeats: int, frames: int) -> list[str]:
-    """The speed table of ``doc["speed"]`` (see :func:`tracker.eval.paper.speed_table`)."""
+    """The speed table of ``doc["speed"]`` (see :func:`flowsentry_eval.paper.speed_table`)."""
     lines = [
         f"## Speed (single-threaded, frames decoded beforehand, {frames} frames x {repeats} "
         "runs; a ratio is the median of the per-run ratios, the reference timed in each run)",
@@ -194,9 +195,10 @@ def render_markdown(doc: dict[str, Any]) -> str:
     lines = [
         "# Results: every clip, and the paper's tables on PETS09-S2L1, regenerated",
         "",
-        "Produced by `python -m tracker.eval paper --out docs` "
+        "Produced by `python -m flowsentry_eval paper --out docs` "
         f"(OpenCV {doc['opencv']}, {doc['cpu_count']} cores, {doc['elapsed_s']} s in all).",
-        "Protocol (`tracker/eval/metrics.py`): Hungarian one-to-one matching per frame; "
+        "Protocol (`evaluation/flowsentry_eval/metrics.py`): Hungarian one-to-one matching "
+        "per frame; "
         "hit rule = prediction centre inside the gt box; every gt box counted.",
         "",
         *_suite_section(doc),

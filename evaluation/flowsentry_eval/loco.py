@@ -1,4 +1,4 @@
-"""``python -m tracker.eval loco``: are the defaults chosen across clips? A leave-one-clip-out
+"""``python -m flowsentry_eval loco``: are the defaults chosen across clips? A leave-one-clip-out
 check.
 
 The tracker's main parameters are swept one at a time around the defaults (:data:`GRID`)

@@ -16,8 +16,14 @@ import cv2
 import numpy as np
 import numpy.typing as npt
 
+from flowsentry_eval.baselines import (
+    FarnebackBaseline,
+    HaarBaseline,
+    HOGBaseline,
+    LKBaseline,
+    MOG2Baseline,
+)
 from tracker import FrameResult, Tracker, TrackerConfig
-from tracker.baselines import FarnebackBaseline, HaarBaseline, HOGBaseline, LKBaseline, MOG2Baseline
 
 from .clip import Clip
 from .metrics import Evaluation, TrackedBox, evaluate

@@ -1,7 +1,7 @@
-"""``python -m tracker.eval paper``: the paper's Tables 1-3 and parameter studies, regenerated,
-then every clip beside the MOG2 baseline (:mod:`tracker.eval.suite`), the leave-one-clip-out
-check of the defaults (:mod:`tracker.eval.loco`) and the feature-generator study
-(:mod:`tracker.eval.generators`; ``python -m tracker.eval generators`` runs it alone).
+"""``python -m flowsentry_eval paper``: the paper's Tables 1-3 and parameter studies, regenerated,
+then every clip beside the MOG2 baseline (:mod:`flowsentry_eval.suite`), the leave-one-clip-out
+check of the defaults (:mod:`flowsentry_eval.loco`) and the feature-generator study
+(:mod:`flowsentry_eval.generators`; ``python -m flowsentry_eval generators`` runs it alone).
 
 Every run of the tables is one (method, parameters, size, noise, jitter) job on PETS 2009
 S2.L1 view 1 (and on the CAVIAR clips when their videos are present). Jobs run in a process
@@ -273,7 +273,7 @@ def main(data: Path, out: Path, workers: int) -> int:
 
 
 def generators_main(data: Path, out: Path, workers: int) -> int:
-    """``python -m tracker.eval generators``: the feature-generator study alone. It replaces
+    """``python -m flowsentry_eval generators``: the feature-generator study alone. It replaces
     the study in ``out/results.json`` (the other results are kept) and renders
     ``results.md`` again; without a ``results.json`` there, it writes ``generators.json``
     and ``generators.md`` instead."""
@@ -308,7 +308,7 @@ def gt_stats(gt_path: Path) -> dict[str, float]:
 
 
 def speed_main(data: Path, repeats: int, frames: int) -> int:
-    """``python -m tracker.eval speed``: the speed table on PETS09, printed as markdown."""
+    """``python -m flowsentry_eval speed``: the speed table on PETS09, printed as markdown."""
     if not _load_sources(data, []):
         return 2
     n = len(_SRC.raw["PETS09-S2L1"])

@@ -1,4 +1,4 @@
-"""``python -m tracker.eval generators``: the paper's feature-generator study (its section
+"""``python -m flowsentry_eval generators``: the paper's feature-generator study (its section
 4.1, Figs. 6-11), on every clip with ground truth.
 
 The paper compares Shi-Tomasi corners, Harris corners and random points over the maximum
@@ -20,7 +20,7 @@ headline ground truth; the CAVIAR videos are not available):
    frame with a feature point inside it (people who appear after the first frame), beside
    the time to the first correct box (IoU >= 0.5);
 2. the confirmation: each generator's best setting of the sweep (worst clip's IoU-0.5 F)
-   and the defaults, run again from the start frames of :mod:`tracker.eval.loco` (a run of
+   and the defaults, run again from the start frames of :mod:`flowsentry_eval.loco` (a run of
    this tracker moves by a few hundredths when it starts a frame later), scored as the mean
    over the starts; a setting replaces the defaults only where it beats them by more than
    ``loco.MARGIN`` on every clip;
@@ -448,9 +448,10 @@ def section(study: dict[str, Any]) -> list[str]:
     return [
         "## Feature generators (the paper's section 4.1, Figs. 6-11)",
         "",
-        f"Produced by `python -m tracker.eval generators --out docs` ({len(study['runs'])} "
+        f"Produced by `python -m flowsentry_eval generators --out docs` ({len(study['runs'])} "
         f"sweep runs on {fmt(study['clips'])}, {study['elapsed_s']:.0f} s; method in "
-        "`tracker/eval/generators.py`). Sweep from frame 0: Shi-Tomasi, Harris and random "
+        "`evaluation/flowsentry_eval/generators.py`). Sweep from frame 0: Shi-Tomasi, Harris "
+        "and random "
         f"points x max corners {fmt(str(v) for v in MAX_CORNERS)} x minimum distance "
         f"{fmt(f'{v:g}' for v in DISTANCES)} px at a reset every {r} frames; the grid at "
         f"each distance; resets every {fmt(str(v) for v in RESETS)} frames at {mc} corners, "

@@ -1,8 +1,8 @@
-"""``python -m tracker.eval clip ...`` (one result), ``python -m tracker.eval paper`` (the
-paper's tables and studies), ``python -m tracker.eval suite`` (every clip, beside the MOG2
-baseline), ``python -m tracker.eval loco`` (the leave-one-clip-out check of the defaults),
-``python -m tracker.eval generators`` (the feature-generator study) and
-``python -m tracker.eval speed`` (the cost table alone)."""
+"""``python -m flowsentry_eval clip ...`` (one result), ``python -m flowsentry_eval paper`` (the
+paper's tables and studies), ``python -m flowsentry_eval suite`` (every clip, beside the MOG2
+baseline), ``python -m flowsentry_eval loco`` (the leave-one-clip-out check of the defaults),
+``python -m flowsentry_eval generators`` (the feature-generator study) and
+``python -m flowsentry_eval speed`` (the cost table alone)."""
 
 from __future__ import annotations
 
@@ -29,7 +29,7 @@ def parse_size(text: str) -> tuple[int, int]:
 
 
 def main(argv: list[str] | None = None) -> int:
-    ap = argparse.ArgumentParser(prog="python -m tracker.eval", description=__doc__)
+    ap = argparse.ArgumentParser(prog="python -m flowsentry_eval", description=__doc__)
     sub = ap.add_subparsers(dest="cmd", required=True)
     c = sub.add_parser("clip", help="score one method on one clip")
     c.add_argument("--video", required=True, type=Path)

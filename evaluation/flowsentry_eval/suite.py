@@ -1,4 +1,4 @@
-"""``python -m tracker.eval suite``: the tracker on every clip, beside plain background
+"""``python -m flowsentry_eval suite``: the tracker on every clip, beside plain background
 subtraction.
 
 The clips are found, not listed: every folder of the data folder with a MOTChallenge
@@ -6,10 +6,10 @@ The clips are found, not listed: every folder of the data folder with a MOTChall
 ``gt_vis025.txt`` beside it is scored too and is the clip's headline ground truth, because
 a motion tracker cannot see people the ground truth marks as hidden), every CAVIAR folder
 with its video, and the synthetic scenes of :mod:`tracker.synth`. Each is scored with the
-protocol of :mod:`tracker.eval.metrics` (Hungarian one-to-one per frame; IoU >= 0.5 and
+protocol of :mod:`flowsentry_eval.metrics` (Hungarian one-to-one per frame; IoU >= 0.5 and
 the centre-hit rule), plus MOTA / IDF1 / HOTA and the time to the first correct box of
 each person, for the tracker's defaults and for the MOG2 baseline
-(:class:`tracker.baselines.MOG2Baseline`).
+(:class:`flowsentry_eval.baselines.MOG2Baseline`).
 
 Variants of the real clips (another frame rate, another size, a swaying camera) are scored
 beside them but kept out of the averages: they are the same people again.
@@ -406,7 +406,7 @@ def _changed(changes: dict[str, Any]) -> str:
 
 
 def counting_lines(rows: list[dict[str, Any]]) -> list[str]:
-    """Line counts per clip (:mod:`tracker.eval.counting`), with identity beside them."""
+    """Line counts per clip (:mod:`flowsentry_eval.counting`), with identity beside them."""
     out = [
         "Line counts (the lines the ground truth crosses most; truth = the same rule on the "
         f"ground-truth tracks, with a dead band of {counting.TRUTH_BAND:g} of the box height; "
@@ -437,7 +437,7 @@ def counting_lines(rows: list[dict[str, Any]]) -> list[str]:
 
 
 def nuisance_lines(rows: list[dict[str, Any]]) -> list[str]:
-    """Nuisance motion per clip (:mod:`tracker.eval.nuisance`), MOG2 beside the tracker."""
+    """Nuisance motion per clip (:mod:`flowsentry_eval.nuisance`), MOG2 beside the tracker."""
     out = [
         "Nuisance motion (false track: a box under 5 % truth-moving in most of its frames; "
         "found: truth regions matched by a box at IoU >= 0.5):",
@@ -546,7 +546,7 @@ def main(
     scenes: str = "all",
     changes: dict[str, Any] | None = None,
 ) -> int:
-    """``python -m tracker.eval suite [--out DIR] [--set NAME=VALUE ...]``: where
+    """``python -m flowsentry_eval suite [--out DIR] [--set NAME=VALUE ...]``: where
     ``DIR/results.json`` exists (the docs folder) and no setting is changed, its suite part
     is replaced and ``results.md`` rendered again; otherwise ``suite.json`` and ``suite.md``
     are written there."""
