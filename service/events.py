@@ -1,7 +1,11 @@
 """Object events with a lifecycle, from a stream's tracks, frame by frame (the worker runs
 :class:`Events`; the fields are :class:`service.model.Event`).
 
-- ``new``: the first frame a confirmed track is reported (outside every mask);
+- ``new``: once a confirmed track has been reported (outside every mask) in
+  ``min_frames`` frames (``FLOWSENTRY_EVENT_MIN_FRAMES``, 5): the event starts at its
+  first report and carries what happened since (zones, crossings); a track reported in
+  fewer frames, a glimpse or a sliver of a swaying tree, makes no event at all (the
+  measurement: docs/service.md, "Events");
 - ``update``: something a site acts on changed (``changes`` says what, from
   :data:`service.model.EVENT_CHANGES`): a zone ``entered`` or ``left``, a line ``crossed``,
   the object became ``stationary`` (held still by the estimator for ``STILL_S``: it stopped,
@@ -67,6 +71,8 @@ class _Live:
     best: tuple[Any, tuple[float, float, float, float]] | None = None  # not yet encoded
     snapped: bool = False
     snap_t: float = -math.inf
+    frames: int = 1  # frames reported so far
+    announced: bool = False  # its ``new`` sent (after ``min_frames`` reported frames)
 
 
 def view_score(
@@ -87,8 +93,9 @@ def view_score(
 class Events:
     """One stream's live events; :meth:`step` once per frame gives the messages to send."""
 
-    def __init__(self, stream_id: str) -> None:
+    def __init__(self, stream_id: str, min_frames: int = 1) -> None:
         self.stream_id = stream_id
+        self.min_frames = max(1, min_frames)
         self._live: dict[int, _Live] = {}
         self._ended: list[_Live] = []  # ended with a better picture still to encode
 
@@ -114,19 +121,23 @@ class Events:
             kept = {id(lv.best[0]) for lv in (*self._live.values(), *self._ended) if lv.best}
         seen = {tr.id for tr in tracks}
         for tid in [i for i in self._live if i not in seen]:
-            messages.append(self._end(self._live.pop(tid), t))
+            gone = self._live.pop(tid)
+            if gone.announced:  # a track gone before its event began leaves nothing
+                messages.append(self._end(gone, t))
         for tr in tracks:
             info = analytics.get(tr.id)
             live = self._live.get(tr.id)
             if live is None:
                 live = self._live[tr.id] = self._start(tr, t, width, height)
-                changes = self._advance(live, tr, info, t)
-                messages.append(_message("new", live, []))
             else:
-                changes = self._advance(live, tr, info, t)
-                if changes:
-                    messages.append(_message("update", live, changes))
-            if grab is not None:
+                live.frames += 1
+            changes = self._advance(live, tr, info, t)
+            if not live.announced and live.frames >= self.min_frames:
+                live.announced = True
+                messages.append(_message("new", live, []))
+            elif live.announced and changes:
+                messages.append(_message("update", live, changes))
+            if grab is not None and live.announced:
                 score = view_score(tr.box, tr.state, width, height, edge_px)
                 first = not live.snapped and live.best is None
                 room = bool(picture) or len(kept) < MAX_KEPT or first
@@ -138,7 +149,7 @@ class Events:
 
     def end_all(self, t: float) -> list[EventMessage]:
         """``end`` for every live event (the tracker restarts or the stream stops)."""
-        messages = [self._end(live, t) for live in self._live.values()]
+        messages = [self._end(live, t) for live in self._live.values() if live.announced]
         self._live.clear()
         return messages
 

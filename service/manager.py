@@ -81,6 +81,7 @@ class Manager:
             ),
             snapshot_quality=settings.jpeg_quality,
             snapshot_max_px=settings.snapshot_max_px,
+            event_min_frames=settings.event_min_frames,
         )
         self.recorder = EventRecorder(
             store,

@@ -61,8 +61,9 @@ class Decoding:
 
 @dataclass(frozen=True)
 class WorkerTiming:
-    """Source timeouts and reconnect backoff, seconds, how sources are decoded, and the event
-    snapshots' JPEG quality and largest side (px)."""
+    """Source timeouts and reconnect backoff, seconds, how sources are decoded, the event
+    snapshots' JPEG quality and largest side (px), and the frames a track is reported in
+    before its event begins (:class:`service.events.Events`)."""
 
     open_timeout_s: float = 10.0
     read_timeout_s: float = 5.0
@@ -71,6 +72,7 @@ class WorkerTiming:
     decoding: Decoding = Decoding()
     snapshot_quality: int = 80
     snapshot_max_px: int = 640
+    event_min_frames: int = 5
 
 
 # A stream's counters as its worker reports them (``Worker.counters``), with their types and

@@ -108,6 +108,8 @@ class Settings(BaseSettings):
     events_max_age_days: float = Field(default=10.0, gt=0, le=3650)
     # An event snapshot's largest side: the worker keeps up to 3 such pictures per stream.
     snapshot_max_px: int = Field(default=WorkerTiming.snapshot_max_px, ge=160, le=4096)
+    # A track makes an event once it has been reported in this many frames (1: at once).
+    event_min_frames: int = Field(default=WorkerTiming.event_min_frames, ge=1, le=1000)
 
     # Streams run in this many worker processes (0 = one per CPU); see service/pool.py.
     worker_processes: int = Field(default=0, ge=0, le=256)

@@ -165,7 +165,7 @@ class Worker:
         self._nuisance = NuisancePicture.empty()  # the tracker's map, every NUISANCE_EVERY
         self._seq = 0
         self._analytics = Analytics.of(spec.zones, spec.lines, spec.line_counts)
-        self._events = Events(spec.id)
+        self._events = Events(spec.id, timing.event_min_frames)
         self._snapshots = snapshots  # shared by the process's streams (None: no snapshots)
         # Counters (written by the worker threads, read by the API).
         self.frames_in = 0

@@ -21,6 +21,7 @@ from service.events import (
     Events,
     view_score,
 )
+from service.messages import TrackAnalytics
 from service.zones import Analytics
 from tracker import Track, boxes, demo_scene
 
@@ -55,6 +56,35 @@ def _changes(msgs: list[tuple[int, dict[str, Any]]], track: int) -> list[tuple[i
         if m["event"]["track_id"] == track and m["kind"] == "update"
         for c in m["changes"]
     ]
+
+
+def test_an_event_begins_once_its_track_has_been_reported_min_frames() -> None:
+    """A track reported in fewer than ``min_frames`` frames (a glimpse, a sliver of a
+    swaying tree) makes no event; one reported longer makes one that starts at its first
+    report and carries what happened before it was announced."""
+    ev = Events("s1", min_frames=5)
+    box = (10.0, 10.0, 30.0, 60.0)
+    gate: TrackAnalytics = {
+        "zones": [],
+        "loitering": [],
+        "direction": None,
+        "crossed": [{"line": "gate", "direction": "in"}],
+    }
+    msgs = []
+    for i in range(12):
+        tracks = [Track(1, box, "moving", 4, 4, i)] if i < 4 else []  # 4 frames: a glimpse
+        tracks += [Track(2, box, "moving", 4, 4, i)] if i < 10 else []
+        per = {2: gate} if i == 2 else {}
+        msgs += [(i, m) for m in ev.step(tracks, per, i / FPS, 320, 240)]
+    msgs += [(12, m) for m in ev.end_all(12 / FPS)]
+    assert [(i, m["kind"], m["event"]["track_id"]) for i, m in msgs] == [
+        (4, "new", 2),
+        (10, "end", 2),
+    ]
+    first = msgs[0][1]["event"]
+    assert first["start_time"] == 0.0
+    assert [c["line"] for c in first["crossings"]] == ["gate"]  # crossed while pending
+    assert Events("s1").min_frames == 1  # the class's default: every report at once
 
 
 def test_one_event_per_walker_with_its_zone_loitering_and_crossing() -> None:
