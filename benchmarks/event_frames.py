@@ -1,10 +1,11 @@
 """How many frames a track should be reported in before it makes an event.
 
-    .venv/bin/python benchmarks/event_frames.py [--frames 1,3,5,8] [--starts 8]
+    .venv/bin/python benchmarks/event_frames.py [--frames 1,3,5,8] [--starts 8] [--set k=v ...]
 
 The service starts an object's event once its track has been reported in
 ``FLOWSENTRY_EVENT_MIN_FRAMES`` frames (:class:`service.events.Events`); a shorter track
-makes none. This runs the tracker's defaults once on every clip with ground-truth boxes
+makes none. This runs the tracker's defaults (with ``--set``, that configuration) once on
+every clip with ground-truth boxes
 from frame 0 (the real clips, their variants, the synthetic and the 40 random scenes) and
 from each of the first ``--starts`` frames on the CDnet clips, then on the nuisance scenes
 without walkers, and counts for each N of ``--frames`` the tracks reported in at least N
@@ -20,26 +21,30 @@ import argparse
 import sys
 import time
 from collections import Counter, defaultdict
+from typing import Any
 
 import cv2
 import numpy as np
 from flowsentry_eval.nuisance import BOUNDARY, FALSE_BELOW, MOVING
 from flowsentry_eval.paths import data_dir
-from flowsentry_eval.runner import make_method, pool_map
+from flowsentry_eval.runner import make_method, pool_map, setting
 from flowsentry_eval.suite import NUISANCE_SCENES, clip_has_boxes, discover, load, row_clips
 
-from tracker import boxes
+from tracker import TrackerConfig, boxes
 
 Life = tuple[int, frozenset[int], bool]  # frames reported, people matched, false (pixel truth)
 
 
-def _lives(job: tuple[str, int]) -> tuple[str, list[Life]]:
+Job = tuple[str, int, tuple[tuple[str, Any], ...]]  # row, start frame, settings changed
+
+
+def _lives(job: Job) -> tuple[str, list[Life]]:
     """Every track of one run: how long it was reported, whom it matched, whether false."""
     cv2.setNumThreads(1)
-    name, start = job
+    name, start, changes = job
     clips, labels = row_clips(name)
     gt = clips[-1].gt if clip_has_boxes(clips) else {}  # the full truth
-    tracker = make_method("proposed")
+    tracker = make_method("proposed", dict(changes))
     tracker.reset()
     frames: Counter[int] = Counter()
     false: Counter[int] = Counter()
@@ -81,21 +86,26 @@ def main() -> int:
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     ap.add_argument("--frames", default="1,3,5,8", help="the Ns compared, comma-separated")
     ap.add_argument("--starts", type=int, default=8, help="start frames of the CDnet clips")
+    ap.add_argument("--set", type=setting, action="append", default=[], dest="changes")
     ap.add_argument("--workers", type=int, default=2)
     args = ap.parse_args()
+    TrackerConfig().replace(**dict(args.changes))  # validated before anything runs
     ns = [int(v) for v in args.frames.split(",")]
+    changes = tuple(args.changes)
     cv2.setNumThreads(1)  # before the workers fork (flowsentry_eval.runner.pool_map)
     t0 = time.perf_counter()
     names = load(discover(data_dir()))
     people = [n for n in names if clip_has_boxes(row_clips(n)[0])]
     cdnet = [n for n in names if n.startswith("CDnet")]
     alone = [n for n in names if n in NUISANCE_SCENES and "walkers" not in n]
-    jobs = [(n, 0) for n in people + alone] + [(n, s) for n in cdnet for s in range(args.starts)]
+    jobs = [(n, 0, changes) for n in people + alone]
+    jobs += [(n, s, changes) for n in cdnet for s in range(args.starts)]
     runs: defaultdict[str, list[list[Life]]] = defaultdict(list)  # row -> runs
     for name, lives in pool_map(_lives, jobs, args.workers, "event frames"):
         runs[_group(name)].append(lives)
     head = " | ".join(f"N = {n}" for n in ns)
-    print(f"\nTracks with an event after N reported frames, the defaults:\n\n| clip | {head} |")
+    which = ", ".join(f"`{k}` {v}" for k, v in changes) or "the defaults"
+    print(f"\nTracks with an event after N reported frames, {which}:\n\n| clip | {head} |")
     print("|---" * (len(ns) + 1) + "|")
     for name in dict.fromkeys(_group(n) for n in people):
         print(f"| {name} | " + " | ".join(_people_cell(runs[name], n) for n in ns) + " |")

@@ -2,10 +2,10 @@
 :class:`Events`; the fields are :class:`service.model.Event`).
 
 - ``new``: once a confirmed track has been reported (outside every mask) in
-  ``min_frames`` frames (``FLOWSENTRY_EVENT_MIN_FRAMES``, 5): the event starts at its
-  first report and carries what happened since (zones, crossings); a track reported in
-  fewer frames, a glimpse or a sliver of a swaying tree, makes no event at all (the
-  measurement: docs/service.md, "Events");
+  ``min_frames`` frames (the service's ``FLOWSENTRY_EVENT_MIN_FRAMES``, 5): the event
+  starts at its first report and carries what happened since (zones, crossings); a track
+  reported in fewer frames, a glimpse or a sliver of a swaying tree, makes no event at all
+  (docs/service.md, "Five frames before an event");
 - ``update``: something a site acts on changed (``changes`` says what, from
   :data:`service.model.EVENT_CHANGES`): a zone ``entered`` or ``left``, a line ``crossed``,
   the object became ``stationary`` (held still by the estimator for ``STILL_S``: it stopped,
