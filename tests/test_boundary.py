@@ -96,11 +96,10 @@ def _absolute(node: ast.ImportFrom, package: str) -> str:
     return ".".join(parts[: len(parts) - node.level + 1] + ([node.module] if node.module else []))
 
 
-def _private_uses(root: Path, package: str, also: tuple[str, ...] = ()) -> list[str]:
+def _private_uses(root: Path, package: str) -> list[str]:
     """Imports of the library's private parts by the files under ``root`` (the package
     ``package``): a module ``tracker.X`` or a name from ``tracker`` that is not in
-    ``tracker.__all__``. The package's own modules, and those of ``also``, are not the
-    library's."""
+    ``tracker.__all__``. The package's own modules are not the library's."""
     public = set(tracker.__all__)
     found = []
     for path in sorted(root.rglob("*.py")):
@@ -112,7 +111,7 @@ def _private_uses(root: Path, package: str, also: tuple[str, ...] = ()) -> list[
                 names = [(a.name, []) for a in node.names]
             for module, imported in names:
                 parts = module.split(".")
-                if parts[0] != "tracker" or module.startswith((package, *also)):
+                if parts[0] != "tracker" or module.startswith(package):
                     continue
                 if len(parts) > 1 and parts[1] not in public:
                     found.append(f"{path.name}: from {module}")
@@ -122,18 +121,13 @@ def _private_uses(root: Path, package: str, also: tuple[str, ...] = ()) -> list[
 
 
 @pytest.mark.parametrize(
-    ("folder", "package", "also"),
-    [
-        ("service", "service", ()),
-        ("evaluation/flowsentry_eval", "flowsentry_eval", ()),  # the baselines are inside
-    ],
+    ("folder", "package"),
+    [("service", "service"), ("evaluation/flowsentry_eval", "flowsentry_eval")],
 )
-def test_only_the_public_api_is_used_from_outside_the_library(
-    folder: str, package: str, also: tuple[str, ...]
-) -> None:
-    """The service, the evaluation and the baselines use what the library promises
+def test_only_the_public_api_is_used_from_outside_the_library(folder: str, package: str) -> None:
+    """The service and the evaluation with its baselines use what the library promises
     (``tracker.__all__``, whose ``boxes`` is a public module), never its internals."""
-    assert _private_uses(REPO / folder, package, also) == []
+    assert _private_uses(REPO / folder, package) == []
 
 
 def test_the_check_catches_a_private_import(tmp_path: Path) -> None:
