@@ -5,14 +5,14 @@
 The service starts an object's event once its track has been reported in
 ``FLOWSENTRY_EVENT_MIN_FRAMES`` frames (:class:`service.events.Events`); a shorter track
 makes none. This runs the tracker's defaults (with ``--set``, that configuration) once on
-every clip with ground-truth boxes
-from frame 0 (the real clips, their variants, the synthetic and the 40 random scenes) and
-from each of the first ``--starts`` frames on the CDnet clips, then on the nuisance scenes
-without walkers, and counts for each N of ``--frames`` the tracks reported in at least N
-frames: on the people clips those on nobody (no box of the track at IoU >= 0.5 with a
-person) and the people with an event (matched by such a track); on the clips with
-per-pixel truth the false ones (:mod:`flowsentry_eval.nuisance`'s rule) among all. The
-table is docs/service.md's ("Five frames before an event"). Clips from $FLOWSENTRY_DATA.
+every clip with ground-truth boxes from frame 0 (the real clips, their variants, the
+synthetic and the 40 random scenes) and from each of the first ``--starts`` frames on the
+CDnet clips, then on the nuisance scenes without walkers, and counts for each N of
+``--frames`` the tracks reported in at least N frames: on the people clips those on
+nobody (no box of the track at IoU >= 0.5 with a person) and the people with an event
+(matched by such a track); on the clips with per-pixel truth the false ones
+(:func:`flowsentry_eval.nuisance.box_is_false`, the suite's rule) among all. The table is
+docs/service.md's ("Five frames before an event"). Clips from $FLOWSENTRY_DATA.
 """
 
 from __future__ import annotations
@@ -24,8 +24,7 @@ from collections import Counter, defaultdict
 from typing import Any
 
 import cv2
-import numpy as np
-from flowsentry_eval.nuisance import BOUNDARY, FALSE_BELOW, MOVING
+from flowsentry_eval.nuisance import box_is_false
 from flowsentry_eval.paths import data_dir
 from flowsentry_eval.runner import make_method, pool_map, setting
 from flowsentry_eval.suite import NUISANCE_SCENES, clip_has_boxes, discover, load, row_clips
@@ -33,8 +32,6 @@ from flowsentry_eval.suite import NUISANCE_SCENES, clip_has_boxes, discover, loa
 from tracker import TrackerConfig, boxes
 
 Life = tuple[int, frozenset[int], bool]  # frames reported, people matched, false (pixel truth)
-
-
 Job = tuple[str, int, tuple[tuple[str, Any], ...]]  # row, start frame, settings changed
 
 
@@ -47,6 +44,7 @@ def _lives(job: Job) -> tuple[str, list[Life]]:
     tracker = make_method("proposed", dict(changes))
     tracker.reset()
     frames: Counter[int] = Counter()
+    scored: Counter[int] = Counter()  # frames its box was scored on the pixel truth
     false: Counter[int] = Counter()
     people: defaultdict[int, set[int]] = defaultdict(set)
     for f in range(start, len(clips[0].frames)):
@@ -55,11 +53,11 @@ def _lives(job: Job) -> tuple[str, list[Life]]:
             scores = [(boxes.iou(t.box, box), gid) for gid, box in gt.get(f, [])]
             if scores and max(scores)[0] >= 0.5:
                 people[t.id].add(max(scores)[1])
-            if labels is not None:
-                x1, y1, x2, y2 = (int(v) for v in boxes.clip(t.box, clips[0].size))
-                moving = np.isin(labels[f][y1:y2, x1:x2], (MOVING, BOUNDARY))
-                false[t.id] += int(moving.size == 0 or moving.mean() < FALSE_BELOW)
-    return name, [(n, frozenset(people[i]), 2 * false[i] > n) for i, n in frames.items()]
+            verdict = None if labels is None else box_is_false(labels[f], t.box)
+            if verdict is not None:
+                scored[t.id] += 1
+                false[t.id] += int(verdict)
+    return name, [(n, frozenset(people[i]), 2 * false[i] > scored[i]) for i, n in frames.items()]
 
 
 def _count(lives: list[Life], n: int, false: bool | None) -> int:
@@ -76,6 +74,17 @@ def _people_cell(runs: list[list[Life]], n: int) -> str:
     return f"{nobody} on nobody; {found} / {everyone}"
 
 
+def _frame_counts(text: str) -> list[int]:
+    """``--frames``: comma-separated frame counts, each at least 1."""
+    try:
+        ns = [int(v) for v in text.split(",")]
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"not a list of whole numbers: {text!r}") from None
+    if min(ns) < 1:
+        raise argparse.ArgumentTypeError(f"a track is reported in at least 1 frame: {text!r}")
+    return ns
+
+
 def _group(name: str) -> str:
     if name.startswith("random"):
         return "40 random scenes"
@@ -84,13 +93,15 @@ def _group(name: str) -> str:
 
 def main() -> int:
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
-    ap.add_argument("--frames", default="1,3,5,8", help="the Ns compared, comma-separated")
+    ap.add_argument(
+        "--frames", type=_frame_counts, default=[1, 3, 5, 8], help="the Ns, comma-separated"
+    )
     ap.add_argument("--starts", type=int, default=8, help="start frames of the CDnet clips")
     ap.add_argument("--set", type=setting, action="append", default=[], dest="changes")
     ap.add_argument("--workers", type=int, default=2)
     args = ap.parse_args()
     TrackerConfig().replace(**dict(args.changes))  # validated before anything runs
-    ns = [int(v) for v in args.frames.split(",")]
+    ns: list[int] = args.frames
     changes = tuple(args.changes)
     cv2.setNumThreads(1)  # before the workers fork (flowsentry_eval.runner.pool_map)
     t0 = time.perf_counter()

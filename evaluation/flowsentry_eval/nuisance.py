@@ -75,6 +75,18 @@ def _regions(lab: Labels) -> list[Box]:
     ]
 
 
+def box_is_false(lab: Labels, b: Box) -> bool | None:
+    """Whether box ``b`` is a false one on the frame labelled ``lab``: under
+    ``FALSE_BELOW`` of it over truth-moving pixels (None: empty in the frame, or mostly
+    outside the region of interest, and not scored)."""
+    x1, y1 = max(int(b[0]), 0), max(int(b[1]), 0)
+    x2, y2 = min(int(np.ceil(b[2])), lab.shape[1]), min(int(np.ceil(b[3])), lab.shape[0])
+    crop = lab[y1:y2, x1:x2]
+    if x2 <= x1 or y2 <= y1 or (crop == OUTSIDE).mean() > 0.5:
+        return None
+    return bool(((crop == MOVING) | (crop == BOUNDARY)).mean() < FALSE_BELOW)
+
+
 def score(
     labels: Sequence[Labels],
     pred: Mapping[int, Sequence[tuple[int, Box]]],
@@ -89,15 +101,11 @@ def score(
     false_boxes = regions = found = found_once = 0
     for f in frames:
         lab = labels[f]
-        moving = (lab == MOVING) | (lab == BOUNDARY)
-        outside = lab == OUTSIDE
         seen = []
         for tid, b in pred.get(f, ()):
-            x1, y1 = max(int(b[0]), 0), max(int(b[1]), 0)
-            x2, y2 = min(int(np.ceil(b[2])), lab.shape[1]), min(int(np.ceil(b[3])), lab.shape[0])
-            if x2 <= x1 or y2 <= y1 or outside[y1:y2, x1:x2].mean() > 0.5:
+            false = box_is_false(lab, b)
+            if false is None:
                 continue
-            false = bool(moving[y1:y2, x1:x2].mean() < FALSE_BELOW)
             if with_ids:
                 n = life.setdefault(tid, [0, 0])
                 n[0] += 1
