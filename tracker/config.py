@@ -164,6 +164,12 @@ class TrackerConfig:
     # (``appearance_check``) needs no travel. 0 = no such test (docs/tracker.md, "Nuisance
     # motion").
     track_min_moving_frames: int = 3
+    # A track seen on its own with no point moving is also moving when, over its last this
+    # many such frames, the median flow of all its points has carried it alpha, each third
+    # of them the same way, and its box has followed: a person far away or walking in
+    # depth moves too slowly for any one point's window (0 = off; docs/tracker.md, "Slow
+    # movers").
+    track_slow_frames: int = 50
     track_min_travel_fraction: float = 0.25
     track_travel_frames: int = 0
     # A confirmed track whose detection covers less than this fraction of its remembered
@@ -384,6 +390,7 @@ class TrackerConfig:
             "foreground_width_px": (16, 100_000),
             "processing_width_px": (16, 100_000),
             "track_min_moving_frames": (1, 100_000),
+            "track_slow_frames": (0, 100_000),
             "track_travel_frames": (0, 100_000),
             "motion_seed_frames": (0, 100_000),
             "points_per_blob": (1, 1000),

@@ -39,6 +39,10 @@ Per frame, :meth:`ObjectTracker.update` runs these stages in order:
    it did when it was seen standing than like the background there (the stay rule,
    ``track_stay_ratio``: the background model lets a standing person go within seconds;
    the track stays in that box until the person walks on or the background is back). A
+   track seen on its own with no point moving counts as moving where the median flow of
+   all its points has carried it alpha, steadily one way, over its last
+   ``track_slow_frames`` such frames (the slow test: a person far away or walking in
+   depth moves too slowly for any one point's window). A
    track is confirmed once it has been seen moving in ``min_moving_frames`` frames (a
    detection whose points never move, such as a ghost, is not an object) and its points
    have carried it a fraction of its size from where it was born (a swaying branch's flow
@@ -147,6 +151,11 @@ class _Track:
     staying: bool = False
     # Whether it has been reported in the moving state (``track_hold_reported``).
     shown_moving: bool = False
+    # The median flow of all its points and its box's centre in each of its last frames
+    # seen on its own with no point moving (the slow test, ``track_slow_frames``), and
+    # whether that test passed this frame.
+    slow_flows: list[tuple[float, float, float, float]] = field(default_factory=list)
+    slow: bool = False
 
     @property
     def phase(self) -> Phase:
@@ -224,6 +233,8 @@ class _Frame:
     merged_into: dict[int, int]  # unmatched track index -> the detection it is inside
     extra: dict[int, list[int]]  # track index -> fragment detections joining it
     out_track: npt.NDArray[np.int32]  # (N,) track id of each point this frame
+    # The median flow of all of each track's points (the slow test, ``track_slow_frames``).
+    all_flows: list[tuple[float, float] | None] = field(default_factory=list)
 
 
 def _mass_column(box: Box, obs: Observations) -> float | None:
@@ -382,11 +393,21 @@ class ObjectTracker:
 
     def _predict(self, fr: _Frame) -> None:
         cam = None if fr.obs.camera is None else fr.obs.camera.tolist()
-        fr.flows = group_medians(fr.index, fr.obs.reported, fr.obs.flow, len(self.tracks))
-        for t, flow in zip(self.tracks, fr.flows, strict=True):
+        nt = len(self.tracks)
+        fr.flows = group_medians(fr.index, fr.obs.reported, fr.obs.flow, nt)
+        fr.all_flows = (
+            group_medians(fr.index, np.ones(len(fr.index), bool), fr.obs.flow, nt)
+            if self.cfg.track_slow_frames
+            else [None] * nt
+        )
+        for t, flow, slow_flow in zip(self.tracks, fr.flows, fr.all_flows, strict=True):
             dx, dy = flow if flow is not None else (0.0, 0.0) if t.staying else t.velocity
             fr.pred.append(boxes.shifted(boxes.warp_centre(t.box, cam), dx, dy))
-            if flow is not None or t.n_points == 0:
+            if flow is None and t.slow and slow_flow is not None:
+                # A slow mover's points pass no window test: all of them carry it.
+                t.drift = (t.drift[0] + slow_flow[0], t.drift[1] + slow_flow[1])
+                t.travel = max(t.travel, math.hypot(*t.drift))
+            elif flow is not None or t.n_points == 0:
                 # Without points of its own (a plain surface LK cannot follow), the box's
                 # own smoothed motion; with points that do not move, nothing.
                 t.drift = (t.drift[0] + dx, t.drift[1] + dy)
@@ -535,7 +556,11 @@ class ObjectTracker:
         n_points, n_moving, n_carried = self._count_members(fr, by_det, by_own)
         for ti, t in enumerate(self.tracks):
             t.n_points = n_points[ti]
-            t.moving = n_moving[ti] >= (1 if t.lost == 0 else self.cfg.track_lost_min_points)
+            alone_still = t.lost == 0 and not t.merged and n_moving[ti] == 0
+            t.slow = self._slow(t, fr.all_flows[ti] if alone_still else None, fr.obs.alpha_px)
+            t.moving = t.slow or n_moving[ti] >= (
+                1 if t.lost == 0 else self.cfg.track_lost_min_points
+            )
             t.moving_frames += int(t.moving and t.lost == 0)
             if t.moving:
                 t.frames_left = self._tau(t)
@@ -567,6 +592,35 @@ class ObjectTracker:
                     t.confirmed = True
                     t.frames_left = self._tau(t)
                     self._relink(ti, fr)
+
+    def _slow(self, t: _Track, flow: tuple[float, float] | None, alpha_px: float) -> bool:
+        """The slow test (``track_slow_frames``): whether, over its last frames seen on its
+        own with no point moving, the median flow of all of ``t``'s points has carried it
+        alpha, each third of those frames a quarter of alpha the same way (a sway turns
+        back, a person who stops slows down), and its box has gone half of alpha that way
+        too (points sliding along an edge of something that stands do not move its box). A
+        walker far away or walking in depth goes on more slowly than any of its points'
+        windows can tell. ``flow`` is this frame's (None: not seen on its own, or a point
+        of it moving; the record starts again)."""
+        n = self.cfg.track_slow_frames
+        if n <= 0:
+            return False
+        if flow is None:
+            t.slow_flows.clear()
+            return False
+        t.slow_flows.append((*flow, *boxes.centre(t.box)))
+        del t.slow_flows[:-n]
+        if len(t.slow_flows) < n:
+            return False
+        rec = np.asarray(t.slow_flows, np.float64)
+        total = rec[:, :2].sum(axis=0)
+        norm = float(np.hypot(*total))
+        if norm < alpha_px:
+            return False
+        unit = total / norm
+        thirds = [float(part.sum(axis=0) @ unit) for part in np.array_split(rec[:, :2], 3)]
+        went = float((rec[-1, 2:] - rec[0, 2:]) @ unit)
+        return min(thirds) >= alpha_px / 4 and went >= alpha_px / 2
 
     def _stands_with_its_points(self, t: _Track, carried: int) -> bool:
         """Whether the detection ``t`` is seen standing in holds points that came with it

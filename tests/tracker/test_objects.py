@@ -406,3 +406,25 @@ def test_a_lost_tracks_claim_reaches_up_and_down_by_its_height(
     )
     ot._match(fr)
     assert fr.assigned == ({0: 0} if above else {})
+
+
+def _slow_walker_hits(keys: tuple[tuple[int, float, float], ...], slow_frames: int) -> int:
+    """Frames in which a walker following ``keys`` (in view, standing, from frame 0) has a
+    box at IoU >= 0.5, with ``track_slow_frames`` set to ``slow_frames``."""
+    walker = SceneObject(1, (16, 40), keys, walker=True)
+    scene = Scene(width=384, height=288, frames=260, objects=(walker,), noise_sigma=2.0)
+    tracker = Tracker(TrackerConfig(track_slow_frames=slow_frames))
+    hits = 0
+    for i, frame in enumerate(scene):
+        found = tracker.step(frame).tracks
+        hits += any(boxes.iou(t.box, walker.truth_box(i)) >= 0.5 for t in found)
+    return hits
+
+
+def test_a_slow_walker_is_found_by_the_slow_test() -> None:
+    # 0.25 px a frame: 2.5 px in the 10-frame window, under alpha (4 px at 384 wide), so
+    # no point of theirs is ever moving; the median flow of all of them carries the track
+    # alpha in 16 frames, and the slow test (over 50 frames by default) finds them.
+    slow = ((20, 100.0, 120.0), (260, 160.0, 120.0))
+    assert _slow_walker_hits(slow, 0) == 0
+    assert _slow_walker_hits(slow, TrackerConfig().track_slow_frames) > 120
