@@ -164,14 +164,14 @@ class TrackerConfig:
     # (``appearance_check``) needs no travel. 0 = no such test (docs/tracker.md, "Nuisance
     # motion").
     track_min_moving_frames: int = 3
+    track_min_travel_fraction: float = 0.25
+    track_travel_frames: int = 0
     # A track seen on its own with no point moving is also moving when, over its last this
     # many such frames, the median flow of all its points has carried it alpha, each third
     # of them the same way, and its box has followed: a person far away or walking in
     # depth moves too slowly for any one point's window (0 = off; docs/tracker.md, "Slow
     # movers").
     track_slow_frames: int = 50
-    track_min_travel_fraction: float = 0.25
-    track_travel_frames: int = 0
     # A confirmed track whose detection covers less than this fraction of its remembered
     # area is partly hidden: its box keeps its size, moved as little as needed to contain
     # what is seen; otherwise its size follows the detection's, smoothed by this factor
