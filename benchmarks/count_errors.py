@@ -38,7 +38,7 @@ import cv2
 from flowsentry_eval import counting
 from flowsentry_eval.paths import data_dir
 from flowsentry_eval.runner import make_method, pool_map, setting
-from flowsentry_eval.suite import clip_has_boxes, discover, load, row_clips
+from flowsentry_eval.suite import clip_has_boxes, discover, load, row_clips, summed_row
 
 from tracker import TrackerConfig, boxes
 from tracker.counting import Direction, count_tracks
@@ -125,22 +125,13 @@ def _run(job: tuple[str, tuple[tuple[str, Any], ...]]) -> tuple[str, Counter[str
     return name, attribute(by_id, gt, clips[0].size)
 
 
-def group(name: str) -> str:
-    """The table's row a clip is summed into."""
-    if name.startswith("random"):
-        return "40 random scenes"
-    if name.startswith(("nuisance", "synthetic")):
-        return "synthetic and nuisance scenes with walkers"
-    return name
-
-
 def table(results: list[tuple[str, Counter[str]]], order: list[str]) -> list[str]:
     """The markdown table: a row per real clip and variant, one per group of scenes."""
     by_name = dict(results)
     rows: dict[str, Counter[str]] = {}
     for name in order:
         if name in by_name:
-            rows.setdefault(group(name), Counter()).update(by_name[name])
+            rows.setdefault(summed_row(name), Counter()).update(by_name[name])
     head = ["row", "true crossings", "counted", "paired", *MISSED, *EXTRA]
     lines = ["| " + " | ".join(head) + " |", "|" + "---|" * len(head)]
     for g, c in rows.items():
