@@ -14,7 +14,8 @@ boxes with the truth frame by frame as the suite's IoU-0.5 F does
   of the truth box it overlaps most and ``PIECE_INSIDE`` of it inside that box: the top,
   the middle or the bottom of a person by where its centre lies), **too large** (over
   ``LARGE_AREA`` times that box's area) or **misplaced** (the rest: the size about right,
-  the place off); each also by its state (moving or held by the estimator);
+  the place off); the table also counts those held by the estimator (state
+  ``estimated``: no point of the track moving);
 * a **missed person** (a truth box paired with no box) is **in a group's box** (its centre
   inside a box that holds another truth box's centre too), **under a box that does not
   fit** (IoU 0.1-0.5 with one) or has **no box** near.
@@ -55,6 +56,7 @@ FALSE = (
     "misplaced",
 )
 MISSED = ("in a group's box", "under a box that does not fit", "no box")
+HELD = "held by the estimator"  # a count beside the false boxes' kinds
 
 
 def _centre_in(person: Box, box: Box) -> bool:
@@ -102,9 +104,8 @@ def sort_frame(found: Sequence[tuple[Box, str]], truth: list[Box]) -> Counter[st
     out["paired"] += len(pairs)
     for j, (b, state) in enumerate(found):
         if j not in paired_f:
-            kind = false_kind(b, truth)
-            out[kind] += 1
-            out[f"{kind} ({state})"] += 1
+            out[false_kind(b, truth)] += 1
+            out[HELD] += state == "estimated"
     for i, t in enumerate(truth):
         if i not in paired_t:
             out[missed_kind(t, [b for b, _ in found], truth)] += 1
@@ -140,7 +141,7 @@ def tables(results: list[tuple[str, Counter[str]]], order: list[str]) -> list[st
             rows.setdefault(summed_row(name), Counter()).update(by_name[name])
     out = []
     for title, kinds, total in (
-        ("false boxes", FALSE, "boxes"),
+        ("false boxes", (*FALSE, HELD), "boxes"),
         ("missed people", MISSED, "people"),
     ):
         head = ["row", total, title, *kinds]

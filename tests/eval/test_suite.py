@@ -11,7 +11,14 @@ from pathlib import Path
 import pytest
 from flowsentry_eval.loco import GRID, select
 from flowsentry_eval.metrics import first_reports
-from flowsentry_eval.suite import ALL_SCENES, SCENES, discover
+from flowsentry_eval.suite import (
+    ALL_SCENES,
+    NUISANCE_SCENES,
+    RANDOM_SCENES,
+    SCENES,
+    discover,
+    summed_row,
+)
 
 from tests.eval.written import write_mot_clip
 from tracker.synth import demo_scene
@@ -31,6 +38,14 @@ def test_first_reports_count_frames_to_the_first_correct_box() -> None:
     # a box that is not a match (IoU < 0.5) does not count
     off = first_reports({0: [(1, a)]}, {0: [(5.0, 10.0, 15.0, 30.0)]}, [0])
     assert off.missed == 1
+
+
+def test_the_per_reason_tables_sum_the_scenes_and_keep_the_real_clips_apart() -> None:
+    rows = {summed_row(n) for n in [*SCENES, *NUISANCE_SCENES]}
+    assert rows == {"synthetic and nuisance scenes with walkers"}
+    assert {summed_row(n) for n in RANDOM_SCENES} == {f"{len(RANDOM_SCENES)} random scenes"}
+    assert summed_row("MOT17-09") == "MOT17-09"
+    assert summed_row("MOT17-09 at 640x360") == "MOT17-09 at 640x360"
 
 
 def _mot_folder(root: Path, name: str, frames: int = 40) -> Path:
