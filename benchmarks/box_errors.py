@@ -27,20 +27,17 @@ together. Clips from $FLOWSENTRY_DATA.
 
 from __future__ import annotations
 
-import argparse
 import sys
-import time
 from collections import Counter
 from collections.abc import Sequence
-from typing import Any
 
 import cv2
 from flowsentry_eval.metrics import match
-from flowsentry_eval.paths import data_dir
-from flowsentry_eval.runner import make_method, pool_map, setting
-from flowsentry_eval.suite import clip_has_boxes, discover, load, row_clips, summed_row
+from flowsentry_eval.reasons import Changes, run_by_reason
+from flowsentry_eval.runner import make_method
+from flowsentry_eval.suite import clip_has_boxes, row_clips
 
-from tracker import Box, TrackerConfig, boxes
+from tracker import Box, boxes
 
 PIECE_AREA = 0.6  # of the truth box's area: smaller is a piece ...
 PIECE_INSIDE = 0.6  # ... when this share of it lies inside that box
@@ -112,7 +109,7 @@ def sort_frame(found: Sequence[tuple[Box, str]], truth: list[Box]) -> Counter[st
     return out
 
 
-def _run(job: tuple[str, tuple[tuple[str, Any], ...]]) -> tuple[str, Counter[str] | None]:
+def _run(job: tuple[str, Changes]) -> tuple[str, Counter[str] | None]:
     """One clip's kinds (None: it has no ground-truth boxes)."""
     cv2.setNumThreads(1)
     name, params = job
@@ -132,13 +129,8 @@ def _share(c: Counter[str], key: str, of: int) -> str:
     return f"{c[key]} ({100 * c[key] / of:.0f} %)" if of else "0"
 
 
-def tables(results: list[tuple[str, Counter[str]]], order: list[str]) -> list[str]:
+def tables(rows: dict[str, Counter[str]]) -> list[str]:
     """The two markdown tables: a row per real clip and variant, one per group of scenes."""
-    by_name = dict(results)
-    rows: dict[str, Counter[str]] = {}
-    for name in order:
-        if name in by_name:
-            rows.setdefault(summed_row(name), Counter()).update(by_name[name])
     out = []
     for title, kinds, total in (
         ("false boxes", (*FALSE, HELD), "boxes"),
@@ -156,25 +148,10 @@ def tables(results: list[tuple[str, Counter[str]]], order: list[str]) -> list[st
 
 def main() -> int:
     """Run, sort, print."""
-    ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
-    ap.add_argument("--set", type=setting, action="append", default=[], dest="changes")
-    ap.add_argument("--only", default="", help="only the rows whose name holds this text")
-    ap.add_argument("--workers", type=int, default=2)
-    args = ap.parse_args()
-    TrackerConfig().replace(**dict(args.changes))  # validated before anything runs
-    cv2.setNumThreads(1)  # before the workers fork (flowsentry_eval.runner.pool_map)
-    t0 = time.perf_counter()
-    clips = [c for c in discover(data_dir()) if c.cdnet is None]
-    names = [n for n in load(clips) if args.only in n]
-    jobs = [(n, tuple(args.changes)) for n in names]
-    results = [(n, c) for n, c in pool_map(_run, jobs, args.workers, "box errors") if c]
-    if not results:
-        print(f"error: no clip with ground-truth boxes matches {args.only!r}", file=sys.stderr)
-        return 2
-    changed = ", ".join(f"`{k}` {v}" for k, v in args.changes) or "the defaults"
+    rows, changed, seconds = run_by_reason(_run, __doc__, "box errors", "boxes")
     print(f"\nBoxes not paired at IoU 0.5, {changed}, from frame 0:")
-    print("\n".join(tables(results, names)))
-    print(f"\n({time.perf_counter() - t0:.0f} s)")
+    print("\n".join(tables(rows)))
+    print(f"\n({seconds:.0f} s)")
     return 0
 
 

@@ -28,19 +28,17 @@ $FLOWSENTRY_DATA.
 
 from __future__ import annotations
 
-import argparse
 import sys
-import time
 from collections import Counter
 from typing import Any
 
 import cv2
 from flowsentry_eval import counting
-from flowsentry_eval.paths import data_dir
-from flowsentry_eval.runner import make_method, pool_map, setting
-from flowsentry_eval.suite import clip_has_boxes, discover, load, row_clips, summed_row
+from flowsentry_eval.reasons import Changes, run_by_reason
+from flowsentry_eval.runner import make_method
+from flowsentry_eval.suite import clip_has_boxes, row_clips
 
-from tracker import TrackerConfig, boxes
+from tracker import boxes
 from tracker.counting import Direction, count_tracks
 
 NEAR_FRAMES = 15  # either side of a true crossing: who tracks the person there
@@ -109,7 +107,7 @@ def attribute(by_id: Per, gt: Per, size: tuple[int, int]) -> Counter[str]:
     return out
 
 
-def _run(job: tuple[str, tuple[tuple[str, Any], ...]]) -> tuple[str, Counter[str] | None]:
+def _run(job: tuple[str, Changes]) -> tuple[str, Counter[str] | None]:
     """One clip's reasons (None: it has no ground-truth boxes)."""
     cv2.setNumThreads(1)
     name, params = job
@@ -125,13 +123,8 @@ def _run(job: tuple[str, tuple[tuple[str, Any], ...]]) -> tuple[str, Counter[str
     return name, attribute(by_id, gt, clips[0].size)
 
 
-def table(results: list[tuple[str, Counter[str]]], order: list[str]) -> list[str]:
+def table(rows: dict[str, Counter[str]]) -> list[str]:
     """The markdown table: a row per real clip and variant, one per group of scenes."""
-    by_name = dict(results)
-    rows: dict[str, Counter[str]] = {}
-    for name in order:
-        if name in by_name:
-            rows.setdefault(summed_row(name), Counter()).update(by_name[name])
     head = ["row", "true crossings", "counted", "paired", *MISSED, *EXTRA]
     lines = ["| " + " | ".join(head) + " |", "|" + "---|" * len(head)]
     for g, c in rows.items():
@@ -142,25 +135,10 @@ def table(results: list[tuple[str, Counter[str]]], order: list[str]) -> list[str
 
 def main() -> int:
     """Run, sort, print."""
-    ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
-    ap.add_argument("--set", type=setting, action="append", default=[], dest="changes")
-    ap.add_argument("--only", default="", help="only the rows whose name holds this text")
-    ap.add_argument("--workers", type=int, default=2)
-    args = ap.parse_args()
-    TrackerConfig().replace(**dict(args.changes))  # validated before anything runs
-    cv2.setNumThreads(1)  # before the workers fork (flowsentry_eval.runner.pool_map)
-    t0 = time.perf_counter()
-    clips = [c for c in discover(data_dir()) if c.cdnet is None]
-    names = [n for n in load(clips) if args.only in n]
-    jobs = [(n, tuple(args.changes)) for n in names]
-    results = [(n, c) for n, c in pool_map(_run, jobs, args.workers, "count errors") if c]
-    if not results:
-        print(f"error: no clip with ground-truth tracks matches {args.only!r}", file=sys.stderr)
-        return 2
-    changed = ", ".join(f"`{k}` {v}" for k, v in args.changes) or "the defaults"
+    rows, changed, seconds = run_by_reason(_run, __doc__, "count errors", "tracks")
     print(f"\nLine-count errors by reason, {changed}, from frame 0:\n")
-    print("\n".join(table(results, names)))
-    print(f"\n({time.perf_counter() - t0:.0f} s)")
+    print("\n".join(table(rows)))
+    print(f"\n({seconds:.0f} s)")
     return 0
 
 

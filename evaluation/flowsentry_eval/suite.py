@@ -115,17 +115,6 @@ VARIANTS = (
 )
 
 
-def summed_row(name: str) -> str:
-    """The row of a per-reason table (``benchmarks/count_errors.py``, ``box_errors.py``)
-    that a clip is summed into: the real clips and the variants one by one, the synthetic
-    and nuisance scenes together, the random scenes together."""
-    if name in RANDOM_SCENES:
-        return f"{RANDOM_SEEDS} random scenes"
-    if name in SCENES or name in NUISANCE_SCENES:
-        return "synthetic and nuisance scenes with walkers"
-    return name
-
-
 SCENE_SETS = {"all": ALL_SCENES, "basic": SCENES}
 """The synthetic scenes a run takes: every one (the suite), or the demo and street scenes
 (the leave-one-clip-out sweep, quick checks)."""

@@ -11,14 +11,8 @@ from pathlib import Path
 import pytest
 from flowsentry_eval.loco import GRID, select
 from flowsentry_eval.metrics import first_reports
-from flowsentry_eval.suite import (
-    ALL_SCENES,
-    NUISANCE_SCENES,
-    RANDOM_SCENES,
-    SCENES,
-    discover,
-    summed_row,
-)
+from flowsentry_eval.reasons import summed_row
+from flowsentry_eval.suite import ALL_SCENES, NUISANCE_SCENES, RANDOM_SCENES, SCENES, discover
 
 from tests.eval.written import write_mot_clip
 from tracker.synth import demo_scene
