@@ -207,11 +207,9 @@ class Scene:
             mask = None
             if o.walker:
                 tex, mask = self._figure(o, index, tex)
-            if o.ground is not None:
+            elif o.ground is not None:
                 ew, eh = (max(int(round(v)), 1) for v in o.extent(index))
                 tex = cv2.resize(tex, (ew, eh), interpolation=cv2.INTER_AREA)
-                if mask is not None:
-                    mask = cv2.resize(mask, (ew, eh), interpolation=cv2.INTER_LINEAR)
             self._paste(img, tex, x + dx, y + dy, mask)
         for oc in self.occluders:
             x1, y1, x2, y2 = (int(round(v)) for v in oc)
@@ -261,9 +259,18 @@ class Scene:
         self, o: SceneObject, index: int, tex: npt.NDArray[np.uint8]
     ) -> tuple[npt.NDArray[np.uint8], npt.NDArray[np.uint8]]:
         """A walker's sprite and its mask (0 / 255) at frame ``index``: head, torso and two
-        legs whose swing follows the distance walked (a stride of one body height)."""
-        w, h = o.size
-        swing = 0.2 * w * float(np.sin(2 * np.pi * o.walked(index) / h))
+        legs whose swing follows the distance walked (a stride of one body height).
+
+        The figure is drawn at its extent (on a ground plane, smaller than ``size`` away
+        from the camera) with its clothes' texture cut from ``tex``, not shrunk: real
+        clothes keep structure at every distance, and a texture resized to a far walker's
+        extent is averaged flat (a walker drawn larger than ``size`` has it stretched)."""
+        w, h = (max(int(round(v)), 1) for v in o.extent(index))
+        if h > tex.shape[0] or w > tex.shape[1]:
+            grown = (max(w, tex.shape[1]), max(h, tex.shape[0]))
+            tex = cv2.resize(tex, grown, interpolation=cv2.INTER_LINEAR)
+        tex = tex[:h, :w]
+        swing = 0.2 * w * float(np.sin(2 * np.pi * o.walked(index) / o.size[1]))
         sprite = np.zeros((h, w), np.uint8)
         mask = np.zeros((h, w), np.uint8)
         # Each part: its (x1, y1, x2, y2) in sprite pixels, and its brightness offset.

@@ -1,6 +1,7 @@
 """Known answers for the person scale, the detections made from blobs with it, and the
 tracker on large articulated walkers (one walker is one track with one box; two walkers side
-by side are two; a walker in view at the first frame is reported within a second)."""
+by side are two; a walker in view at the first frame is reported within a second), and the
+synthetic walkers' own texture far away."""
 
 from __future__ import annotations
 
@@ -216,3 +217,26 @@ def test_two_walkers_side_by_side_are_two() -> None:
         owners = {t.id for g in pair for t in r.tracks if boxes.iou(t.box, g.box) >= 0.5}
         assert len(owners) == 2, (i, r.tracks)
     assert checked > 40
+
+
+def test_a_walker_far_away_keeps_the_texture_of_its_clothes() -> None:
+    # A walker on a ground plane walks away from 150 to 54 px tall: its torso is as
+    # textured as when it was near (its clothes are cut at its size, not shrunk and
+    # averaged flat, which left 0.81 of the texture at a third of the size).
+    ratios = []
+    for seed in range(10):
+        walker = SceneObject(
+            1, (50, 150), ((0, 160.0, 290.0), (80, 160.0, 130.0)), walker=True, ground=(0.6, 40.0)
+        )
+        scene = Scene(width=320, height=300, frames=81, seed=seed, objects=(walker,))
+        spread = []
+        for f in (0, 80):
+            x1, y1, x2, y2 = walker.truth_box(f)
+            h, w = y2 - y1, x2 - x1
+            torso = scene.frame(f)[
+                int(y1 + 0.2 * h) : int(y1 + 0.5 * h), int(x1 + 0.2 * w) : int(x2 - 0.2 * w)
+            ]
+            spread.append(float(torso.astype(np.float32).std()))
+        ratios.append(spread[1] / spread[0])
+    assert round(walker.truth_box(80)[3] - walker.truth_box(80)[1]) == 54
+    assert float(np.mean(ratios)) >= 0.9, ratios
