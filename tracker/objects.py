@@ -61,6 +61,9 @@ Per frame, :meth:`ObjectTracker.update` runs these stages in order:
     and only with a box plausible for a person at its row. The box reported is steadier
     than the one tracked: its rows the envelope of its last few frames' edges, its columns
     centred on the foreground inside it, its width smoothed.
+
+A track's memory and its phase are :mod:`tracker.lifecycle`'s; the tests of a box's shape
+and size against the person scale (stages 2, 5, 7 and 10) are :mod:`tracker.plausibility`'s.
 """
 
 from __future__ import annotations
@@ -68,7 +71,6 @@ from __future__ import annotations
 import math
 from collections.abc import Callable
 from dataclasses import dataclass, field
-from typing import Literal
 
 import numpy as np
 import numpy.typing as npt
@@ -78,6 +80,7 @@ from .appearance import PersonScorer
 from .config import TrackerConfig
 from .detections import Detection, MaskOf, detect
 from .foreground import Blob
+from .lifecycle import Template, TrackMemory
 from .matching import (
     greedy_assignment,
     group_medians,
@@ -88,85 +91,12 @@ from .matching import (
     track_index,
 )
 from .nuisance import NuisanceMap
+from .plausibility import Plausibility
 from .scale import PersonScale
 from .types import Box, Track
 
 Patches = Callable[[Box], tuple[npt.NDArray[np.uint8], npt.NDArray[np.uint8]] | None]
 """A box's pixels in the current frame and in the background model."""
-Template = tuple[Box, npt.NDArray[np.uint8], npt.NDArray[np.uint8]]
-"""The stay rule's memory of a track: its box when it stopped, the frame's and the
-background's pixels in it then."""
-
-
-Phase = Literal["tentative", "seen", "merged", "lost", "gone"]
-"""Where a track is in its life (:attr:`_Track.phase`): ``tentative`` until it is confirmed
-(stage 6); then, each frame, ``seen`` (matched to a detection of its own), ``merged``
-(inside another object's detection), ``lost`` (no detection: it follows its points or
-its velocity, for ``track_max_lost_frames`` at most); ``gone`` once joined into another
-track (dropped at the end of the frame)."""
-
-
-@dataclass
-class _Track:
-    """A track's memory across frames (the object layer's own; :class:`Track` is what is
-    reported)."""
-
-    id: int
-    box: Box
-    size: tuple[float, float]
-    frames_left: int = 0
-    velocity: tuple[float, float] = (0.0, 0.0)
-    age: int = 0
-    lost: int = 0
-    moving_frames: int = 0  # frames matched to a detection in which one of its points moved
-    n_points: int = 0
-    moving: bool = False
-    confirmed: bool = False
-    merged: bool = False
-    merged_frames: int = 0  # consecutive frames inside another object's detection
-    gone: bool = False  # joined into another track this frame (dropped by _forget)
-    # Its points' median flow summed since it was born (camera motion removed; its box's
-    # smoothed motion in frames it has no point at all), and the farthest that has carried
-    # it, pixels: how far the object has travelled. A walker's or a car's points go on; a
-    # swaying branch's go back and forth and cancel out.
-    drift: tuple[float, float] = (0.0, 0.0)
-    travel: float = 0.0
-    # Its last boxes' top and bottom edges, each moved on by the track's velocity since
-    # (for the reported box's vertical envelope, ``track_envelope_frames``).
-    edges: list[tuple[float, float]] = field(default_factory=list)
-    # The smoothed width its reported box was given the frame before (0: none yet;
-    # ``track_width_smoothing``).
-    shown_width: float = 0.0
-    # The appearance check's scores of its box so far (sum, count) and the frame of the
-    # next one (tracker/appearance.py).
-    look_sum: float = 0.0
-    looks: int = 0
-    next_look: int = 0
-    # The frame it was last measured on its own, and its box then (for relinking).
-    seen: int = 0
-    seen_box: Box = (0.0, 0.0, 0.0, 0.0)
-    # The stay rule (``track_stay_ratio``, :meth:`ObjectTracker._stays`): its box when it
-    # stopped, the frame's and the background's pixels in it then, and whether it stays.
-    template: Template | None = None
-    staying: bool = False
-    # Whether it has been reported in the moving state (``track_hold_reported``).
-    shown_moving: bool = False
-    # The median flow of all its points and its box's centre in each of its last frames
-    # seen on its own with no point moving (the slow test, ``track_slow_frames``), and
-    # whether that test passed this frame.
-    slow_flows: list[tuple[float, float, float, float]] = field(default_factory=list)
-    slow: bool = False
-
-    @property
-    def phase(self) -> Phase:
-        """Its :data:`Phase`, from the flags and counters the stages set."""
-        if self.gone:
-            return "gone"
-        if not self.confirmed:
-            return "tentative"
-        if self.merged:
-            return "merged"
-        return "lost" if self.lost else "seen"
 
 
 @dataclass(frozen=True)
@@ -252,11 +182,6 @@ def _centred(box: Box, obs: Observations) -> Box:
     return (box[0] + d, box[1], box[2] + d, box[3])
 
 
-def _heading(t: _Track) -> tuple[float, float]:
-    """A track's mean velocity since it was born, pixels per frame."""
-    return (t.drift[0] / max(t.age, 1), t.drift[1] / max(t.age, 1))
-
-
 class ObjectTracker:
     """Track memory across frames: ids, boxes, the track-level estimator, the person scale.
 
@@ -286,7 +211,6 @@ class ObjectTracker:
         self.min_moving_frames = config.track_min_moving_frames
         self.person_tau = config.person_estimation_frames or config.estimation_frames
         self.min_area_fraction = config.min_object_area_fraction
-        self.max_elongation = config.object_max_elongation
         self.min_travel_fraction = config.track_min_travel_fraction
         self.travel_frames = config.track_travel_frames
         self.nuisance_travel_fraction = config.nuisance_travel_fraction
@@ -299,12 +223,13 @@ class ObjectTracker:
         self.relink_frames = config.track_relink_frames
         # Confirmed tracks dropped while lost, with the frame they were dropped in: a new
         # track on their path may take over their id (``_relink``).
-        self.ended: list[tuple[int, _Track]] = []
+        self.ended: list[tuple[int, TrackMemory]] = []
         self.scorer = PersonScorer() if config.appearance_check else None
         self.min_look = config.appearance_min_score
         self.look_every = config.appearance_every_frames
         self.scale = PersonScale(frame_height, config)
-        self.tracks: list[_Track] = []
+        self.shapes = Plausibility(config, self.scale)
+        self.tracks: list[TrackMemory] = []
         # Candidates dropped unconfirmed though seen moving long enough: what the travel
         # and appearance rules held back (a swaying branch, a flag).
         self.suppressed = 0
@@ -362,7 +287,8 @@ class ObjectTracker:
             obs=obs,
             dets=dets,
             big=[
-                d.area >= min_area and self._person_sized(d) and self._compact(d.box) for d in dets
+                d.area >= min_area and self.shapes.person_sized(d) and self.shapes.compact(d.box)
+                for d in dets
             ],
             point_det=point_detections(obs.point_blob, xy, dets),
             index=track_index(obs.point_track, [t.id for t in self.tracks]),
@@ -373,23 +299,6 @@ class ObjectTracker:
             extra={},
             out_track=np.full(n, -1, np.int32),
         )
-
-    def _compact(self, b: Box) -> bool:
-        """Whether ``b`` is no more elongated than an object seen whole can be
-        (``object_max_elongation``; 0: any shape)."""
-        k = self.max_elongation
-        if k <= 0:
-            return True  # the default: nothing computed per detection
-        w, h = max(boxes.width(b), 1.0), max(boxes.height(b), 1.0)
-        return h <= k * w and w <= k * h
-
-    def _person_sized(self, d: Detection) -> bool:
-        """Whether ``d`` is large enough to be a person where the scale knows its row (a
-        fraction of a person's area there); True where it does not."""
-        if not self.scale.knows(d.box[3]):
-            return True
-        w, h = self.scale.size_at(d.box[3])
-        return d.area >= self.cfg.track_person_area * w * h
 
     def _predict(self, fr: _Frame) -> None:
         cam = None if fr.obs.camera is None else fr.obs.camera.tolist()
@@ -593,7 +502,7 @@ class ObjectTracker:
                     t.frames_left = self._tau(t)
                     self._relink(ti, fr)
 
-    def _slow(self, t: _Track, flow: tuple[float, float] | None, alpha_px: float) -> bool:
+    def _slow(self, t: TrackMemory, flow: tuple[float, float] | None, alpha_px: float) -> bool:
         """The slow test (``track_slow_frames``): whether, over its last frames seen on its
         own with no point moving, the median flow of all of ``t``'s points has carried it
         alpha, each third of those frames a quarter of alpha the same way (a sway turns
@@ -622,7 +531,7 @@ class ObjectTracker:
         went = float((rec[-1, 2:] - rec[0, 2:]) @ unit)
         return min(thirds) >= alpha_px / 4 and went >= alpha_px / 2
 
-    def _stands_with_its_points(self, t: _Track, carried: int) -> bool:
+    def _stands_with_its_points(self, t: TrackMemory, carried: int) -> bool:
         """Whether the detection ``t`` is seen standing in holds points that came with it
         (``carried`` of them: ``track_stand_carried``): a person who stopped brought theirs;
         a track that slid onto a ghost (the road where a car of the first frames' background
@@ -631,7 +540,7 @@ class ObjectTracker:
             return t.n_points > 0
         return carried >= self.cfg.track_lost_min_points
 
-    def _template(self, t: _Track, obs: Observations) -> Template | None:
+    def _template(self, t: TrackMemory, obs: Observations) -> Template | None:
         """``t``'s box now, with copies of the frame's and the background's pixels in it
         (None: the stay rule is off, or nothing there)."""
         if self.stay_ratio <= 0 or obs.patches is None:
@@ -639,7 +548,7 @@ class ObjectTracker:
         p = obs.patches(t.box)
         return None if p is None else (t.box, p[0].copy(), p[1].copy())
 
-    def _stays(self, t: _Track, obs: Observations) -> bool:
+    def _stays(self, t: TrackMemory, obs: Observations) -> bool:
         """The stay rule: whether the box ``t`` stopped in looks more like it did then
         than like the background there, by ``track_stay_ratio`` (a person standing still
         is still there; where they left, the background is back). If so, the track is
@@ -660,7 +569,7 @@ class ObjectTracker:
         t.box = box
         return True
 
-    def _steadied(self, t: _Track) -> tuple[Box, float]:
+    def _steadied(self, t: TrackMemory) -> tuple[Box, float]:
         """``t``'s box with its rows the envelope (:meth:`_enveloped`), and the width to
         report it with, smoothed from frame to frame (``track_width_smoothing``). Called
         once a frame for every track: it remembers this frame's edges and width."""
@@ -669,7 +578,7 @@ class ObjectTracker:
         t.shown_width = a * t.shown_width + (1 - a) * boxes.width(box)
         return box, t.shown_width
 
-    def _shown(self, t: _Track, box: Box, width: float, obs: Observations) -> Box:
+    def _shown(self, t: TrackMemory, box: Box, width: float, obs: Observations) -> Box:
         """The reported box: ``box``'s rows, ``width`` wide, centred where ``box`` is or,
         where ``t`` was measured this frame, at the mean column of the foreground inside
         ``box`` (``track_centre_on_foreground``)."""
@@ -680,7 +589,7 @@ class ObjectTracker:
             cx = boxes.centre(box)[0]
         return (cx - width / 2, y1, cx + width / 2, y2)
 
-    def _enveloped(self, t: _Track) -> Box:
+    def _enveloped(self, t: TrackMemory) -> Box:
         """The box with its columns as they are, its rows the envelope of the
         last ``envelope`` frames' top and bottom edges, each moved on with the track since
         (a head or feet in and out of the foreground from frame to frame do not make the
@@ -694,7 +603,7 @@ class ObjectTracker:
         t.edges = [*t.edges, (y1, y2)][-(self.envelope - 1) :]
         return box
 
-    def _looks_like_person(self, t: _Track, gray: npt.NDArray[np.uint8] | None) -> bool:
+    def _looks_like_person(self, t: TrackMemory, gray: npt.NDArray[np.uint8] | None) -> bool:
         """The appearance check of a track seen in ``gray`` that has not travelled far
         enough to be confirmed: its box scored when its turn has come (every few frames),
         and whether the mean of its scores so far says person."""
@@ -714,7 +623,7 @@ class ObjectTracker:
             if t.phase == "seen" and self.frame >= t.next_look:
                 self._score(t, gray, self.look_every)
 
-    def _tau(self, t: _Track) -> int:
+    def _tau(self, t: TrackMemory) -> int:
         """Track ``t``'s tau: ``person_estimation_frames`` once it looks like a person."""
         return self.person_tau if self._verdict(t) else self.tau
 
@@ -729,13 +638,13 @@ class ObjectTracker:
         held = np.isin(track_of, np.array(people, np.int32))
         return np.where(held, np.int32(self.person_tau), np.int32(self.tau)).astype(np.int32)
 
-    def _verdict(self, t: _Track) -> bool | None:
+    def _verdict(self, t: TrackMemory) -> bool | None:
         """Whether ``t`` looks like a person so far (None: not looked at)."""
         if self.scorer is None or not t.looks:
             return None
         return t.look_sum >= self.min_look * t.looks
 
-    def _score(self, t: _Track, gray: npt.NDArray[np.uint8], every: int) -> None:
+    def _score(self, t: TrackMemory, gray: npt.NDArray[np.uint8], every: int) -> None:
         assert self.scorer is not None
         t.look_sum += self.scorer.score(gray, t.box)
         t.looks += 1
@@ -752,8 +661,8 @@ class ObjectTracker:
             return
         t = self.tracks[ti]
         c, h = boxes.centre(t.box), boxes.height(t.box)
-        born, heading = self.frame - t.age, _heading(t)  # age: frames since its birth
-        found: tuple[float, _Track] | None = None
+        born, heading = self.frame - t.age, t.heading()  # age: frames since its birth
+        found: tuple[float, TrackMemory] | None = None
         alive = [o for o in self.tracks if o.phase in ("lost", "merged")]
         for o in alive + [o for _, o in self.ended]:
             if o is t or o.gone or o.seen >= born:
@@ -764,7 +673,7 @@ class ObjectTracker:
                 <= self.cfg.track_relink_height
             ):
                 continue
-            vx, vy = _heading(o)
+            vx, vy = o.heading()
             if not same_way(
                 (vx, vy),
                 heading,
@@ -789,7 +698,7 @@ class ObjectTracker:
         o.gone = True
         self.ended = [(f, e) for f, e in self.ended if e is not o]
 
-    def _travel_needed(self, t: _Track, nuisance: NuisanceMap | None) -> float:
+    def _travel_needed(self, t: TrackMemory, nuisance: NuisanceMap | None) -> float:
         """How far (a fraction of its smaller side) ``t`` must travel to be confirmed."""
         need = self.min_travel_fraction
         if nuisance is not None and self.nuisance_travel_fraction > 0:
@@ -824,13 +733,6 @@ class ObjectTracker:
         fr.out_track[:] = ids[first]
         return n_points.tolist(), n_moving.tolist(), n_carried.tolist()
 
-    def _alone(self, ti: int, box: Box, fr: _Frame) -> bool:
-        """Whether ``box`` is one object: where the person scale knows its row, whether it
-        fits one person; elsewhere, whether no other track's prediction reaches into it."""
-        if self.scale.knows(box[3]):
-            return self.scale.holds_one(box)
-        return not others_reach(ti, box, fr.pred)
-
     def _join_duplicates(self, fr: _Frame) -> None:
         """Stage 7: stacked tracks whose points moved together over the window become one
         (merged ones too: pieces of one person in one detection look like two objects
@@ -843,7 +745,7 @@ class ObjectTracker:
             for j in range(i + 1, len(seen))
             if box[i][0] < box[j][2]
             and box[j][0] < box[i][2]  # sharing columns at all
-            and self._stacked_as_one(box[i], box[j])
+            and self.shapes.stacked_as_one(box[i], box[j])
         ]
         if not pairs:
             return
@@ -865,20 +767,6 @@ class ObjectTracker:
             fr.out_track[fr.out_track == drop.id] = keep.id
             drop.gone = True
 
-    def _stacked_as_one(self, a: Box, b: Box) -> bool:
-        """Whether boxes ``a`` and ``b`` are stacked into one upright object: sharing
-        columns, the union taller than wide and, where the person scale knows the row, no
-        larger than one person (without it: overlapping or nearly touching)."""
-        if boxes.x_overlap(a, b) < self.cfg.track_duplicate_x_overlap:
-            return False
-        u = boxes.union(a, b)
-        if boxes.height(u) < self.cfg.track_duplicate_aspect * boxes.width(u):
-            return False
-        if self.scale.knows(u[3]):
-            return self.scale.holds_one(u)
-        gap = max(a[1], b[1]) - min(a[3], b[3])
-        return gap <= self.cfg.track_duplicate_gap * min(boxes.height(a), boxes.height(b))
-
     def _births(self, fr: _Frame) -> None:
         taken = set(fr.assigned.values()) | {d for v in fr.extra.values() for d in v}
         observed = [t.box for t in self.tracks if t.phase in ("seen", "merged")]
@@ -888,7 +776,7 @@ class ObjectTracker:
                 continue
             if any(boxes.cover(d.box, o) >= self.cfg.track_birth_cover for o in observed):
                 continue  # a piece of an object already tracked
-            t = _Track(self.next_id, d.box, (boxes.width(d.box), boxes.height(d.box)))
+            t = TrackMemory(self.next_id, d.box, (boxes.width(d.box), boxes.height(d.box)))
             t.seen = self.frame
             t.seen_box = d.box
             self.next_id += 1
@@ -925,7 +813,7 @@ class ObjectTracker:
                 continue
             self.scale.add(t.id, b[3], h, w)
 
-    def _reportable(self, t: _Track, wh: tuple[int, int]) -> bool:
+    def _reportable(self, t: TrackMemory, wh: tuple[int, int]) -> bool:
         """Stage 10: a confirmed track is reported while it moves; while it does not, the
         estimator holds it (``frames_left > 0``) once it has been seen moving in at least
         tau frames (a track that barely moved is more often a fragment, a reflection or a
@@ -941,23 +829,7 @@ class ObjectTracker:
             return False
         if t.lost and t.n_points < self.cfg.track_lost_min_points and not t.staying:
             return False
-        return self._plausible(t.box, wh)
-
-    def _plausible(self, b: Box, wh: tuple[int, int]) -> bool:
-        """Whether ``b`` can be a person where the person scale knows its row: its height
-        within bounds of a person's there (unless the top or bottom edge of the frame cuts
-        it) and its width no more than a few people's (unless a side edge cuts it)."""
-        if not self.scale.knows(b[3]):
-            return True
-        pw, ph = self.scale.size_at(b[3])
-        if (
-            not boxes.cut_rows(b, wh)
-            and not self.cfg.track_plausible_min_height * ph
-            <= boxes.height(b)
-            <= self.cfg.track_plausible_max_height * ph
-        ):
-            return False
-        return boxes.cut_columns(b, wh) or boxes.width(b) <= self.cfg.track_plausible_max_width * pw
+        return self.shapes.plausible(t.box, wh)
 
     def _stacked(self, ti: int, b: Box, fr: _Frame) -> bool:
         """Whether a sizeable blob not part of track ``ti`` lies just above or below its box
@@ -976,7 +848,7 @@ class ObjectTracker:
         return False
 
     def _forget(self) -> None:
-        keep: list[_Track] = []
+        keep: list[TrackMemory] = []
         for t in self.tracks:
             if t.gone:
                 continue
@@ -1014,7 +886,7 @@ class ObjectTracker:
         elif (
             t.confirmed
             and boxes.area(box) > self.cfg.track_grown_area * remembered
-            and not self._alone(ti, box, fr)
+            and not self.shapes.alone(ti, box, fr.pred)
         ):
             # Suddenly much larger: another object joined the detection (or its shadow did).
             box = boxes.clamp_centre_into(pred, t.size, box)
@@ -1031,7 +903,7 @@ class ObjectTracker:
         self._follow(t, box, fr.flows[ti])
         t.seen_box = t.box
 
-    def _follow(self, t: _Track, box: Box, flow: tuple[float, float] | None) -> None:
+    def _follow(self, t: TrackMemory, box: Box, flow: tuple[float, float] | None) -> None:
         """Move the track to ``box``; its velocity from its points' flow when it has one,
         else from the change of its box centre."""
         if flow is None:

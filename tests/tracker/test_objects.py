@@ -11,7 +11,8 @@ from tracker import Tracker, TrackerConfig, boxes
 from tracker.counting import Line, count_tracks
 from tracker.detections import Detection
 from tracker.foreground import Foreground
-from tracker.objects import ObjectTracker, Observations, _Frame, _Track
+from tracker.lifecycle import TrackMemory
+from tracker.objects import ObjectTracker, Observations, _Frame
 from tracker.synth import Scene, SceneObject, street_scene
 
 
@@ -184,7 +185,7 @@ def test_the_reported_box_is_the_envelope_of_its_last_edges() -> None:
     """Feet lost for a frame do not lift the reported bottom; the envelope follows the
     track's vertical motion and forgets edges older than its length."""
     ot = ObjectTracker(TrackerConfig(track_envelope_frames=3), 240)
-    t = _Track(1, (10.0, 20.0, 30.0, 100.0), (20.0, 80.0), velocity=(0.0, 2.0))
+    t = TrackMemory(1, (10.0, 20.0, 30.0, 100.0), (20.0, 80.0), velocity=(0.0, 2.0))
     assert ot._enveloped(t) == (10.0, 20.0, 30.0, 100.0)
     t.box = (10.0, 22.0, 30.0, 80.0)  # moved down by 2, the feet lost
     assert ot._enveloped(t) == (10.0, 22.0, 30.0, 102.0)
@@ -251,7 +252,7 @@ def test_the_reported_width_is_smoothed_and_its_centre_follows_the_foreground(
         track_envelope_frames=1, track_centre_on_foreground=centre, track_width_smoothing=0.5
     )
     ot = ObjectTracker(config, 240)
-    t = _Track(1, (150.0, 60.0, 170.0, 140.0), (20.0, 80.0), seen=ot.frame)
+    t = TrackMemory(1, (150.0, 60.0, 170.0, 140.0), (20.0, 80.0), seen=ot.frame)
     assert ot._shown(t, *ot._steadied(t), _observations(fg)) == (150.0, 60.0, 170.0, 140.0)
     # Twice as wide, all of it to the left of the foreground: half the change of width
     # (smoothing 0.5), centred on the foreground (column 160) or on the box (150).
@@ -279,7 +280,7 @@ def test_a_persons_tracked_box_is_centred_on_its_foreground(person: bool, on: bo
     fg.update(img, None)
     ot = ObjectTracker(TrackerConfig(track_centre_people=on), 240)
     box = (150.0, 60.0, 185.0, 140.0)
-    t = _Track(1, box, (35.0, 80.0))
+    t = TrackMemory(1, box, (35.0, 80.0))
     t.looks, t.look_sum = 1, (0.0 if person else -5.0)  # one look: above or below the cut
     ot.tracks = [t]
     none = np.zeros(0, np.int32)
@@ -296,7 +297,7 @@ def test_a_persons_tracked_box_is_centred_on_its_foreground(person: bool, on: bo
 @pytest.mark.parametrize("person", [True, False])
 def test_a_person_and_its_points_are_held_for_person_estimation_frames(person: bool) -> None:
     ot = ObjectTracker(TrackerConfig(estimation_frames=10, person_estimation_frames=25), 240)
-    t = _Track(7, (100.0, 60.0, 120.0, 140.0), (20.0, 80.0))
+    t = TrackMemory(7, (100.0, 60.0, 120.0, 140.0), (20.0, 80.0))
     t.looks, t.look_sum = 1, (0.0 if person else -5.0)  # one look: above or below the cut
     ot.tracks = [t]
     tau = ot.point_tau(np.array([7, -1, 3], np.int32))
@@ -387,7 +388,7 @@ def test_a_lost_tracks_claim_reaches_up_and_down_by_its_height(
     ot = ObjectTracker(TrackerConfig(), 240)
     w, h = size
     box = (150.0 - w / 2, 150.0 - h / 2, 150.0 + w / 2, 150.0 + h / 2)
-    t = _Track(1, box, size, confirmed=True, lost=1)
+    t = TrackMemory(1, box, size, confirmed=True, lost=1)
     ot.tracks = [t]
     crown = Detection((140.0, 100.0, 160.0, 120.0), (0,), 400.0)  # centre 40 px above
     none = np.zeros(0, np.int32)
