@@ -1,21 +1,28 @@
-"""A track's life in the object layer: its memory across frames and its phase.
+"""A track's life in the object layer: its memory across frames, its phase, and the
+track-level tests that read only its own record.
 
 The stages of :class:`tracker.objects.ObjectTracker` (match, observe, confirm, report,
 forget) read and update one :class:`TrackMemory` per track; :data:`Phase` is the one list
 of the states a track goes through, derived from its flags so that no stage can set a
-state the flags contradict.
+state the flags contradict. The slow test (``track_slow_frames``) and the stay rule
+(``track_stay_ratio``) are its methods: each needs nothing but the track's record and
+this frame's pixels.
 """
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from dataclasses import dataclass, field
 from typing import Literal
 
 import numpy as np
 import numpy.typing as npt
 
+from . import boxes
 from .types import Box
 
+Patches = Callable[[Box], tuple[npt.NDArray[np.uint8], npt.NDArray[np.uint8]] | None]
+"""A box's pixels in the current frame and in the background model."""
 Template = tuple[Box, npt.NDArray[np.uint8], npt.NDArray[np.uint8]]
 """The stay rule's memory of a track: its box when it stopped, the frame's and the
 background's pixels in it then."""
@@ -69,7 +76,7 @@ class TrackMemory:
     # The frame it was last measured on its own, and its box then (for relinking).
     seen: int = 0
     seen_box: Box = (0.0, 0.0, 0.0, 0.0)
-    # The stay rule (``track_stay_ratio``, :meth:`ObjectTracker._stays`): its box when it
+    # The stay rule (``track_stay_ratio``, :meth:`stays`): its box when it
     # stopped, the frame's and the background's pixels in it then, and whether it stays.
     template: Template | None = None
     staying: bool = False
@@ -95,3 +102,62 @@ class TrackMemory:
     def heading(self) -> tuple[float, float]:
         """Its mean velocity since it was born, pixels per frame."""
         return (self.drift[0] / max(self.age, 1), self.drift[1] / max(self.age, 1))
+
+    def slow_test(self, flow: tuple[float, float] | None, alpha_px: float, frames: int) -> bool:
+        """The slow test (``track_slow_frames``, here ``frames``; 0: off): whether, over its
+        last frames seen on its own with no point moving, the median flow of all its points
+        has carried it
+        alpha, each third of those frames a quarter of alpha the same way (a sway turns
+        back, a person who stops slows down), and its box has gone half of alpha that way
+        too (points sliding along an edge of something that stands do not move its box). A
+        walker far away or walking in depth goes on more slowly than any of its points'
+        windows can tell. ``flow`` is this frame's (None: not seen on its own, or a point
+        of it moving; the record starts again)."""
+        n = frames
+        if n <= 0:
+            return False
+        if flow is None:
+            self.slow_flows.clear()
+            return False
+        self.slow_flows.append((*flow, *boxes.centre(self.box)))
+        del self.slow_flows[:-n]
+        if len(self.slow_flows) < n:
+            return False
+        rec = np.asarray(self.slow_flows, np.float64)
+        total = rec[:, :2].sum(axis=0)
+        norm = float(np.hypot(*total))
+        if norm < alpha_px:
+            return False
+        unit = total / norm
+        thirds = [float(part.sum(axis=0) @ unit) for part in np.array_split(rec[:, :2], 3)]
+        went = float((rec[-1, 2:] - rec[0, 2:]) @ unit)
+        return min(thirds) >= alpha_px / 4 and went >= alpha_px / 2
+
+    def template_now(self, patches: Patches | None, stay_ratio: float) -> Template | None:
+        """Its box now, with copies of the frame's and the background's pixels in it
+        (None: the stay rule is off, ``stay_ratio`` 0, or nothing there)."""
+        if stay_ratio <= 0 or patches is None:
+            return None
+        p = patches(self.box)
+        return None if p is None else (self.box, p[0].copy(), p[1].copy())
+
+    def stays(self, patches: Patches | None, stay_ratio: float) -> bool:
+        """The stay rule: whether the box it stopped in looks more like it did then than
+        like the background there, by ``stay_ratio`` (``track_stay_ratio``: a person
+        standing still is still there; where they left, the background is back). If so,
+        it is held in that box."""
+        if self.template is None or patches is None:
+            return False
+        box, then, backdrop = self.template
+        p = patches(box)
+        if p is None:
+            return False
+        # The same box: the same pixels, give or take the edge of the frame.
+        h, w = min(p[0].shape[0], then.shape[0]), min(p[0].shape[1], then.shape[1])
+        now = p[0][:h, :w].astype(np.int16)
+        d_then = float(np.abs(now - then[:h, :w]).mean())
+        d_background = float(np.abs(now - backdrop[:h, :w]).mean())
+        if d_then >= stay_ratio * d_background:
+            return False
+        self.box = box
+        return True

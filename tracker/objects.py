@@ -80,7 +80,7 @@ from .appearance import PersonScorer
 from .config import TrackerConfig
 from .detections import Detection, MaskOf, detect
 from .foreground import Blob
-from .lifecycle import Template, TrackMemory
+from .lifecycle import Patches, TrackMemory
 from .matching import (
     greedy_assignment,
     group_medians,
@@ -94,9 +94,6 @@ from .nuisance import NuisanceMap
 from .plausibility import Plausibility
 from .scale import PersonScale
 from .types import Box, Track
-
-Patches = Callable[[Box], tuple[npt.NDArray[np.uint8], npt.NDArray[np.uint8]] | None]
-"""A box's pixels in the current frame and in the background model."""
 
 
 @dataclass(frozen=True)
@@ -199,9 +196,9 @@ class ObjectTracker:
         that sways in place never gets far for long), the
         ``appearance_*`` settings (a track that looks like a person needs no travel),
         ``track_relink_frames`` (:meth:`_relink`), ``track_partial_area`` and
-        ``track_size_smoothing`` (:meth:`_observe`), ``track_stay_ratio`` (:meth:`_stays`),
-        ``track_merge_velocity_frames`` (:meth:`_crossing_merges`: a crossing track keeps its
-        velocity).
+        ``track_size_smoothing`` (:meth:`_observe`), ``track_stay_ratio``
+        (:meth:`TrackMemory.stays`), ``track_merge_velocity_frames``
+        (:meth:`_crossing_merges`: a crossing track keeps its velocity).
     frame_height : rows of the frames, pixels (for the person scale).
     """
 
@@ -466,7 +463,11 @@ class ObjectTracker:
         for ti, t in enumerate(self.tracks):
             t.n_points = n_points[ti]
             alone_still = t.lost == 0 and not t.merged and n_moving[ti] == 0
-            t.slow = self._slow(t, fr.all_flows[ti] if alone_still else None, fr.obs.alpha_px)
+            t.slow = t.slow_test(
+                fr.all_flows[ti] if alone_still else None,
+                fr.obs.alpha_px,
+                self.cfg.track_slow_frames,
+            )
             t.moving = t.slow or n_moving[ti] >= (
                 1 if t.lost == 0 else self.cfg.track_lost_min_points
             )
@@ -485,11 +486,11 @@ class ObjectTracker:
                     t.box
                 )
                 if t.template is None and seen and still and t.confirmed:
-                    t.template = self._template(t, fr.obs)
+                    t.template = t.template_now(fr.obs.patches, self.stay_ratio)
                 # The countdown runs once the track is no longer seen standing: a person who
                 # stopped stays reported while the foreground still shows them, and then
                 # while their box still looks like them (the stay rule).
-                t.staying = t.lost > 0 and not t.merged and self._stays(t, fr.obs)
+                t.staying = t.lost > 0 and not t.merged and t.stays(fr.obs.patches, self.stay_ratio)
                 if not (seen or t.staying):
                     t.frames_left = max(t.frames_left - 1, 0)
             if not t.confirmed and t.moving_frames >= self.min_moving_frames:
@@ -502,35 +503,6 @@ class ObjectTracker:
                     t.frames_left = self._tau(t)
                     self._relink(ti, fr)
 
-    def _slow(self, t: TrackMemory, flow: tuple[float, float] | None, alpha_px: float) -> bool:
-        """The slow test (``track_slow_frames``): whether, over its last frames seen on its
-        own with no point moving, the median flow of all of ``t``'s points has carried it
-        alpha, each third of those frames a quarter of alpha the same way (a sway turns
-        back, a person who stops slows down), and its box has gone half of alpha that way
-        too (points sliding along an edge of something that stands do not move its box). A
-        walker far away or walking in depth goes on more slowly than any of its points'
-        windows can tell. ``flow`` is this frame's (None: not seen on its own, or a point
-        of it moving; the record starts again)."""
-        n = self.cfg.track_slow_frames
-        if n <= 0:
-            return False
-        if flow is None:
-            t.slow_flows.clear()
-            return False
-        t.slow_flows.append((*flow, *boxes.centre(t.box)))
-        del t.slow_flows[:-n]
-        if len(t.slow_flows) < n:
-            return False
-        rec = np.asarray(t.slow_flows, np.float64)
-        total = rec[:, :2].sum(axis=0)
-        norm = float(np.hypot(*total))
-        if norm < alpha_px:
-            return False
-        unit = total / norm
-        thirds = [float(part.sum(axis=0) @ unit) for part in np.array_split(rec[:, :2], 3)]
-        went = float((rec[-1, 2:] - rec[0, 2:]) @ unit)
-        return min(thirds) >= alpha_px / 4 and went >= alpha_px / 2
-
     def _stands_with_its_points(self, t: TrackMemory, carried: int) -> bool:
         """Whether the detection ``t`` is seen standing in holds points that came with it
         (``carried`` of them: ``track_stand_carried``): a person who stopped brought theirs;
@@ -539,35 +511,6 @@ class ObjectTracker:
         if not self.cfg.track_stand_carried:
             return t.n_points > 0
         return carried >= self.cfg.track_lost_min_points
-
-    def _template(self, t: TrackMemory, obs: Observations) -> Template | None:
-        """``t``'s box now, with copies of the frame's and the background's pixels in it
-        (None: the stay rule is off, or nothing there)."""
-        if self.stay_ratio <= 0 or obs.patches is None:
-            return None
-        p = obs.patches(t.box)
-        return None if p is None else (t.box, p[0].copy(), p[1].copy())
-
-    def _stays(self, t: TrackMemory, obs: Observations) -> bool:
-        """The stay rule: whether the box ``t`` stopped in looks more like it did then
-        than like the background there, by ``track_stay_ratio`` (a person standing still
-        is still there; where they left, the background is back). If so, the track is
-        held in that box."""
-        if t.template is None or obs.patches is None:
-            return False
-        box, then, backdrop = t.template
-        p = obs.patches(box)
-        if p is None:
-            return False
-        # The same box: the same pixels, give or take the edge of the frame.
-        h, w = min(p[0].shape[0], then.shape[0]), min(p[0].shape[1], then.shape[1])
-        now = p[0][:h, :w].astype(np.int16)
-        d_then = float(np.abs(now - then[:h, :w]).mean())
-        d_background = float(np.abs(now - backdrop[:h, :w]).mean())
-        if d_then >= self.stay_ratio * d_background:
-            return False
-        t.box = box
-        return True
 
     def _steadied(self, t: TrackMemory) -> tuple[Box, float]:
         """``t``'s box with its rows the envelope (:meth:`_enveloped`), and the width to
