@@ -31,14 +31,18 @@ $FLOWSENTRY_DATA.
 machine drifts): REV's tree is exported (``git archive``) and its own copy of this script
 run there with the same arguments, and this tree's; ``--rounds N`` runs the pair N times,
 REV first in odd rounds and second in even ones (the second of a pair measures a few per
-cent slower whatever the code). REV must have this script (it came with commit 5660ba4);
-for an older tree, ``benchmarks/service_streams.py`` measures the whole service instead.
+cent slower whatever the code), and ends with a summary: each stage's mean over the rounds
+in both trees, and the geometric mean and range of this tree's figure over REV's, round by
+round (the table ``docs/service.md`` shows). REV must have this script (it came with
+commit 5660ba4); for an older tree, ``benchmarks/service_streams.py`` measures the whole
+service instead.
 """
 
 from __future__ import annotations
 
 import argparse
 import collections
+import math
 import multiprocessing as mp
 import os
 import subprocess
@@ -235,21 +239,77 @@ def run_ledger(script: Path, argv: list[str], what: str) -> str:
     return run.stdout
 
 
+Figures = dict[str, list[float]]
+"""A printed ledger's rows: each stage's figures, one per column (stream count)."""
+
+
+def parse_ledger(text: str) -> tuple[list[str], Figures]:
+    """The column names (``1 stream``, ``8 streams``...) and rows of a printed ledger."""
+    columns: list[str] = []
+    rows: Figures = {}
+    for line in text.splitlines():
+        cells = [c.strip() for c in line.strip().strip("|").split("|")]
+        if not line.startswith("| ") or len(cells) < 2:
+            continue
+        if cells[0].startswith("stage"):
+            columns = cells[1:]
+            continue
+        try:
+            rows[cells[0]] = [float(c) for c in cells[1:]]
+        except ValueError:
+            continue  # the separator row
+    return columns, rows
+
+
+def summary(rev: str, columns: list[str], old: list[Figures], new: list[Figures]) -> str:
+    """Both trees' rounds side by side: each stage's mean, and the geometric mean and
+    range over rounds of this tree's figure over ``rev``'s (rows both trees print)."""
+    lines = [
+        f"| stage (mean of {len(old)} rounds) | {rev} | this tree | "
+        f"this / {rev}, geometric mean (range over rounds) |",
+        "|---|---|---|---|",
+    ]
+    for stage in old[0]:
+        if stage not in new[0]:
+            continue
+        for c, column in enumerate(columns):
+            a = [r[stage][c] for r in old]
+            b = [r[stage][c] for r in new]
+            ratios = [y / x for x, y in zip(a, b, strict=True) if x > 0]
+            if not ratios:
+                continue
+            g = math.exp(sum(math.log(q) for q in ratios) / len(ratios)) if all(ratios) else 0.0
+            label = stage if len(columns) == 1 else f"{stage}, {column}"
+            lines.append(
+                f"| {label} | {sum(a) / len(a):.3f} | {sum(b) / len(b):.3f} | "
+                f"{g:.2f} ({min(ratios):.2f}-{max(ratios):.2f}) |"
+            )
+    return "\n".join(lines)
+
+
 def compare(rev: str, rounds: int, argv: list[str]) -> None:
-    """The ledgers of ``rev`` and of this tree, ``rounds`` pairs, in ABBA order."""
+    """The ledgers of ``rev`` and of this tree, ``rounds`` pairs, in ABBA order, then
+    their summary (:func:`summary`)."""
     here = subprocess.run(
         ["git", "-C", str(ROOT), "describe", "--always", "--dirty"], capture_output=True, text=True
     ).stdout.strip()
+    this = f"this tree, {here}"
+    parsed: dict[str, list[Figures]] = {rev: [], this: []}
+    columns: list[str] = []
     with tempfile.TemporaryDirectory() as tmp:
-        trees = {rev: export(rev, Path(tmp)), f"this tree, {here}": Path(__file__).resolve()}
+        trees = {rev: export(rev, Path(tmp)), this: Path(__file__).resolve()}
         for k in range(rounds):
             # REV first in odd rounds, this tree first in even ones: the second run of a
             # pair measured a few per cent slower, whatever the code (decoding too).
             order = list(trees) if k % 2 == 0 else list(trees)[::-1]
             print(f"round {k + 1}: {order[0]}, then {order[1]} ...", file=sys.stderr)
             for name in order:
-                print(f"## {name} (round {k + 1})\n\n{run_ledger(trees[name], argv, name)}")
+                text = run_ledger(trees[name], argv, name)
+                print(f"## {name} (round {k + 1})\n\n{text}")
                 sys.stdout.flush()
+                columns, rows = parse_ledger(text)
+                parsed[name].append(rows)
+    print(f"## Summary: {this} against {rev}\n\n{summary(rev, columns, parsed[rev], parsed[this])}")
 
 
 def main() -> int:
