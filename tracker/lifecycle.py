@@ -29,11 +29,11 @@ background's pixels in it then."""
 
 
 Phase = Literal["tentative", "seen", "merged", "lost", "gone"]
-"""Where a track is in its life (:attr:`TrackMemory.phase`): ``tentative`` until it is confirmed
-(stage 6); then, each frame, ``seen`` (matched to a detection of its own), ``merged``
-(inside another object's detection), ``lost`` (no detection: it follows its points or
-its velocity, for ``track_max_lost_frames`` at most); ``gone`` once joined into another
-track (dropped at the end of the frame)."""
+"""Where a track is in its life (:attr:`TrackMemory.phase`): ``tentative`` until it is
+confirmed (stage 6); then, each frame, ``seen`` (matched to a detection of its own),
+``merged`` (inside another object's detection), ``lost`` (no detection: it follows its
+points or its velocity, for ``track_max_lost_frames`` at most); ``gone`` once joined into
+another track (dropped at the end of the frame)."""
 
 
 @dataclass
@@ -76,8 +76,8 @@ class TrackMemory:
     # The frame it was last measured on its own, and its box then (for relinking).
     seen: int = 0
     seen_box: Box = (0.0, 0.0, 0.0, 0.0)
-    # The stay rule (``track_stay_ratio``, :meth:`stays`): its box when it
-    # stopped, the frame's and the background's pixels in it then, and whether it stays.
+    # The stay rule (``track_stay_ratio``, :meth:`stays`): its box when it stopped, the
+    # frame's and the background's pixels in it then, and whether it stays.
     template: Template | None = None
     staying: bool = False
     # Whether it has been reported in the moving state (``track_hold_reported``).
@@ -106,22 +106,20 @@ class TrackMemory:
     def slow_test(self, flow: tuple[float, float] | None, alpha_px: float, frames: int) -> bool:
         """The slow test (``track_slow_frames``, here ``frames``; 0: off): whether, over its
         last frames seen on its own with no point moving, the median flow of all its points
-        has carried it
-        alpha, each third of those frames a quarter of alpha the same way (a sway turns
-        back, a person who stops slows down), and its box has gone half of alpha that way
-        too (points sliding along an edge of something that stands do not move its box). A
-        walker far away or walking in depth goes on more slowly than any of its points'
-        windows can tell. ``flow`` is this frame's (None: not seen on its own, or a point
-        of it moving; the record starts again)."""
-        n = frames
-        if n <= 0:
+        has carried it alpha, each third of those frames a quarter of alpha the same way (a
+        sway turns back, a person who stops slows down), and its box has gone half of alpha
+        that way too (points sliding along an edge of something that stands do not move its
+        box). A walker far away or walking in depth goes on more slowly than any of its
+        points' windows can tell. ``flow`` is this frame's (None: not seen on its own, or a
+        point of it moving; the record starts again)."""
+        if frames <= 0:
             return False
         if flow is None:
             self.slow_flows.clear()
             return False
         self.slow_flows.append((*flow, *boxes.centre(self.box)))
-        del self.slow_flows[:-n]
-        if len(self.slow_flows) < n:
+        del self.slow_flows[:-frames]
+        if len(self.slow_flows) < frames:
             return False
         rec = np.asarray(self.slow_flows, np.float64)
         total = rec[:, :2].sum(axis=0)
