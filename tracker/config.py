@@ -162,9 +162,13 @@ class TrackerConfig:
     # foliage, water or a flag sway in place and their flow cancels out within a period;
     # a car or a walker goes on. A track that looks like a person
     # (``appearance_check``) needs no travel. 0 = no such test (docs/tracker.md, "Nuisance
-    # motion").
+    # motion"). The travel asked is also at least ``track_min_travel_alphas`` times alpha
+    # (the moving window's threshold at this frame size): a quarter of a sliver's side is
+    # a pixel, which any ripple travels (0 = no floor; docs/tracker.md, "Nuisance motion",
+    # "A floor in alphas").
     track_min_moving_frames: int = 3
     track_min_travel_fraction: float = 0.25
+    track_min_travel_alphas: float = 0.5
     track_travel_frames: int = 0
     # A track seen on its own with no point moving is also moving when, over its last this
     # many such frames, the median flow of all its points has carried it alpha, each third
@@ -446,6 +450,7 @@ class TrackerConfig:
             "guard_brightness_step": (0.0, 255.0, False),
             "harris_k": (0.0, 1.0, False),
             "track_min_travel_fraction": (0.0, 100.0, True),
+            "track_min_travel_alphas": (0.0, 100.0, True),
             "track_partial_area": (0.0, 1.0, True),
             "track_size_smoothing": (0.0, 1.0, True),
             "track_width_smoothing": (0.0, 1.0, True),

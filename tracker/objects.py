@@ -190,10 +190,10 @@ class ObjectTracker:
         that looks like a person, and of its points), ``track_max_lost_frames`` (frames a
         confirmed track survives without a detection; 0 = its tau), ``min_object_area_fraction``
         (smallest detection that can be an object on its own), ``object_max_elongation``
-        (the thinnest), ``track_min_travel_fraction`` and the ``nuisance_*`` settings
-        (how far a track's points must have carried it from where it was born before it
-        is confirmed, no sooner than ``track_travel_frames`` after its birth: something
-        that sways in place never gets far for long), the
+        (the thinnest), ``track_min_travel_fraction``, ``track_min_travel_alphas`` and the
+        ``nuisance_*`` settings (how far a track's points must have carried it from where
+        it was born before it is confirmed, no sooner than ``track_travel_frames`` after
+        its birth: something that sways in place never gets far for long), the
         ``appearance_*`` settings (a track that looks like a person needs no travel),
         ``track_relink_frames`` (:meth:`_relink`), ``track_partial_area`` and
         ``track_size_smoothing`` (:meth:`_observe`), ``track_stay_ratio``
@@ -210,6 +210,7 @@ class ObjectTracker:
         self.min_area_fraction = config.min_object_area_fraction
         self.min_travel_fraction = config.track_min_travel_fraction
         self.travel_frames = config.track_travel_frames
+        self.min_travel_alphas = config.track_min_travel_alphas
         self.nuisance_travel_fraction = config.nuisance_travel_fraction
         self.nuisance_full_level = config.nuisance_full_level
         self.partial_area = config.track_partial_area
@@ -497,7 +498,8 @@ class ObjectTracker:
                 # Travel counts once the track is ``travel_frames`` old: a sway carries its
                 # points as far as a walker in half its period, then back.
                 need = self._travel_needed(t, fr.obs.nuisance)
-                far = need <= 0 or (t.age >= self.travel_frames and t.travel >= need * min(t.size))
+                need_px = max(need * min(t.size), self.min_travel_alphas * fr.obs.alpha_px)
+                far = need <= 0 or (t.age >= self.travel_frames and t.travel >= need_px)
                 if far or (t.lost == 0 and self._looks_like_person(t, fr.obs.gray)):
                     t.confirmed = True
                     t.frames_left = self._tau(t)
