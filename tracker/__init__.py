@@ -8,11 +8,14 @@ stdlib, numpy and OpenCV only. ``demo_scene``, ``street_scene``, ``nuisance_scen
 ``random_scene`` render synthetic scenes with their ground truth (the service's demo stream
 plays the first); ``boxes`` is the box geometry (IoU, containment, centres) the evaluation
 and the baselines build on; ``counting`` the counting lines' rule (the service's and the
-evaluation's); ``appearance`` the optional check of whether a box looks like a person.
+evaluation's); ``appearance`` the optional check of whether a box looks like a person;
+``corners`` where feature points go (``PointGenerator``: another generator can be given to
+the tracker).
 """
 
-from . import appearance, boxes, counting
-from .config import CORNER_GENERATORS, TrackerConfig
+from . import appearance, boxes, corners, counting
+from .config import TrackerConfig
+from .corners import PointGenerator
 from .draw import draw_result
 from .nuisance import NuisancePicture
 from .nuisance_fx import NUISANCE_KINDS, Nuisance
@@ -30,12 +33,13 @@ from .types import (
 )
 
 __all__ = [
-    "CORNER_GENERATORS",
     "NUISANCE_KINDS",
     "Nuisance",
     "NuisancePicture",
+    "PointGenerator",
     "appearance",
     "boxes",
+    "corners",
     "counting",
     "Box",
     "FrameFlag",

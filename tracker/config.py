@@ -12,11 +12,7 @@ from __future__ import annotations
 import dataclasses
 import math
 from dataclasses import dataclass
-from typing import Any, Literal, get_args
-
-CornerGenerator = Literal["shi-tomasi", "harris", "grid", "random"]
-"""Where new feature points go (:mod:`tracker.corners`)."""
-CORNER_GENERATORS: tuple[str, ...] = get_args(CornerGenerator)
+from typing import Any
 
 
 def _check(cond: bool, name: str, expected: str, value: object) -> None:
@@ -39,16 +35,13 @@ class TrackerConfig:
     processing_width_px: int = 384
 
     # Feature points, regenerated every ``corner_reset_frames``: Shi-Tomasi corners (Shi &
-    # Tomasi 1994), Harris corners, a regular grid every ``min_distance_px`` (which then
-    # fixes their number: ``max_corners`` is ignored) or random points (tracker/corners.py).
-    # The generator study (python -m flowsentry_eval generators, docs/results.md) chose the
-    # generator and these values on every clip.
-    corner_generator: CornerGenerator = "shi-tomasi"
+    # Tomasi 1994; tracker/corners.py, where another generator can be given to the
+    # tracker). The generator study (python -m flowsentry_eval generators, docs/results.md)
+    # chose the generator and these values on every clip.
     max_corners: int = 150
     corner_quality: float = 0.01
     min_distance_px: float = 10.0
     corner_block_size: int = 7
-    harris_k: float = 0.04  # the Harris detector's k (OpenCV's default)
     corner_reset_frames: int = 60
     # Refill early when fewer than this fraction of ``max_corners`` points are alive.
     refill_below_fraction: float = 0.5
@@ -448,7 +441,6 @@ class TrackerConfig:
             "foreground_close_fraction": (0.0, 1.0, True),
             "foreground_shadow_ratio": (0.0, 1.0, True),
             "guard_brightness_step": (0.0, 255.0, False),
-            "harris_k": (0.0, 1.0, False),
             "track_min_travel_fraction": (0.0, 100.0, True),
             "track_min_travel_alphas": (0.0, 100.0, True),
             "track_partial_area": (0.0, 1.0, True),
@@ -539,12 +531,6 @@ class TrackerConfig:
         ):
             v_small, v_big = getattr(self, small), getattr(self, big)
             _check(not v_small > v_big, small, f"at most {big} ({v_big})", v_small)
-        _check(
-            self.corner_generator in CORNER_GENERATORS,
-            "corner_generator",
-            f"one of {CORNER_GENERATORS}",
-            self.corner_generator,
-        )
         bools = (
             "forward_backward",
             "compensate_camera_motion",

@@ -29,7 +29,7 @@ import numpy.typing as npt
 from . import boxes
 from .camera import estimate_camera_motion
 from .config import TrackerConfig
-from .corners import away_from, capacity, generate, seed_corners
+from .corners import SHI_TOMASI, PointGenerator, away_from, seed_corners
 from .estimator import update_estimator
 from .flow import track_points
 from .foreground import Blob, Foreground
@@ -107,6 +107,8 @@ class Tracker:
     Parameters
     ----------
     config : the parameters; defaults are the tuned values (see ``docs/results.md``).
+    points : where new feature points go (:class:`tracker.corners.PointGenerator`); None:
+        Shi-Tomasi corners, the paper's choice.
 
     Examples
     --------
@@ -115,12 +117,15 @@ class Tracker:
     >>> [(t.id, t.box, t.state) for t in result.tracks]
     """
 
-    def __init__(self, config: TrackerConfig | None = None) -> None:
+    def __init__(
+        self, config: TrackerConfig | None = None, points: PointGenerator | None = None
+    ) -> None:
         if config is None:
             config = TrackerConfig()
         if not isinstance(config, TrackerConfig):
             raise TypeError(f"config: expected TrackerConfig, got {type(config).__name__}")
         self.config = config
+        self.points = SHI_TOMASI if points is None else points
         self.reset()
 
     def reset(self) -> None:
@@ -157,7 +162,7 @@ class Tracker:
         self._next_point_id = 0
         self._since_reset = 0
         self._capacity = cfg.max_corners  # points a processed frame holds (set at frame 1)
-        self._rng = np.random.default_rng(0)  # the "random" generator's draws
+        self._rng = np.random.default_rng(0)  # draws of a generator that draws at random
         self._frame_index = -1
 
     def nuisance(self) -> NuisancePicture:
@@ -199,7 +204,7 @@ class Tracker:
         h, w = gray.shape
         level = float(cv2.mean(gray)[0])
         if self._prev is None:
-            self._capacity = capacity(cfg, w, h)
+            self._capacity = self.points.capacity(cfg, w, h)
             self._prev, self._prev_level = gray, level
             self._seed(gray)
             return self._result((), GlobalMotion.identity(), ())
@@ -391,7 +396,8 @@ class Tracker:
             mask = away_from(roi.shape, self._xy[inside] - (x1, y1), spacing)
             if mask is None:
                 mask = np.full(roi.shape, 255, np.uint8)
-            c = generate(roi, mask, cfg.points_per_blob - counts[k], spacing, 3, cfg, self._rng)
+            need = cfg.points_per_blob - counts[k]
+            c = self.points.generate(roi, mask, need, spacing, 3, cfg, self._rng)
             if len(c):
                 found.append(c + np.array([x1, y1], np.float32))
         if not found:
@@ -431,7 +437,7 @@ class Tracker:
 
     def _seed(self, gray: npt.NDArray[np.uint8]) -> None:
         self._since_reset = 0
-        self._add_points(seed_corners(gray, self._xy, self.config, self._rng))
+        self._add_points(seed_corners(gray, self._xy, self.config, self._rng, self.points))
 
     def _add_points(self, new: npt.NDArray[np.float32]) -> None:
         m = int(new.shape[0])

@@ -42,13 +42,129 @@ import cv2
 import numpy as np
 import numpy.typing as npt
 
-from tracker import CORNER_GENERATORS, Box, Tracker, TrackerConfig
+from tracker import Box, PointGenerator, Tracker, TrackerConfig
+from tracker.corners import SHI_TOMASI, good_features
 
 from .clip import Clip
 from .loco import MARGIN, STARTS
 from .metrics import TrackedBox, evaluate, first_reports
 from .runner import pool_map
 from .suite import _LOADED, discover, load
+
+Points = npt.NDArray[np.float32]
+
+
+class Harris:
+    """The strongest Harris corners (Harris & Stephens 1988), ``max_corners`` of them at
+    most: OpenCV's ``goodFeaturesToTrack`` with the Harris response, k = ``k``."""
+
+    def __init__(self, k: float = 0.04) -> None:  # OpenCV's default k
+        self.k = k
+
+    def capacity(self, cfg: TrackerConfig, width: int, height: int) -> int:
+        return cfg.max_corners
+
+    def generate(
+        self,
+        gray: npt.NDArray[np.uint8],
+        mask: npt.NDArray[np.uint8] | None,
+        count: int,
+        min_distance_px: float,
+        block_size: int,
+        cfg: TrackerConfig,
+        rng: np.random.Generator,
+    ) -> Points:
+        return good_features(
+            gray, mask, count, min_distance_px, block_size, cfg.corner_quality, self.k
+        )
+
+
+def _spacing(min_distance_px: float) -> float:
+    return max(1.0, float(min_distance_px))
+
+
+def _axis(length: int, step: float) -> npt.NDArray[np.float64]:
+    """Grid coordinates along one axis: every ``step`` pixels, the first half a step in."""
+    return np.arange(step / 2 - 0.5, length - 0.5, step)
+
+
+def _free_cells(
+    shape: tuple[int, ...], mask: npt.NDArray[np.uint8] | None, min_distance_px: float
+) -> npt.NDArray[np.float64]:
+    """The centres of the grid's cells (one every ``min_distance_px``) where ``mask`` is
+    non-zero, (K, 2) pixels."""
+    step = _spacing(min_distance_px)
+    gx, gy = np.meshgrid(_axis(shape[1], step), _axis(shape[0], step))
+    cells = np.stack([gx.ravel(), gy.ravel()], axis=1)
+    if mask is not None:
+        cells = cells[mask[cells[:, 1].astype(np.intp), cells[:, 0].astype(np.intp)] > 0]
+    return cells
+
+
+class Grid:
+    """A regular grid, one point every ``min_distance_px`` (the paper's Fig. 11): the
+    spacing fixes the number of points, so ``max_corners`` does not limit it."""
+
+    def capacity(self, cfg: TrackerConfig, width: int, height: int) -> int:
+        step = _spacing(cfg.min_distance_px)
+        return max(1, len(_axis(width, step)) * len(_axis(height, step)))
+
+    def generate(
+        self,
+        gray: npt.NDArray[np.uint8],
+        mask: npt.NDArray[np.uint8] | None,
+        count: int,
+        min_distance_px: float,
+        block_size: int,
+        cfg: TrackerConfig,
+        rng: np.random.Generator,
+    ) -> Points:
+        if count <= 0:
+            return np.zeros((0, 2), np.float32)
+        cells = _free_cells(gray.shape, mask, min_distance_px)
+        if len(cells) > count:  # evenly spread over the free cells
+            cells = cells[np.linspace(0, len(cells) - 1, count).round().astype(np.intp)]
+        return cells.astype(np.float32)
+
+
+class RandomPoints:
+    """The paper's randomly located points: one at a random place in each of
+    ``max_corners`` cells of the grid drawn at random, so that they keep the minimum
+    distance too (the tracker's seeded draw: the same points on the same frames)."""
+
+    def capacity(self, cfg: TrackerConfig, width: int, height: int) -> int:
+        return cfg.max_corners
+
+    def generate(
+        self,
+        gray: npt.NDArray[np.uint8],
+        mask: npt.NDArray[np.uint8] | None,
+        count: int,
+        min_distance_px: float,
+        block_size: int,
+        cfg: TrackerConfig,
+        rng: np.random.Generator,
+    ) -> Points:
+        if count <= 0:
+            return np.zeros((0, 2), np.float32)
+        h, w = gray.shape[:2]
+        step = _spacing(min_distance_px)
+        cells = _free_cells(gray.shape, mask, min_distance_px)
+        picked = cells[rng.permutation(len(cells))[:count]]
+        offset = rng.uniform(-step / 2, step / 2, picked.shape)
+        xy = np.clip(picked + offset, 0, [w - 1, h - 1])
+        return xy.astype(np.float32)
+
+
+# The study's generators by name, in the paper's order of comparison (the tracker's own
+# first); :data:`FIELDS`' first value names one.
+GENERATORS: dict[str, PointGenerator] = {
+    "shi-tomasi": SHI_TOMASI,
+    "harris": Harris(),
+    "grid": Grid(),
+    "random": RandomPoints(),
+}
+CORNER_GENERATORS = tuple(GENERATORS)
 
 MAX_CORNERS = (50, 100, 150, 200, 300)
 DISTANCES = (5.0, 10.0, 15.0, 20.0)
@@ -70,9 +186,10 @@ Job = tuple[str, Setting, int]
 
 
 def default_setting() -> Setting:
+    """The tracker's own: Shi-Tomasi corners and the defaults of the other fields."""
     d = TrackerConfig().to_dict()
-    g, mc, dist, r, seed = (d[f] for f in FIELDS)
-    return (g, mc, dist, r, seed)
+    mc, dist, r, seed = (d[f] for f in FIELDS[1:])
+    return ("shi-tomasi", mc, dist, r, seed)
 
 
 def _with(base: list[Any] | Setting, **changes: Any) -> list[Any]:
@@ -97,7 +214,13 @@ def sweep() -> list[Setting]:
 
 
 def config(s: Setting) -> TrackerConfig:
-    return TrackerConfig().replace(**dict(zip(FIELDS, s, strict=True)))
+    """The tracker's settings of ``s`` (all but its generator)."""
+    return TrackerConfig().replace(**dict(zip(FIELDS[1:], s[1:], strict=True)))
+
+
+def tracker(s: Setting) -> Tracker:
+    """A tracker with the settings and the generator of ``s``."""
+    return Tracker(config(s), points=GENERATORS[s[0]])
 
 
 def points_in(xy: npt.NDArray[np.float32], box: Box) -> bool:
@@ -111,7 +234,7 @@ def run(job: Job) -> dict[str, Any]:
     cv2.setNumThreads(1)
     name, setting, start = job
     clip: Clip = _LOADED.clips[name][0]
-    tracker = Tracker(config(setting))
+    method = tracker(setting)
     frames = list(range(start, len(clip.frames)))
     pred: dict[int, list[TrackedBox]] = {}
     missing: list[int] = []
@@ -121,7 +244,7 @@ def run(job: Job) -> dict[str, Any]:
     last_id = -1
     t0 = time.perf_counter()
     for i in frames:
-        r = tracker.step(clip.frames[i])
+        r = method.step(clip.frames[i])
         pred[i] = [TrackedBox(t.box, t.id) for t in r.tracks]
         xy, ids = r.points.xy, r.points.ids
         live.append(len(ids))

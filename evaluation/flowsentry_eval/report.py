@@ -23,6 +23,13 @@ NAMES = {
 }
 
 
+def _factor_768(doc: dict[str, Any]) -> int:
+    """The processing factor of a 768x576 frame under the run's defaults (a results file of
+    another tree may hold settings this one no longer has: only the width is read)."""
+    width = doc["tracker_defaults"]["processing_width_px"]
+    return processing_factor(768, 576, TrackerConfig(processing_width_px=width))
+
+
 def _runs(doc: dict[str, Any], group: str) -> list[dict[str, Any]]:
     return [r for r in doc["runs"] if r["job"]["group"] == group]
 
@@ -165,7 +172,7 @@ def _study_section(doc: dict[str, Any]) -> list[str]:
     ):
         lines += [f"**{title}**", ""]
         if g == "size_L_study_alpha" and study_rows[g] == study_rows["study_alpha"]:
-            f = processing_factor(768, 576, TrackerConfig(**doc["tracker_defaults"]))
+            f = _factor_768(doc)
             lines += [
                 f"The same figures as at 384x288, value for value: 768x576 frames are reduced "
                 f"by {f} before processing, and alpha is in pixels of the processed frame.",
@@ -209,7 +216,7 @@ def render_markdown(doc: dict[str, Any]) -> str:
     ]
     for r in _runs(doc, "table1"):
         lines.append(_row(r, PAPER.get(("table1", r["method"]))))
-    f = processing_factor(768, 576, TrackerConfig(**doc["tracker_defaults"]))
+    f = _factor_768(doc)
     lines += [
         "",
         "## Table 2 — against pedestrian classifiers, 768x576 (4_L)",

@@ -10,12 +10,14 @@ import sys
 from pathlib import Path
 
 import numpy as np
+import pytest
 from flowsentry_eval import generators as gen
 from flowsentry_eval.clip import scene_clip
 from flowsentry_eval.suite import _LOADED
 
 from tests.eval.written import write_mot_clip
-from tracker import CORNER_GENERATORS, TrackerConfig, demo_scene, street_scene
+from tracker import Tracker, TrackerConfig, boxes, demo_scene, street_scene
+from tracker.corners import seed_corners
 
 DOCS = Path(__file__).resolve().parents[2] / "docs"
 
@@ -24,14 +26,15 @@ def test_the_sweep_holds_the_defaults_every_generator_and_no_duplicate() -> None
     settings = gen.sweep()
     assert len(settings) == len(set(settings))
     assert gen.default_setting() in settings
-    assert {s[0] for s in settings} == set(CORNER_GENERATORS)
+    assert {s[0] for s in settings} == set(gen.CORNER_GENERATORS)
     grid = [s for s in settings if s[0] == "grid"]  # max_corners does not apply to the grid
     assert {s[1] for s in grid} == {TrackerConfig().max_corners}
     for g in gen.DETECTORS:
         assert {(s[1], s[2]) for s in settings if s[0] == g and s[3] == 60 and s[4]} == {
             (mc, d) for mc in gen.MAX_CORNERS for d in gen.DISTANCES
         }
-    assert all(gen.config(s).corner_generator == s[0] for s in settings)
+    assert all(gen.tracker(s).points is gen.GENERATORS[s[0]] for s in settings)
+    assert all(gen.config(s).max_corners == s[1] for s in settings)
 
 
 def test_points_in_counts_a_point_on_the_left_edge_not_on_the_right() -> None:
@@ -104,3 +107,83 @@ def test_the_command_merges_its_study_into_results_json(tmp_path: Path) -> None:
         assert (out / f).stat().st_size > 1000
     r = subprocess.run([*cmd[:-1], str(tmp_path / "none")], capture_output=True, text=True)
     assert r.returncode == 2 and "no clip" in r.stderr
+
+
+def texture(h: int = 120, w: int = 160) -> np.ndarray:
+    """Blocks of random grey levels: corners everywhere."""
+    rng = np.random.default_rng(3)
+    small = rng.integers(0, 255, (h // 8, w // 8), dtype=np.uint8)
+    return np.kron(small, np.ones((8, 8), np.uint8))
+
+
+def min_pairwise(xy: np.ndarray) -> float:
+    d = np.linalg.norm(xy[:, None] - xy[None], axis=2)
+    d[np.diag_indices(len(xy))] = np.inf
+    return float(d.min())
+
+
+@pytest.mark.parametrize("name", gen.CORNER_GENERATORS)
+def test_points_lie_in_the_frame_and_keep_their_distances(name: str) -> None:
+    points = gen.GENERATORS[name]
+    cfg = TrackerConfig(max_corners=60, min_distance_px=10.0)
+    live = np.array([[40.0, 40.0], [100.0, 80.0]], np.float32)
+    xy = seed_corners(texture(), live, cfg, np.random.default_rng(0), points)
+    assert len(xy) > 10
+    assert len(xy) <= points.capacity(cfg, 160, 120) - len(live)
+    assert (xy[:, 0] >= 0).all() and (xy[:, 0] <= 159).all()
+    assert (xy[:, 1] >= 0).all() and (xy[:, 1] <= 119).all()
+    # Away from the live points (the mask radius is the minimum distance, rounded).
+    assert np.linalg.norm(xy[:, None] - live[None], axis=2).min() >= 9.0
+    if name != "random":  # random points keep only one per grid cell
+        assert min_pairwise(xy) >= 10.0 - 1e-3
+
+
+def test_the_grid_fills_every_cell_and_ignores_max_corners() -> None:
+    cfg = TrackerConfig(max_corners=5, min_distance_px=10.0)
+    grid = gen.GENERATORS["grid"]
+    assert grid.capacity(cfg, 160, 120) == 16 * 12
+    xy = seed_corners(texture(), np.zeros((0, 2), np.float32), cfg, np.random.default_rng(0), grid)
+    assert len(xy) == 16 * 12
+    assert sorted(set(xy[:, 0].tolist()))[:3] == [4.5, 14.5, 24.5]
+
+
+def test_random_points_are_seeded_and_differ_from_the_corners() -> None:
+    cfg = TrackerConfig(max_corners=40)
+    rand = gen.GENERATORS["random"]
+    none = np.zeros((0, 2), np.float32)
+    a = seed_corners(texture(), none, cfg, np.random.default_rng(1), rand)
+    b = seed_corners(texture(), none, cfg, np.random.default_rng(1), rand)
+    c = seed_corners(texture(), none, cfg, np.random.default_rng(2), rand)
+    assert len(a) == 40
+    np.testing.assert_array_equal(a, b)
+    assert not np.array_equal(a, c)
+    # On a flat frame the corner detectors find nothing; random and grid points still come.
+    flat = np.full((120, 160), 128, np.uint8)
+    assert len(seed_corners(flat, none, cfg, np.random.default_rng(0), rand)) == 40
+
+
+def test_harris_and_shi_tomasi_rank_corners_differently() -> None:
+    none = np.zeros((0, 2), np.float32)
+    cfg = TrackerConfig(max_corners=30)
+    st = seed_corners(texture(), none, cfg, np.random.default_rng(0))
+    ha = seed_corners(texture(), none, cfg, np.random.default_rng(0), gen.GENERATORS["harris"])
+    assert len(st) == len(ha) == 30
+    assert not np.array_equal(np.sort(st, axis=0), np.sort(ha, axis=0))
+
+
+@pytest.mark.parametrize("name", gen.CORNER_GENERATORS)
+def test_every_generator_tracks_the_demo_walkers(name: str) -> None:
+    """The demo scene's walkers are each covered by a reported box at some frame, whatever
+    places the points (seeding inside moving regions included)."""
+    scene = demo_scene()
+    tracker = Tracker(TrackerConfig(), points=gen.GENERATORS[name])
+    found: set[int] = set()
+    for i, frame in enumerate(scene):
+        tracks = tracker.step(frame).tracks
+        gt = scene.ground_truth(i)
+        if tracks and gt:
+            iou = boxes.iou_matrix(
+                np.array([g.box for g in gt], float), np.array([t.box for t in tracks], float)
+            )
+            found |= {g.id for g, row in zip(gt, iou, strict=True) if row.max() >= 0.5}
+    assert found == {g.id for i in range(len(scene)) for g in scene.ground_truth(i)}
