@@ -5,8 +5,10 @@ The paper compares Shi-Tomasi corners, Harris corners and random points over the
 number of corners and the minimum distance between them (one panel per generator and
 distance), and a regular grid over the distance (Fig. 11), on one CAVIAR clip, by the
 number of *missing boxes* (ground-truth boxes with no feature point inside), the features
-generated, recall, precision and speed. Here, on each clip of the suite (real clips on their
-headline ground truth; the CAVIAR videos are not available):
+generated, recall, precision and speed. The library places Shi-Tomasi corners; the other
+generators are the study's own (:data:`GENERATORS`, each a ``tracker.PointGenerator`` given
+to the tracker). Here, on each clip of the suite (real clips on their headline ground truth;
+the CAVIAR videos are not available):
 
 1. the sweep, started at frame 0: every generator x :data:`MAX_CORNERS` x
    :data:`DISTANCES` at the default reset interval (the grid: :data:`DISTANCES` only, its
