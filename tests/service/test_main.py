@@ -4,6 +4,7 @@ restored after a restart, a clean shutdown, and clear errors for bad settings.""
 from __future__ import annotations
 
 import json
+import sqlite3
 import subprocess
 import sys
 import time
@@ -86,6 +87,40 @@ def test_restart_restores_streams(env: dict[str, str], closed_port: int) -> None
     finally:
         out = p.stop()
     assert "pw123" not in out
+
+
+def test_a_stored_override_this_tree_no_longer_has_leaves_the_stream_failed(
+    env: dict[str, str],
+) -> None:
+    """A stream stored by an older tree with a tracker setting since removed (as
+    ``corner_generator`` was) comes back failed with the reason; the others run."""
+    env["FLOWSENTRY_DEMO"] = "0"
+    p = Proc(env)
+    try:
+        body = {"url": "synthetic://demo", "loop": True, "name": "old"}
+        old = httpx.post(p.base + "/v1/streams", json=body).json()
+        new = httpx.post(p.base + "/v1/streams", json={**body, "name": "new"}).json()
+    finally:
+        p.stop()
+    db = sqlite3.connect(env["FLOWSENTRY_DB"])
+    (text,) = db.execute("SELECT spec FROM streams WHERE id = ?", (old["id"],)).fetchone()
+    spec = json.loads(text)
+    spec["tracker"] = {"corner_generator": "harris"}
+    db.execute("UPDATE streams SET spec = ? WHERE id = ?", (json.dumps(spec), old["id"]))
+    db.commit()
+    db.close()
+    p = Proc(env)
+    try:
+        got = httpx.get(p.base + f"/v1/streams/{old['id']}").json()
+        assert got["state"] == "failed"
+        assert "not started" in got["detail"] and "corner_generator" in got["detail"]
+        wait_until(
+            lambda: httpx.get(p.base + f"/v1/streams/{new['id']}").json()["state"] == "running",
+            what="the other stream running",
+        )
+    finally:
+        out = p.stop()
+    assert "Traceback" not in out, out
 
 
 @pytest.mark.parametrize(
