@@ -125,6 +125,13 @@ class Tracker:
         if not isinstance(config, TrackerConfig):
             raise TypeError(f"config: expected TrackerConfig, got {type(config).__name__}")
         self.config = config
+        if points is not None and not all(
+            callable(getattr(points, m, None)) for m in ("capacity", "generate")
+        ):
+            raise TypeError(
+                f"points: expected a PointGenerator (capacity and generate), "
+                f"got {type(points).__name__}"
+            )
         self.points = SHI_TOMASI if points is None else points
         self.reset()
 

@@ -16,6 +16,7 @@ from flowsentry_eval.clip import scene_clip
 from flowsentry_eval.suite import _LOADED
 
 from tests.eval.written import write_mot_clip
+from tests.tracker.test_corners import min_pairwise, texture
 from tracker import Tracker, TrackerConfig, boxes, demo_scene, street_scene
 from tracker.corners import seed_corners
 
@@ -107,19 +108,6 @@ def test_the_command_merges_its_study_into_results_json(tmp_path: Path) -> None:
         assert (out / f).stat().st_size > 1000
     r = subprocess.run([*cmd[:-1], str(tmp_path / "none")], capture_output=True, text=True)
     assert r.returncode == 2 and "no clip" in r.stderr
-
-
-def texture(h: int = 120, w: int = 160) -> np.ndarray:
-    """Blocks of random grey levels: corners everywhere."""
-    rng = np.random.default_rng(3)
-    small = rng.integers(0, 255, (h // 8, w // 8), dtype=np.uint8)
-    return np.kron(small, np.ones((8, 8), np.uint8))
-
-
-def min_pairwise(xy: np.ndarray) -> float:
-    d = np.linalg.norm(xy[:, None] - xy[None], axis=2)
-    d[np.diag_indices(len(xy))] = np.inf
-    return float(d.min())
 
 
 @pytest.mark.parametrize("name", gen.CORNER_GENERATORS)

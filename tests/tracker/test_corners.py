@@ -6,6 +6,7 @@ from __future__ import annotations
 
 import numpy as np
 import numpy.typing as npt
+import pytest
 
 from tracker import PointGenerator, Tracker, TrackerConfig
 from tracker.corners import SHI_TOMASI, seed_corners
@@ -79,3 +80,8 @@ def test_the_tracker_places_its_points_with_the_generator_it_is_given() -> None:
     assert 0 < len(xy) <= 7
     np.testing.assert_array_equal(xy[:, 0], xy[:, 1])  # on the diagonal, nowhere else
     assert Tracker().points is SHI_TOMASI
+
+
+def test_a_tracker_given_something_else_as_its_points_says_so() -> None:
+    with pytest.raises(TypeError, match="points: expected a PointGenerator"):
+        Tracker(TrackerConfig(), points="harris")  # type: ignore[arg-type]
