@@ -1,9 +1,10 @@
 """Deterministic synthetic scenes with exact ground truth.
 
-Textured objects move along piecewise-linear paths over a textured background; they can
-stop, pass behind an occluder and come back. Options add camera jitter, sensor noise and
-lighting steps. These scenes are the project's own test footage and the service's demo
-stream: every frame is a pure function of the scene and the frame index.
+Textured objects move along piecewise-linear paths over a background (blurred white noise,
+or a street: :mod:`tracker.backdrop`); they can stop, pass behind an occluder and come
+back. Options add camera jitter, sensor noise and lighting steps. These scenes are the
+project's own test footage and the service's demo stream: every frame is a pure function
+of the scene and the frame index.
 """
 
 from __future__ import annotations
@@ -17,6 +18,7 @@ import numpy as np
 import numpy.typing as npt
 
 from . import boxes
+from .backdrop import Ground, street_backdrop
 from .nuisance_fx import NUISANCE_KINDS, Nuisance, NuisanceKind
 from .types import Box
 
@@ -43,7 +45,7 @@ class SceneObject:
     # On a ground plane: ``(slope, horizon)``, the path's keys are then ``(frame, x of the
     # centre, bottom row)`` and the object is ``slope * (bottom - horizon)`` pixels tall
     # (``size`` gives its width to height ratio), so it grows as it walks towards the camera.
-    ground: tuple[float, float] | None = None
+    ground: Ground | None = None
     # A walker's head, torso and legs brightness offsets (clothes that match the
     # background in places: an offset near 0).
     tones: tuple[float, float, float] = (-55.0, 45.0, -20.0)
@@ -133,9 +135,12 @@ class Scene:
     # shadow's far end offset from the feet by (dx, dy) times the walker's height, the
     # ground under it darkened by ``factor`` (sunlight; None: overcast).
     shadow: tuple[float, float, float] | None = None
+    # The ground plane (slope, horizon) of a street drawn behind everything
+    # (:func:`tracker.backdrop.street_backdrop`); None: blurred white noise.
+    backdrop: Ground | None = None
     # Textures by everything they are made from, so that a copy made with
     # ``dataclasses.replace`` (which shares this dict) never gets one of the wrong size.
-    _cache: dict[tuple[str, int, int, int, float], npt.NDArray[np.uint8]] = field(
+    _cache: dict[tuple[object, ...], npt.NDArray[np.uint8]] = field(
         default_factory=dict, compare=False, repr=False
     )
 
@@ -156,7 +161,14 @@ class Scene:
 
     def background(self) -> npt.NDArray[np.uint8]:
         pad = int(np.ceil(self.jitter_px)) + 1
-        return self._texture("bg", self.height + 2 * pad, self.width + 2 * pad, self.seed, 30.0)
+        h, w = self.height + 2 * pad, self.width + 2 * pad
+        if self.backdrop is None:
+            return self._texture("bg", h, w, self.seed, 30.0)
+        slope, horizon = self.backdrop
+        key = ("street", h, w, self.seed, slope, horizon)
+        if key not in self._cache:
+            self._cache[key] = street_backdrop(h, w, (slope, horizon + pad), self.seed)
+        return self._cache[key]
 
     def ground_truth(self, index: int) -> list[GtObject]:
         """The objects in view in frame ``index``, their drawn extent
@@ -393,7 +405,7 @@ def street_scene(width: int = 640, height: int = 480, frames: int = 240, seed: i
 def _walker(
     oid: int,
     keys: tuple[tuple[int, float, float], ...],
-    ground: tuple[float, float],
+    ground: Ground,
     aspect: float = 0.4,
     tones: tuple[float, float, float] = (-55.0, 45.0, -20.0),
 ) -> SceneObject:
@@ -496,7 +508,9 @@ def random_scene(seed: int, frames: int = 300, fps: float = 25.0) -> Scene:
     edge, some in view from the first frame, some stopping, some in groups that walk
     together and split, crossing behind each other; a pillar, sunlight (cast shadows),
     sensor noise, a camera that shakes a little, JPEG compression and a nuisance layer,
-    each by chance."""
+    each by chance; behind them a street on the same ground plane (:mod:`tracker.backdrop`;
+    ``dataclasses.replace(scene, backdrop=None)`` gives the white-noise background these
+    scenes had before 2026-12-25)."""
     rng = np.random.default_rng((seed, 29))
     W, H = ((320, 240), (384, 288), (640, 480), (768, 576))[int(rng.integers(4))]
     horizon = float(rng.uniform(-0.3, 0.3)) * H
@@ -617,4 +631,5 @@ def random_scene(seed: int, frames: int = 300, fps: float = 25.0) -> Scene:
         jpeg_quality=int(rng.choice([0, 40, 60, 85])),
         nuisance=layers,
         shadow=shadow,
+        backdrop=ground,
     )
