@@ -297,7 +297,8 @@ class Scene:
         for (x1, y1, x2, y2), offset in parts:
             r1, r2 = int(round(y1)), int(round(y2))
             c1, c2 = max(int(round(x1)), 0), min(int(round(x2)), w)
-            part = np.clip(tex[r1:r2, c1:c2].astype(np.float32) * 0.5 + 64 + offset, 0, 255)
+            part = tex[r1:r2, c1:c2].astype(np.float32) - 128.0
+            part = np.clip(part * 0.5 + MID_GRAY + offset, 0, 255)
             sprite[r1:r2, c1:c2] = part.astype(np.uint8)
             mask[r1:r2, c1:c2] = 255
         return sprite, mask
@@ -500,6 +501,30 @@ def nuisance_scene(
     return Scene(W, H, n, seed, objects, nuisance=tuple(layers))
 
 
+# The gray levels of people's clothes, as (share, low, high) bands of a mixture: on the
+# two real clips with boxes (PETS09 and MOT17-09, the middle half of each truth box's
+# width) 32-60 % of a torso's or legs' pixels are darker than 32 and the rest spread over
+# the whole range (docs/tracker.md, "The synthetic truth").
+CLOTHES = {
+    "head": ((0.6, 20.0, 70.0), (0.4, 70.0, 150.0)),
+    "torso": ((0.5, 5.0, 40.0), (0.3, 40.0, 160.0), (0.2, 160.0, 230.0)),
+    "legs": ((0.45, 5.0, 45.0), (0.4, 45.0, 170.0), (0.15, 170.0, 220.0)),
+}
+# A walker's part is drawn at its level plus the texture, 128 + offset (``SceneObject.tones``).
+MID_GRAY = 128.0
+
+
+def clothes_tones(rng: np.random.Generator) -> tuple[float, float, float]:
+    """A walker's (head, torso, legs) brightness offsets drawn from :data:`CLOTHES`."""
+
+    def level(bands: tuple[tuple[float, float, float], ...]) -> float:
+        _, low, high = bands[int(rng.choice(len(bands), p=[b[0] for b in bands]))]
+        return float(rng.uniform(low, high)) - MID_GRAY
+
+    head, torso, legs = (level(CLOTHES[k]) for k in ("head", "torso", "legs"))
+    return head, torso, legs
+
+
 def random_scene(seed: int, frames: int = 300, fps: float = 25.0) -> Scene:
     """A seeded street scene drawn at random, for choosing defaults on many cameras: frame
     size, camera height and tilt (a person's height grows with the row of their feet, from
@@ -523,12 +548,10 @@ def random_scene(seed: int, frames: int = 300, fps: float = 25.0) -> Scene:
 
     objects: list[SceneObject] = []
 
+    clothes = np.random.default_rng((seed, 31))
+
     def tones() -> tuple[float, float, float]:
-        return (
-            float(rng.uniform(-60, -15)),
-            float(rng.choice([rng.uniform(-12, 12), rng.uniform(25, 60)])),
-            float(rng.uniform(-30, 10)),
-        )
+        return clothes_tones(clothes)
 
     def across(
         row: float, t0: int, speed: float, from_left: bool, in_view: bool

@@ -195,9 +195,9 @@ def test_no_box_stays_on_the_ghost_of_a_car_that_was_in_the_first_frame(
 def test_no_track_is_first_reported_as_held(hold_reported: bool) -> None:
     """A branch or a piece confirmed at the end of its motion used to be reported as a held
     ("estimated") box that had never been reported moving (`track_hold_reported` off; on
-    random scene 1 one such track, the only one in scenes 0-15). The estimator holds only
-    what was announced moving."""
-    scene = random_scene(1)
+    random scene 16 two such tracks, in scenes 0-39 four, in three scenes). The estimator
+    holds only what was announced moving."""
+    scene = random_scene(16)
     tracker = Tracker(TrackerConfig(track_hold_reported=hold_reported))
     first: dict[int, str] = {}
     for frame in scene:

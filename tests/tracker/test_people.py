@@ -1,7 +1,7 @@
 """Known answers for the person scale, the detections made from blobs with it, and the
 tracker on large articulated walkers (one walker is one track with one box; two walkers side
 by side are two; a walker in view at the first frame is reported within a second), and the
-synthetic walkers' own texture far away."""
+synthetic walkers' own texture far away and their clothes' tones."""
 
 from __future__ import annotations
 
@@ -13,7 +13,7 @@ from tracker import Tracker, boxes
 from tracker.detections import detect
 from tracker.foreground import Blob
 from tracker.scale import PersonScale
-from tracker.synth import Scene, SceneObject
+from tracker.synth import MID_GRAY, Scene, SceneObject, clothes_tones, random_scene
 from tracker.types import Box
 
 # Boxes of people stand on a ground plane: h = 0.5 * (bottom - 40), w = 0.4 h.
@@ -240,3 +240,25 @@ def test_a_walker_far_away_keeps_the_texture_of_its_clothes() -> None:
         ratios.append(spread[1] / spread[0])
     assert round(walker.truth_box(80)[3] - walker.truth_box(80)[1]) == 54
     assert float(np.mean(ratios)) >= 0.9, ratios
+
+
+def test_random_walkers_dress_as_dark_as_real_people() -> None:
+    # On PETS09 and MOT17-09 18-60 % of a torso's pixels and 32 % of the legs' are darker
+    # than 32 gray levels (benchmarks/clothes.py); the random scenes' walkers, drawn at
+    # 128 plus or minus 60 before, had none. Now their clothes come from a mixture of
+    # dark, middle and light (``CLOTHES``), as the two clips measure.
+    dark, pixels = 0, 0
+    for seed in range(8):
+        scene = random_scene(seed)
+        for f in range(0, scene.frames, 30):
+            frame = scene.frame(f)
+            for g in scene.ground_truth(f):
+                x1, y1, x2, y2 = (int(v) for v in g.box)
+                w = x2 - x1
+                middle = frame[y1 + (y2 - y1) // 6 : y2, x1 + w // 4 : x2 - w // 4]
+                dark += int((middle < 32).sum())
+                pixels += middle.size
+    assert 0.12 < dark / pixels < 0.5, dark / pixels
+    levels = np.array([clothes_tones(np.random.default_rng(k)) for k in range(400)]) + MID_GRAY
+    assert 0.4 < float((levels[:, 1] < 40).mean()) < 0.6  # torsos: half of them dark
+    assert float((levels > 150).mean()) > 0.1  # and light clothes too
