@@ -20,6 +20,7 @@ from __future__ import annotations
 import configparser
 import functools
 import json
+import re
 import sys
 import time
 from collections.abc import Callable
@@ -104,8 +105,16 @@ NUISANCE_SCENES: dict[str, Callable[[], Any]] = {
     for walkers in (False, True)
 }
 RANDOM_SEEDS = 40
+
+
+def random_name(seed: int) -> str:
+    """The row name of the random scene drawn from ``seed`` (any seed: those past
+    ``RANDOM_SEEDS`` are the held-out scenes of ``benchmarks/random_scenes.py``)."""
+    return f"random {seed:02d}"
+
+
 RANDOM_SCENES: dict[str, Callable[[], Any]] = {
-    f"random {seed:02d}": functools.partial(random_scene, seed) for seed in range(RANDOM_SEEDS)
+    random_name(seed): functools.partial(random_scene, seed) for seed in range(RANDOM_SEEDS)
 }
 ALL_SCENES = {**SCENES, **NUISANCE_SCENES, **RANDOM_SCENES}
 VARIANTS = (
@@ -221,7 +230,12 @@ def row_clips(name: str) -> tuple[list[Clip], list[nuisance.Labels] | None]:
     """The clip(s) of a row and its per-pixel truth (None: none)."""
     if name in _LOADED.clips:
         return _LOADED.clips[name], _LOADED.labels.get(name)
-    scene = ALL_SCENES[name]()
+    if name in ALL_SCENES:
+        scene = ALL_SCENES[name]()
+    elif held_out := re.fullmatch(r"random (\d+)", name):
+        scene = random_scene(int(held_out.group(1)))
+    else:
+        raise KeyError(f"no clip or scene named {name!r}")
     labels = nuisance.scene_labels(scene) if name in NUISANCE_SCENES else None
     return [scene_clip(scene, name)], labels
 

@@ -12,10 +12,19 @@ import pytest
 from flowsentry_eval.loco import GRID, select
 from flowsentry_eval.metrics import first_reports
 from flowsentry_eval.reasons import summed_row
-from flowsentry_eval.suite import ALL_SCENES, NUISANCE_SCENES, RANDOM_SCENES, SCENES, discover
+from flowsentry_eval.suite import (
+    ALL_SCENES,
+    NUISANCE_SCENES,
+    RANDOM_SCENES,
+    RANDOM_SEEDS,
+    SCENES,
+    discover,
+    random_name,
+    row_clips,
+)
 
 from tests.eval.written import write_mot_clip
-from tracker.synth import demo_scene
+from tracker.synth import demo_scene, random_scene
 
 
 def test_first_reports_count_frames_to_the_first_correct_box() -> None:
@@ -49,6 +58,18 @@ def _mot_folder(root: Path, name: str, frames: int = 40) -> Path:
     write_mot_clip(demo_scene(frames=frames), folder / "clip.avi", folder / "gt.txt")
     (folder / "seqinfo.ini").write_text(f"[Sequence]\nname={name}\nframeRate=12\n")
     return folder
+
+
+def test_a_random_scene_past_the_suites_seeds_is_a_row_too() -> None:
+    # benchmarks/random_scenes.py runs held-out seeds through the suite's own runner.
+    seed = RANDOM_SEEDS + 5
+    assert random_name(seed) not in ALL_SCENES
+    (clip,), labels = row_clips(random_name(seed))
+    scene = random_scene(seed)
+    assert labels is None and clip.size == (scene.width, scene.height)
+    assert len(clip.frames) == scene.frames and (clip.frames[7] == scene.frame(7)).all()
+    with pytest.raises(KeyError):
+        row_clips("no such clip")
 
 
 def test_discover_finds_clips_with_seqinfo_video_and_gt(tmp_path: Path) -> None:
