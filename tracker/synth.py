@@ -503,8 +503,9 @@ def nuisance_scene(
 
 # The gray levels of people's clothes, as (share, low, high) bands of a mixture: on the
 # two real clips with boxes (PETS09 and MOT17-09, the middle half of each truth box's
-# width) 32-60 % of a torso's or legs' pixels are darker than 32 and the rest spread over
-# the whole range (docs/tracker.md, "The synthetic truth").
+# width) 18-60 % of a torso's pixels and 32 % of the legs' are darker than 32 gray levels
+# and the rest spread over the whole range (``benchmarks/clothes.py``; docs/tracker.md,
+# "The synthetic truth", "Clothes as dark as people's").
 CLOTHES = {
     "head": ((0.6, 20.0, 70.0), (0.4, 70.0, 150.0)),
     "torso": ((0.5, 5.0, 40.0), (0.3, 40.0, 160.0), (0.2, 160.0, 230.0)),
@@ -529,13 +530,13 @@ def random_scene(seed: int, frames: int = 300, fps: float = 25.0) -> Scene:
     """A seeded street scene drawn at random, for choosing defaults on many cameras: frame
     size, camera height and tilt (a person's height grows with the row of their feet, from
     a few tens of pixels near the horizon to most of the frame at the bottom), three to eight
-    walkers whose clothes may match the background, walking across or in depth, at every
-    edge, some in view from the first frame, some stopping, some in groups that walk
-    together and split, crossing behind each other; a pillar, sunlight (cast shadows),
-    sensor noise, a camera that shakes a little, JPEG compression and a nuisance layer,
-    each by chance; behind them a street on the same ground plane (:mod:`tracker.backdrop`;
-    ``dataclasses.replace(scene, backdrop=None)`` gives the white-noise background these
-    scenes had before 2026-12-25)."""
+    walkers dressed dark, middle or light (:func:`clothes_tones`), whose clothes may match
+    the background, walking across or in depth, at every edge, some in view from the first
+    frame, some stopping, some in groups that walk together and split, crossing behind each
+    other; a pillar, sunlight (cast shadows), sensor noise, a camera that shakes a little,
+    JPEG compression and a nuisance layer, each by chance; behind them a street on the same
+    ground plane (:mod:`tracker.backdrop`; ``dataclasses.replace(scene, backdrop=None)``
+    gives the white-noise background these scenes had before 2026-12-25)."""
     rng = np.random.default_rng((seed, 29))
     W, H = ((320, 240), (384, 288), (640, 480), (768, 576))[int(rng.integers(4))]
     horizon = float(rng.uniform(-0.3, 0.3)) * H
