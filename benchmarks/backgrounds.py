@@ -45,6 +45,12 @@ def reduced(img: Gray) -> tuple[Gray, int]:
     return np.asarray(cv2.resize(img, size, interpolation=cv2.INTER_AREA), np.uint8), f
 
 
+def median_background(frames: list[Gray]) -> Gray:
+    """A clip's background: the per-pixel median of 60 frames spread over it."""
+    picks = np.linspace(0, len(frames) - 1, 60).astype(int)
+    return np.asarray(np.median(np.stack([frames[i] for i in picks]), axis=0), np.uint8)
+
+
 def background_stats(bg: Gray) -> tuple[float, float, float]:
     """(flat share, deviation, corners per 10,000 pixels) of a background."""
     g, _ = reduced(bg)
@@ -79,8 +85,7 @@ def real_rows() -> list[tuple[str, tuple[float, float, float], float | None]]:
     rows = []
     for c in clips:
         clip = _LOADED.clips[c.name][0]
-        picks = np.linspace(0, len(clip.frames) - 1, 60).astype(int)
-        bg = np.median(np.stack([clip.frames[i] for i in picks]), axis=0).astype(np.uint8)
+        bg = median_background(clip.frames)
         with_people = [f for f in sorted(clip.gt) if clip.gt[f]]
         ratios = [
             on_people(clip.frames[f], [b for _, b in clip.gt[f]])

@@ -25,6 +25,7 @@ import dataclasses
 import sys
 import time
 from collections.abc import Iterable
+from pathlib import Path
 
 import numpy as np
 import numpy.typing as npt
@@ -32,6 +33,9 @@ from flowsentry_eval.paths import data_dir
 from flowsentry_eval.suite import _LOADED, RANDOM_SEEDS, discover, load
 
 from tracker.synth import random_scene
+
+sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
+from benchmarks.backgrounds import median_background  # noqa: E402
 
 Gray = npt.NDArray[np.uint8]
 Box = tuple[float, float, float, float]
@@ -77,8 +81,7 @@ def tally(
 
 def real_frames(name: str) -> Iterable[tuple[Gray, Gray, list[Box]]]:
     clip = _LOADED.clips[name][0]
-    picks = np.linspace(0, len(clip.frames) - 1, 60).astype(int)
-    bg = np.median(np.stack([clip.frames[i] for i in picks]), axis=0).astype(np.uint8)
+    bg = median_background(clip.frames)
     for i in range(0, len(clip.frames), 5):
         yield clip.frames[i], bg, [b for _, b in clip.gt.get(i, [])]
 

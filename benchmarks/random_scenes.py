@@ -28,7 +28,7 @@ from typing import Any
 import cv2
 import numpy as np
 from flowsentry_eval.runner import setting
-from flowsentry_eval.suite import Job, random_name, run_jobs
+from flowsentry_eval.suite import RANDOM_SEEDS, Job, random_name, run_jobs
 
 from tracker import TrackerConfig
 
@@ -74,7 +74,7 @@ def mean_and_worst(values: list[float | None]) -> str:
 
 def main() -> int:
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
-    ap.add_argument("--seeds", type=seeds, default=range(40), help="A-B, both included")
+    ap.add_argument("--seeds", type=seeds, default=range(RANDOM_SEEDS), help="A-B, both included")
     ap.add_argument("--set", type=setting, action="append", default=[], dest="changes")
     args = ap.parse_args()
     TrackerConfig().replace(**dict(args.changes))  # validated before anything runs
