@@ -82,7 +82,11 @@ def _lines(name: str, field: str, values: tuple[Any, ...]) -> tuple[str, dict[st
     clips, _ = suite.row_clips(name)
     m = make_method("proposed")
     m.reset()
-    pred = {i: [(t.id, t.box) for t in m.step(f).tracks] for i, f in enumerate(clips[0].frames)}
+    pred, origins = {}, counting.Origins()
+    for i, f in enumerate(clips[0].frames):
+        now = m.step(f).tracks
+        pred[i] = [(t.id, t.box) for t in now]
+        origins.note(now)
     truth = counting.tracks_of(clips[-1].gt)
     w, h = clips[0].size
     sets = {name: counting.auto_lines(truth, w, h)}
@@ -94,7 +98,7 @@ def _lines(name: str, field: str, values: tuple[Any, ...]) -> tuple[str, dict[st
         out[label] = {}
         for v in values:
             ls = [dataclasses.replace(line, **{field: v}) for line in lines]
-            out[label][v] = counting.score(truth, tracks, ls, w, h)
+            out[label][v] = counting.score(truth, tracks, ls, w, h, origins)
     return name, out
 
 

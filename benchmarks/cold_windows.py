@@ -46,14 +46,21 @@ SECOND_BINS = (0, 1, 2, 3, 5)  # the missed crossings by second of the window: [
 Window = tuple[str, tuple[tuple[str, Any], ...], int, int]  # clip, params, first, frames
 
 
-def _missed_at(truth: counting.Tracks, pred: counting.Tracks, lines: list[Any], wh: Any) -> Any:
-    """The frames of the true crossings that no crossing of the tracker's pairs off with
-    (:func:`flowsentry_eval.counting.pairs`), and of those that one does."""
+def _missed_at(
+    truth: counting.Tracks,
+    pred: counting.Tracks,
+    origins: counting.Origins,
+    lines: list[Any],
+    wh: tuple[int, int],
+) -> Any:
+    """The frames of the true crossings that no crossing of the tracker's (its tracks
+    started from their ``origins``) pairs off with (:func:`flowsentry_eval.counting.pairs`),
+    and of those that one does."""
     missed: list[int] = []
     found: list[int] = []
     for line in lines:
         t = count_tracks(truth, counting.truth_line(line), *wh)
-        paired = counting.pairs(t, count_tracks(pred, line, *wh))
+        paired = counting.pairs(t, count_tracks(pred, line, *wh, origins))
         for i, (frame, _, _) in enumerate(t.events):
             (found if i in paired else missed).append(frame)
     return missed, found
@@ -68,16 +75,18 @@ def run_window(job: Window) -> dict[str, Any]:
     method = make_method("proposed", dict(params))
     method.reset()
     frames = list(range(first, min(first + length, len(clip.frames))))
-    pred = {
-        i: [TrackedBox(t.box, t.id) for t in method.step(clip.frames[i]).tracks] for i in frames
-    }
+    pred, origins = {}, counting.Origins()
+    for i in frames:
+        now = method.step(clip.frames[i]).tracks
+        pred[i] = [TrackedBox(t.box, t.id) for t in now]
+        origins.note(now)
     by_id = {f: [(p.track_id, p.box) for p in v] for f, v in pred.items()}
     # The window's truth only (the full ground truth's boxes, hidden people included).
     truth = counting.tracks_of({f: clips[-1].gt.get(f, []) for f in frames})
     tracks = counting.tracks_of(by_id)
     lines = counting.auto_lines(truth, *clip.size)
-    counts = counting.score(truth, tracks, lines, *clip.size) if lines else None
-    missed, found = _missed_at(truth, tracks, lines, clip.size)
+    counts = counting.score(truth, tracks, lines, *clip.size, origins) if lines else None
+    missed, found = _missed_at(truth, tracks, origins, lines, clip.size)
     ev = evaluate(clip.gt, pred, frames, with_ids=True)
     return {
         "clip": name,

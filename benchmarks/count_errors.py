@@ -86,14 +86,17 @@ def _extra(gt: Per, pred: Per, event: Event, counted: list[Event], truth: list[E
     return EXTRA[4]
 
 
-def attribute(by_id: Per, gt: Per, size: tuple[int, int]) -> Counter[str]:
-    """The true crossings, those counted, paired, and each reason, on one clip."""
+def attribute(
+    by_id: Per, gt: Per, size: tuple[int, int], origins: counting.Origins | None = None
+) -> Counter[str]:
+    """The true crossings, those counted, paired, and each reason, on one clip (the
+    tracker's tracks started from their ``origins``, ``Track.origin``, where given)."""
     out: Counter[str] = Counter()
     truth_tracks = counting.tracks_of({f: list(v.items()) for f, v in gt.items()})
     pred_tracks = counting.tracks_of({f: list(v.items()) for f, v in by_id.items()})
     for line in counting.auto_lines(truth_tracks, *size):
         t = count_tracks(truth_tracks, counting.truth_line(line), *size)
-        p = count_tracks(pred_tracks, line, *size)
+        p = count_tracks(pred_tracks, line, *size, origins)
         true_paired, counted_paired = counting.pairs(t, p), counting.pairs(p, t)
         out["true crossings"] += len(t.events)
         out["counted"] += len(p.events)
@@ -117,10 +120,13 @@ def _run(job: tuple[str, Changes]) -> tuple[str, Counter[str] | None]:
     tracker = make_method("proposed", dict(params))
     tracker.reset()
     by_id: Per = {}
+    origins = counting.Origins()
     for i, frame in enumerate(clips[0].frames):
-        by_id[i] = {t.id: t.box for t in tracker.step(frame).tracks}
+        tracks = tracker.step(frame).tracks
+        by_id[i] = {t.id: t.box for t in tracks}
+        origins.note(tracks)
     gt: Per = {f: dict(v) for f, v in clips[-1].gt.items()}  # the full truth: hidden people count
-    return name, attribute(by_id, gt, clips[0].size)
+    return name, attribute(by_id, gt, clips[0].size, origins)
 
 
 def table(rows: dict[str, Counter[str]]) -> list[str]:

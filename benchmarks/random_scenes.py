@@ -8,7 +8,9 @@ made on: ``tracker.synth.random_scene`` draws any seed), with the defaults and, 
 ``--set``, the changed configuration, each scene run the same way as its row of
 ``python -m flowsentry_eval suite``. Prints per configuration the mean and the worst tenth
 (the mean of the lowest tenth of the scenes) of IoU-0.5 F, precision, recall, hit F, IDF1
-and the line counts' accuracy (scenes whose truth crosses no line left out), and with a
+and the line counts' accuracy (scenes whose truth crosses no line left out), the crossings
+matched one to one pooled over the scenes (recall and precision: the accuracy nets a
+missed crossing against a false one, this does not), and with a
 change the scenes it makes better and worse by more than ``MARGIN`` in IoU-0.5 F, with
 the most changed scenes. 40 scenes take about 70 s on two cores, per configuration.
 
@@ -53,14 +55,18 @@ def seeds(text: str) -> range:
 
 
 def scores(run: dict[str, Any]) -> dict[str, float | None]:
-    s = run["scores"][0]
+    s, counted = run["scores"][0], run.get("counting", {})
     return {
+        # the crossings: true ones, the tracker's, and those paired one to one
+        "crossings": counted.get("crossings", 0),
+        "counted": counted.get("counted", 0),
+        "matched": counted.get("matched", 0),
         "f": s["iou50"]["f1"],
         "p": s["iou50"]["precision"],
         "r": s["iou50"]["recall"],
         "hit": s["hit"]["f1"],
         "idf1": s["idf1"],
-        "counts": run.get("counting", {}).get("accuracy"),
+        "counts": counted.get("accuracy"),
     }
 
 
@@ -96,6 +102,15 @@ def main() -> int:
     for c in configs:
         cells = [mean_and_worst([by[c][n][k] for n in names]) for k in MEASURES.values()]
         print(f"| {dict(c) if c else 'defaults'} | " + " | ".join(cells) + " |")
+    for c in configs:
+        n_true, n_counted, n_matched = (
+            int(sum(by[c][n][k] or 0 for n in names)) for k in ("crossings", "counted", "matched")
+        )
+        print(
+            f"\n{dict(c) if c else 'defaults'}: crossings matched one to one, pooled: "
+            f"recall {n_matched / max(n_true, 1):.3f} ({n_matched} of {n_true} true ones), "
+            f"precision {n_matched / max(n_counted, 1):.3f} (of {n_counted} counted)"
+        )
     if args.changes:
         base, new = by[()], by[configs[1]]
         delta = {n: float(new[n]["f"] or 0) - float(base[n]["f"] or 0) for n in names}

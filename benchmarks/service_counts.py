@@ -121,13 +121,20 @@ def _wait(cond: Any, timeout_s: float, what: str) -> Any:
     raise TimeoutError(f"no {what} within {timeout_s} s")
 
 
-def library_tracks(video: Path, gt: Path) -> tuple[counting.Tracks, counting.Tracks, int, int]:
-    """The library's tracks on the clip and the ground truth's, and the frame size."""
+def library_tracks(
+    video: Path, gt: Path
+) -> tuple[counting.Tracks, counting.Tracks, counting.Origins, int, int]:
+    """The ground truth's tracks on the clip, the library's and their origins, and the
+    frame size."""
     clip = prepare(video, gt)
     tracker = Tracker()
-    pred = {i: [(t.id, t.box) for t in tracker.step(f).tracks] for i, f in enumerate(clip.frames)}
+    pred, origins = {}, counting.Origins()
+    for i, f in enumerate(clip.frames):
+        now = tracker.step(f).tracks
+        pred[i] = [(t.id, t.box) for t in now]
+        origins.note(now)
     w, h = clip.size
-    return counting.tracks_of(clip.gt), counting.tracks_of(pred), w, h
+    return counting.tracks_of(clip.gt), counting.tracks_of(pred), origins, w, h
 
 
 Counts = dict[str, dict[str, int]]  # line -> {"in", "out"}
@@ -159,12 +166,12 @@ def main() -> int:
             print(f"error: {name} not found ({video}, {gt})", file=sys.stderr)
             return 2
         print(f"{name}: the library ...", file=sys.stderr)
-        truth, pred, w, h = library_tracks(video, gt)
+        truth, pred, origins, w, h = library_tracks(video, gt)
         lines = list(counting.PROTOCOL_LINES[name])
         lines += [
             x for x in counting.auto_lines(truth, w, h) if x.name not in {y.name for y in lines}
         ]
-        scored = counting.score(truth, pred, lines, w, h)
+        scored = counting.score(truth, pred, lines, w, h, origins)
         t_counts = {d["line"]: d["truth"] for d in scored["lines"]}
         l_counts = {d["line"]: d["tracker"] for d in scored["lines"]}
         print(f"{name}: the service ...", file=sys.stderr)

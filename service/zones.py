@@ -12,7 +12,8 @@ change of the camera's resolution. A track's *place* is the bottom centre of its
 - A **line** counts the tracks whose place crosses it, by direction: the rule, its
   ``inbound`` side, ``min_crossing`` frames each side, its dead ``band`` and the second
   estimate of the feet over ``height_frames``, is the library's (:mod:`tracker.counting`),
-  which the evaluation scores with too.
+  which the evaluation scores with too; a track starts from where it was born
+  (``Track.origin``), so a crossing made while the tracker was confirming it counts.
 
 No web framework here: the schemas validate requests with :func:`polygon_problem` and
 :func:`line_problem`, the worker runs :class:`Analytics`.
@@ -32,6 +33,7 @@ from tracker.counting import (
     LineState,
     Point,
     line_problem,
+    seed,
     segments_cross,
     step,
 )
@@ -222,8 +224,13 @@ class Analytics:
     def _line_step(
         self, st: _TrackState, ln: Line, tr: Track, width: int, height: int
     ) -> Direction | None:
-        """Follow the track's side of ``ln``; the direction of a crossing counted now."""
-        state = st.lines.setdefault(ln.name, LineState())
+        """Follow the track's side of ``ln``; the direction of a crossing counted now. A
+        track first reported (its ``origin`` set) starts on the side it was born on."""
+        state = st.lines.get(ln.name)
+        if state is None:
+            state = st.lines[ln.name] = LineState()
+            if tr.origin is not None:
+                seed(state, ln, tr.origin, tr.box, width, height)
         way = step(state, ln, tr.box, width, height)
         if way is not None:
             self.counts[ln.name][way] += 1

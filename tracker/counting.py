@@ -154,17 +154,43 @@ def _usual_height(state: LineState, h: float, frames: int) -> float:
     return r[n // 2] if n % 2 else (r[n // 2 - 1] + r[n // 2]) / 2.0
 
 
+def _distance(line: Line, x: float, y: float, width: int, height: int) -> float:
+    """The signed distance, pixels, of pixel ``(x, y)`` from ``line`` (negative: left)."""
+    dx, dy = (line.b[0] - line.a[0]) * width, (line.b[1] - line.a[1]) * height
+    across = dy * (x - line.a[0] * width)
+    return (dx * (y - line.a[1] * height) - across) / max(math.hypot(dx, dy), 1e-9)
+
+
+def seed(state: LineState, line: Line, origin: Box, box: Box, width: int, height: int) -> None:
+    """Start a track's fresh state against ``line`` on the side its ``origin`` (the box it
+    was born from, :attr:`tracker.types.Track.origin`) was on, as if its place had been
+    confirmed there, where its first reported ``box`` is already on the other side: a track
+    is reported only once the tracker has confirmed it, some frames after it was born, and
+    an object that crossed the line in between is counted then (its path from the origin's
+    place crossing the segment, ``min_crossing`` frames on the new side as usual). Both
+    estimates of the feet at birth must agree, as a crossing's do: the origin's bottom, and
+    its top plus the box's height (a track is often born from a piece, a head or a torso,
+    whose box then grows down to the feet). Otherwise, or where a place is within the band,
+    the state stays as it was."""
+    x1, y1, x2, y2 = origin
+    cx, bottom, h = (x1 + x2) / 2.0, min(y2, height), box[3] - box[1]
+    s = _side(_distance(line, cx, bottom, width, height), line.band * (y2 - y1))
+    feet = _side(_distance(line, cx, min(y1 + h, height), width, height), line.band * h)
+    now_x, now_y = (box[0] + box[2]) / 2.0, min(box[3], height)
+    now = _side(_distance(line, now_x, now_y, width, height), line.band * h)
+    if s is None or s != feet or now == s:
+        return
+    state.bottom = _Run(s, s, line.min_crossing)
+    state.top = _Run(s, s, line.min_crossing)
+    state.side, state.last_on_side = s, (cx / width, bottom / height)
+
+
 def step(state: LineState, line: Line, box: Box, width: int, height: int) -> Direction | None:
     """Follow a track's side of ``line`` with its ``box`` this frame (the frame is ``width``
     x ``height``); the direction of a crossing counted now."""
     x1, y1, x2, y2 = box
     h, cx, bottom = y2 - y1, (x1 + x2) / 2.0, min(y2, height)
-    ax, ay = line.a[0] * width, line.a[1] * height
-    dx, dy = (line.b[0] - line.a[0]) * width, (line.b[1] - line.a[1]) * height
-    norm = max(math.hypot(dx, dy), 1e-9)
-    # The signed distance of a place at row y: (dx (y - ay) - across) / norm.
-    across = dy * (cx - ax)
-    s = _side((dx * (bottom - ay) - across) / norm, line.band * h)
+    s = _side(_distance(line, cx, bottom, width, height), line.band * h)
     _follow(state.bottom, s, line.min_crossing)
     agreed = state.bottom.side
     if line.height_frames > 0:
@@ -172,7 +198,7 @@ def step(state: LineState, line: Line, box: Box, width: int, height: int) -> Dir
         top = min(y1 + usual, height)
         _follow(
             state.top,
-            _side((dx * (top - ay) - across) / norm, line.band * usual),
+            _side(_distance(line, cx, top, width, height), line.band * usual),
             line.min_crossing,
         )
         agreed = agreed if agreed == state.top.side else None
@@ -200,14 +226,22 @@ class Counts:
 
 
 def count_tracks(
-    tracks: Mapping[int, Iterable[tuple[int, Box]]], line: Line, width: int, height: int
+    tracks: Mapping[int, Iterable[tuple[int, Box]]],
+    line: Line,
+    width: int,
+    height: int,
+    origins: Mapping[int, Box | None] | None = None,
 ) -> Counts:
     """The crossings of ``line`` by tracks ``{id: [(frame, box), ...]}`` (frames in
-    increasing order; a frame missing from a track's list is a frame it was not seen)."""
+    increasing order; a frame missing from a track's list is a frame it was not seen),
+    each started from its origin in ``origins`` (its first report's ``Track.origin``)
+    where it has one (:func:`seed`)."""
     out = Counts()
     for tid, seq in tracks.items():
         st = LineState()
-        for frame, box in seq:
+        for k, (frame, box) in enumerate(seq):
+            if k == 0 and origins and (origin := origins.get(tid)) is not None:
+                seed(st, line, origin, box, width, height)
             way = step(st, line, box, width, height)
             if way == "in":
                 out.into += 1

@@ -56,6 +56,8 @@ class TrackMemory:
     merged: bool = False
     merged_frames: int = 0  # consecutive frames inside another object's detection
     gone: bool = False  # joined into another track this frame (dropped by _forget)
+    # The box of the detection it was born from (reported as ``Track.origin``).
+    origin: Box | None = None
     # Its points' median flow summed since it was born (camera motion removed; its box's
     # smoothed motion in frames it has no point at all), and the farthest that has carried
     # it, pixels: how far the object has travelled. A walker's or a car's points go on; a
@@ -80,7 +82,8 @@ class TrackMemory:
     # frame's and the background's pixels in it then, and whether it stays.
     template: Template | None = None
     staying: bool = False
-    # Whether it has been reported in the moving state (``track_hold_reported``).
+    # Whether it has been reported, and in the moving state (``track_hold_reported``).
+    shown: bool = False
     shown_moving: bool = False
     # The median flow of all its points and its box's centre in each of its last frames
     # seen on its own with no point moving (the slow test, ``track_slow_frames``), and

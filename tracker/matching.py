@@ -97,6 +97,11 @@ def moved_together(
     return diff <= max(share * max(math.hypot(*ma), math.hypot(*mb)), alpha_px)
 
 
+def within_factor(a: float, b: float, factor: float) -> bool:
+    """Whether sizes ``a`` and ``b`` (heights, widths) are within ``factor`` of each other."""
+    return a <= factor * b and b <= factor * a
+
+
 def same_way(
     a: tuple[float, float], b: tuple[float, float], angle_deg: float, standstill: float
 ) -> bool:

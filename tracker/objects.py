@@ -89,6 +89,7 @@ from .matching import (
     point_detections,
     same_way,
     track_index,
+    within_factor,
 )
 from .nuisance import NuisanceMap
 from .plausibility import Plausibility
@@ -259,21 +260,37 @@ class ObjectTracker:
         shown = [
             t for t in sorted(self.tracks, key=lambda t: t.id) if self._reportable(t, obs.frame_wh)
         ]
-        for t in shown:
-            t.shown_moving = t.shown_moving or t.moving
         reported = tuple(
-            Track(
-                id=t.id,
-                box=boxes.clip(self._shown(t, *steady[t.id], obs), obs.frame_wh),
-                state="moving" if t.moving else "estimated",
-                estimator_frames_left=t.frames_left,
-                n_points=t.n_points,
-                age=t.age,
-                person=self._verdict(t),
-            )
+            self._report(t, boxes.clip(self._shown(t, *steady[t.id], obs), obs.frame_wh))
             for t in shown
         )
+        for t in shown:
+            t.shown_moving = t.shown_moving or t.moving
+            t.shown = True
         return fr.out_track, reported
+
+    def _report(self, t: TrackMemory, box: Box) -> Track:
+        """What is reported of ``t`` with ``box``; its origin in the first frame it is
+        reported, where that box is of a like size (height and width within
+        ``track_relink_height``), not a piece it was born from (a head, a torso, a leg) that
+        grew into the object, nor a blob that spread (a light sweeping the ground)."""
+        f, o = self.cfg.track_relink_height, t.origin
+        like = (
+            not t.shown
+            and o is not None
+            and within_factor(boxes.height(o), boxes.height(box), f)
+            and within_factor(boxes.width(o), boxes.width(box), f)
+        )
+        return Track(
+            id=t.id,
+            box=box,
+            state="moving" if t.moving else "estimated",
+            estimator_frames_left=t.frames_left,
+            n_points=t.n_points,
+            age=t.age,
+            person=self._verdict(t),
+            origin=o if like else None,
+        )
 
     # -- stages ------------------------------------------------------------------------
 
@@ -612,11 +629,7 @@ class ObjectTracker:
         for o in alive + [o for _, o in self.ended]:
             if o is t or o.gone or o.seen >= born:
                 continue
-            if (
-                not 1 / self.cfg.track_relink_height
-                <= h / o.size[1]
-                <= self.cfg.track_relink_height
-            ):
+            if not within_factor(h, o.size[1], self.cfg.track_relink_height):
                 continue
             vx, vy = o.heading()
             if not same_way(
@@ -723,7 +736,7 @@ class ObjectTracker:
                 continue  # a piece of an object already tracked
             t = TrackMemory(self.next_id, d.box, (boxes.width(d.box), boxes.height(d.box)))
             t.seen = self.frame
-            t.seen_box = d.box
+            t.seen_box = t.origin = d.box
             self.next_id += 1
             members = (fr.point_det == di) & (fr.out_track < 0)
             t.moving = bool((members & moving).any())

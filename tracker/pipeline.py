@@ -473,7 +473,14 @@ class Tracker:
             # Processed pixel centres to input pixel centres (an INTER_AREA reduction by f
             # puts processed pixel i at input pixels f*i .. f*i + f - 1); box edges scale.
             xy = xy * f + (f - 1) / 2.0
-            tracks = tuple(dataclasses.replace(t, box=boxes.scaled(t.box, f)) for t in tracks)
+            tracks = tuple(
+                dataclasses.replace(
+                    t,
+                    box=boxes.scaled(t.box, f),
+                    origin=None if t.origin is None else boxes.scaled(t.origin, f),
+                )
+                for t in tracks
+            )
             motion = _scale_motion(motion, f)
         points = PointSet(
             xy=frozen_array(xy, np.float32),  # type: ignore[arg-type]

@@ -56,6 +56,11 @@ class Track:
     ``estimator_frames_left`` counts down from ``estimation_frames`` in that state.
     ``person`` is the appearance check's verdict (:mod:`tracker.appearance`): whether the
     box looks like a person so far; None where the check is off or has not looked yet.
+    ``origin``, in the first frame a track is reported only (None in the others), is the
+    box of the detection it was born from, some frames before, while the tracker was still
+    confirming it: where the object was first seen (a line it crossed in between is
+    counted, :func:`tracker.counting.seed`). None too where that box is not of a like
+    height (``track_relink_height``): a piece, a head or a torso, that grew into the box.
     """
 
     id: int
@@ -65,6 +70,7 @@ class Track:
     n_points: int
     age: int
     person: bool | None = None
+    origin: Box | None = None
 
     def as_dict(self) -> TrackRecord:
         """JSON-ready: the box rounded to 0.1 px (the service's messages and the command

@@ -14,10 +14,10 @@ precision = matched / the tracker's.
 from __future__ import annotations
 
 import dataclasses
-from collections.abc import Mapping, Sequence
+from collections.abc import Iterable, Mapping, Sequence
 from typing import Any
 
-from tracker import Box
+from tracker import Box, Track
 from tracker.counting import Counts, Line, count_tracks
 
 GRID = tuple(round(0.1 + 0.05 * k, 2) for k in range(17))  # 0.10 .. 0.90
@@ -41,6 +41,16 @@ def tracks_of(per_frame: Mapping[int, Sequence[tuple[int, Box]]]) -> Tracks:
         for tid, box in per_frame[f]:
             out.setdefault(tid, []).append((f, box))
     return out
+
+
+class Origins(dict[int, Box | None]):
+    """Each track's ``Track.origin`` as its first report gave it (the side of a line the
+    product's rule starts it on: :func:`tracker.counting.seed`), for :func:`score`."""
+
+    def note(self, tracks: Iterable[Track]) -> None:
+        """Take the origins of this frame's tracks that were not reported before."""
+        for t in tracks:
+            self.setdefault(t.id, t.origin)
 
 
 # A ground-truth place within this fraction of its box's height of a line is on it: the
@@ -100,15 +110,21 @@ def matched(truth: Counts, pred: Counts, within: int = MATCH_FRAMES) -> int:
 
 
 def score(
-    truth: Tracks, pred: Tracks, lines: Sequence[Line], width: int, height: int
+    truth: Tracks,
+    pred: Tracks,
+    lines: Sequence[Line],
+    width: int,
+    height: int,
+    origins: Mapping[int, Box | None] | None = None,
 ) -> dict[str, Any]:
     """Per line the true and the tracker's in / out counts; over all lines the accuracy,
-    and the crossings matched one-to-one (:func:`matched`) with the tracker's total."""
+    and the crossings matched one-to-one (:func:`matched`) with the tracker's total. The
+    tracker's tracks start from their ``origins`` (their first report's ``Track.origin``)."""
     per_line = []
     err = total = hits = counted = 0
     for line in lines:
         t = count_tracks(truth, truth_line(line), width, height)
-        p = count_tracks(pred, line, width, height)
+        p = count_tracks(pred, line, width, height, origins)
         err += abs(t.into - p.into) + abs(t.out - p.out)
         total += t.into + t.out
         counted += p.into + p.out

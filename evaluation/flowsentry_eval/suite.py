@@ -249,10 +249,13 @@ def _run(job: Job) -> dict[str, Any]:
     m = make_method(method, dict(params))
     m.reset()
     pred: dict[int, list[TrackedBox]] = {}
+    origins = counting.Origins()
     frames = list(range(start, len(clips[0].frames)))
     t0 = time.perf_counter()
     for i in frames:
-        pred[i] = [TrackedBox(t.box, t.id) for t in m.step(clips[0].frames[i]).tracks]
+        now = m.step(clips[0].frames[i]).tracks
+        pred[i] = [TrackedBox(t.box, t.id) for t in now]
+        origins.note(now)
     ms = (time.perf_counter() - t0) * 1000.0 / len(frames)
     pred_boxes: dict[int, list[Box]] = {f: [p.box for p in v] for f, v in pred.items()}
     by_id = {f: [(p.track_id, p.box) for p in v] for f, v in pred.items()}
@@ -265,7 +268,7 @@ def _run(job: Job) -> dict[str, Any]:
         lines = counting.auto_lines(truth, *clips[0].size)
         if lines:
             tracks = counting.tracks_of(by_id)
-            extra["counting"] = counting.score(truth, tracks, lines, *clips[0].size)
+            extra["counting"] = counting.score(truth, tracks, lines, *clips[0].size, origins)
     scores = []
     for clip in clips if clip_has_boxes(clips) else []:
         ev = evaluate(clip.gt, pred, frames, with_ids=with_ids)

@@ -11,8 +11,10 @@ import pytest
 from flowsentry_eval import counting
 
 from service.zones import Analytics
-from tracker import Track, demo_scene
+from tracker import Track, Tracker, TrackerConfig, demo_scene
+from tracker.boxes import centre
 from tracker.counting import Line, LineState, _usual_height, count_tracks
+from tracker.synth import Scene, SceneObject
 
 W, H = 320, 240
 GATE = Line("gate", (0.5, 0.0), (0.5, 1.0), inbound="left")  # left of a->b (down) = right
@@ -95,6 +97,41 @@ def test_the_service_counts_with_the_same_rule() -> None:
             tracks.setdefault(t.id, []).append((i, t.box))
     c = count_tracks(tracks, line, scene.width, scene.height)
     assert a.counts["gate"] == c.as_dict() == {"in": 1, "out": 1}
+
+
+def test_a_line_crossed_while_the_track_was_confirmed_counts_from_its_origin() -> None:
+    # A walker in view from frame 0, 6 px a frame: born at frame 2, first reported some
+    # frames later; the line at x = 48 lies between, and the truth crosses it at frame 3.
+    walker = SceneObject(1, (16, 40), ((0, 20.0, 60.0), (40, 260.0, 60.0)), walker=True)
+    scene = Scene(width=320, height=200, frames=40, objects=(walker,))
+    line = Line("v15", (0.15, 0.0), (0.15, 1.0))
+    tracker, service = Tracker(TrackerConfig()), Analytics([], [line])
+    seen: dict[int, list[tuple[int, tuple[float, float, float, float]]]] = {}
+    origins: dict[int, tuple[float, float, float, float] | None] = {}
+    for i in range(scene.frames):
+        tracks = tracker.step(scene.frame(i)).tracks
+        service.update(list(tracks), scene.width, scene.height, i / 25.0)
+        for t in tracks:
+            if t.id in origins:
+                assert t.origin is None  # in the first report only
+            origins.setdefault(t.id, t.origin)
+            seen.setdefault(t.id, []).append((i, t.box))
+    ((tid, path),) = seen.items()
+    origin = origins[tid]
+    assert origin is not None and centre(origin)[0] < 48.0 < centre(path[0][1])[0]
+    assert count_tracks(seen, line, scene.width, scene.height).as_dict() == {"in": 0, "out": 0}
+    counted = count_tracks(seen, line, scene.width, scene.height, origins)
+    assert counted.as_dict() == service.counts["v15"] == {"in": 1, "out": 0}
+
+
+def test_an_origin_counts_only_where_both_estimates_of_the_feet_were() -> None:
+    floor = Line("floor", (0.0, 0.5), (1.0, 0.5))  # y = 120
+    below = [(f, _box(100.0, 150.0 + 2 * f)) for f in range(10)]  # first reported below it
+    whole = _box(100.0, 110.0)  # born above the line, whole
+    head = (90.0, 90.0, 110.0, 110.0)  # born above it as a head: its top + 60 px is below
+    assert count_tracks({1: below}, floor, W, H, {1: whole}).as_dict() == {"in": 0, "out": 1}
+    assert count_tracks({1: below}, floor, W, H, {1: head}).as_dict() == {"in": 0, "out": 0}
+    assert count_tracks({1: below}, floor, W, H, {1: None}).as_dict() == {"in": 0, "out": 0}
 
 
 def test_the_truth_wobbling_along_a_line_is_no_crossing() -> None:
