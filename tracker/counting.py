@@ -164,14 +164,15 @@ def _distance(line: Line, x: float, y: float, width: int, height: int) -> float:
 def seed(state: LineState, line: Line, origin: Box, box: Box, width: int, height: int) -> None:
     """Start a track's fresh state against ``line`` on the side its ``origin`` (the box it
     was born from, :attr:`tracker.types.Track.origin`) was on, as if its place had been
-    confirmed there, where its first reported ``box`` is already on the other side: a track
-    is reported only once the tracker has confirmed it, some frames after it was born, and
-    an object that crossed the line in between is counted then (its path from the origin's
-    place crossing the segment, ``min_crossing`` frames on the new side as usual). Both
-    estimates of the feet at birth must agree, as a crossing's do: the origin's bottom, and
-    its top plus the box's height (a track is often born from a piece, a head or a torso,
-    whose box then grows down to the feet). Otherwise, or where a place is within the band,
-    the state stays as it was."""
+    confirmed there. A track is reported only once the tracker has confirmed it, some
+    frames after it was born, and an object that crossed the line in between is counted
+    then (its path from the origin's place crossing the segment, ``min_crossing`` frames on
+    the new side as usual). Both estimates of the feet at birth must agree, as a
+    crossing's do: the origin's bottom, and its top plus the first reported ``box``'s
+    height (a track is often born from a piece, a head or a torso, whose box then grows
+    down to the feet). The state stays as it was where they do not, where the origin's
+    place is within the band, or where ``box`` is back on the origin's side (the track
+    then confirms its side itself)."""
     x1, y1, x2, y2 = origin
     cx, bottom, h = (x1 + x2) / 2.0, min(y2, height), box[3] - box[1]
     s = _side(_distance(line, cx, bottom, width, height), line.band * (y2 - y1))

@@ -60,7 +60,8 @@ class Track:
     box of the detection it was born from, some frames before, while the tracker was still
     confirming it: where the object was first seen (a line it crossed in between is
     counted, :func:`tracker.counting.seed`). None too where that box is not of a like
-    height (``track_relink_height``): a piece, a head or a torso, that grew into the box.
+    size (height and width within ``track_relink_height``): a piece, a head or a torso,
+    that grew into the box, or a blob that spread.
     """
 
     id: int
