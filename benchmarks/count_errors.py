@@ -11,9 +11,12 @@ sorts what is not paired:
 
 * a true crossing missed: **not tracked** (no box of the tracker's at IoU >= 0.3 on the
   person in the ``NEAR_FRAMES`` either side of it), **id changed** (two or more of the
-  tracker's ids on them there: the crossing starts on one track and ends on another), or
-  **tracked, not counted** (one id on them throughout: a box over a group that crosses as
-  one, a count held back by the rule or made later than ``MATCH_FRAMES``);
+  tracker's ids on them there: the crossing starts on one track and ends on another),
+  **first reported after it** (one id on them, first reported no sooner than a frame
+  before the crossing: confirmed while they crossed, and its origin did not count it,
+  ``tracker.counting.seed``), or **tracked, not counted** (one id on them throughout: a
+  box over a group that crosses as one, a count held back by the rule or made later than
+  ``MATCH_FRAMES``);
 * a crossing counted that is none: **no person** (its box at IoU < 0.1 with every truth
   box), **back and forth** (the same track counted the other way on the same line within
   ``BACK_FRAMES``), **piece** (IoU 0.1-0.5 with the nearest person), **late or early**
@@ -44,7 +47,7 @@ from tracker.counting import Direction, count_tracks
 NEAR_FRAMES = 15  # either side of a true crossing: who tracks the person there
 BACK_FRAMES = 50  # a crossing the other way by the same track within this: back and forth
 LATE_FRAMES = 40  # a true crossing of the same person within this: counted late or early
-MISSED = ("not tracked", "id changed", "tracked, not counted")
+MISSED = ("not tracked", "id changed", "first reported after it", "tracked, not counted")
 EXTRA = ("no person", "back and forth", "piece", "late or early", "a person who did not cross")
 
 Per = dict[int, dict[int, Any]]  # {frame: {id: box}}
@@ -56,16 +59,21 @@ def _best(frame_boxes: dict[int, Any], box: Any) -> tuple[float, int | None]:
     return max(scores) if scores else (0.0, None)
 
 
-def _missed(gt: Per, pred: Per, frame: int, gid: int) -> str:
-    """Why the true crossing of person ``gid`` at ``frame`` was not counted."""
-    ids = set()
+def _missed(gt: Per, pred: Per, frame: int, gid: int, first: dict[int, int]) -> str:
+    """Why the true crossing of person ``gid`` at ``frame`` was not counted (``first``:
+    each track's first reported frame)."""
+    ids: set[int] = set()
     for f in range(frame - NEAR_FRAMES, frame + NEAR_FRAMES + 1):
         person = gt.get(f, {}).get(gid)
         if person is not None:
             v, pid = _best(pred.get(f, {}), person)
-            if v >= 0.3:
+            if v >= 0.3 and pid is not None:
                 ids.add(pid)
-    return MISSED[0] if not ids else MISSED[1] if len(ids) > 1 else MISSED[2]
+    if not ids:
+        return MISSED[0]
+    if len(ids) > 1:
+        return MISSED[1]
+    return MISSED[2] if first[ids.pop()] >= frame - 1 else MISSED[3]
 
 
 Event = tuple[int, int, Direction]  # frame, id, way
@@ -94,6 +102,7 @@ def attribute(
     out: Counter[str] = Counter()
     truth_tracks = counting.tracks_of({f: list(v.items()) for f, v in gt.items()})
     pred_tracks = counting.tracks_of({f: list(v.items()) for f, v in by_id.items()})
+    first = {tid: seq[0][0] for tid, seq in pred_tracks.items()}
     for line in counting.auto_lines(truth_tracks, *size):
         t = count_tracks(truth_tracks, counting.truth_line(line), *size)
         p = count_tracks(pred_tracks, line, *size, origins)
@@ -103,7 +112,7 @@ def attribute(
         out["paired"] += len(true_paired)
         for i, (f, gid, _) in enumerate(t.events):
             if i not in true_paired:
-                out[_missed(gt, by_id, f, gid)] += 1
+                out[_missed(gt, by_id, f, gid, first)] += 1
         for j, e in enumerate(p.events):
             if j not in counted_paired:
                 out[_extra(gt, by_id, e, p.events, t.events)] += 1
