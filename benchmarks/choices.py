@@ -82,11 +82,8 @@ def _lines(name: str, field: str, values: tuple[Any, ...]) -> tuple[str, dict[st
     clips, _ = suite.row_clips(name)
     m = make_method("proposed")
     m.reset()
-    pred, origins = {}, counting.Origins()
-    for i, f in enumerate(clips[0].frames):
-        now = m.step(f).tracks
-        pred[i] = [(t.id, t.box) for t in now]
-        origins.note(now)
+    per_frame, origins = counting.reported(m.step, enumerate(clips[0].frames))
+    pred = {i: [(t.id, t.box) for t in now] for i, now in per_frame.items()}
     truth = counting.tracks_of(clips[-1].gt)
     w, h = clips[0].size
     sets = {name: counting.auto_lines(truth, w, h)}

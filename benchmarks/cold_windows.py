@@ -75,11 +75,8 @@ def run_window(job: Window) -> dict[str, Any]:
     method = make_method("proposed", dict(params))
     method.reset()
     frames = list(range(first, min(first + length, len(clip.frames))))
-    pred, origins = {}, counting.Origins()
-    for i in frames:
-        now = method.step(clip.frames[i]).tracks
-        pred[i] = [TrackedBox(t.box, t.id) for t in now]
-        origins.note(now)
+    per_frame, origins = counting.reported(method.step, ((i, clip.frames[i]) for i in frames))
+    pred = {i: [TrackedBox(t.box, t.id) for t in now] for i, now in per_frame.items()}
     by_id = {f: [(p.track_id, p.box) for p in v] for f, v in pred.items()}
     # The window's truth only (the full ground truth's boxes, hidden people included).
     truth = counting.tracks_of({f: clips[-1].gt.get(f, []) for f in frames})

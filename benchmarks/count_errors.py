@@ -128,12 +128,8 @@ def _run(job: tuple[str, Changes]) -> tuple[str, Counter[str] | None]:
         return name, None
     tracker = make_method("proposed", dict(params))
     tracker.reset()
-    by_id: Per = {}
-    origins = counting.Origins()
-    for i, frame in enumerate(clips[0].frames):
-        tracks = tracker.step(frame).tracks
-        by_id[i] = {t.id: t.box for t in tracks}
-        origins.note(tracks)
+    per_frame, origins = counting.reported(tracker.step, enumerate(clips[0].frames))
+    by_id: Per = {i: {t.id: t.box for t in now} for i, now in per_frame.items()}
     gt: Per = {f: dict(v) for f, v in clips[-1].gt.items()}  # the full truth: hidden people count
     return name, attribute(by_id, gt, clips[0].size, origins)
 

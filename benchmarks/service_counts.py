@@ -128,11 +128,8 @@ def library_tracks(
     frame size."""
     clip = prepare(video, gt)
     tracker = Tracker()
-    pred, origins = {}, counting.Origins()
-    for i, f in enumerate(clip.frames):
-        now = tracker.step(f).tracks
-        pred[i] = [(t.id, t.box) for t in now]
-        origins.note(now)
+    per_frame, origins = counting.reported(tracker.step, enumerate(clip.frames))
+    pred = {i: [(t.id, t.box) for t in now] for i, now in per_frame.items()}
     w, h = clip.size
     return counting.tracks_of(clip.gt), counting.tracks_of(pred), origins, w, h
 

@@ -14,10 +14,10 @@ precision = matched / the tracker's.
 from __future__ import annotations
 
 import dataclasses
-from collections.abc import Iterable, Mapping, Sequence
+from collections.abc import Callable, Iterable, Mapping, Sequence
 from typing import Any
 
-from tracker import Box, Track
+from tracker import Box, FrameResult, Track
 from tracker.counting import Counts, Line, count_tracks
 
 GRID = tuple(round(0.1 + 0.05 * k, 2) for k in range(17))  # 0.10 .. 0.90
@@ -51,6 +51,19 @@ class Origins(dict[int, Box | None]):
         """Take the origins of this frame's tracks that were not reported before."""
         for t in tracks:
             self.setdefault(t.id, t.origin)
+
+
+def reported(
+    step: Callable[[Any], FrameResult], frames: Iterable[tuple[int, Any]]
+) -> tuple[dict[int, tuple[Track, ...]], Origins]:
+    """Each frame's reported tracks, ``step(frame).tracks`` for ``frames`` as ``(index,
+    frame)`` in order, and the tracks' :class:`Origins`."""
+    out: dict[int, tuple[Track, ...]] = {}
+    origins = Origins()
+    for i, frame in frames:
+        out[i] = step(frame).tracks
+        origins.note(out[i])
+    return out, origins
 
 
 # A ground-truth place within this fraction of its box's height of a line is on it: the

@@ -248,14 +248,10 @@ def _run(job: Job) -> dict[str, Any]:
     clips, labels = row_clips(name)
     m = make_method(method, dict(params))
     m.reset()
-    pred: dict[int, list[TrackedBox]] = {}
-    origins = counting.Origins()
     frames = list(range(start, len(clips[0].frames)))
     t0 = time.perf_counter()
-    for i in frames:
-        now = m.step(clips[0].frames[i]).tracks
-        pred[i] = [TrackedBox(t.box, t.id) for t in now]
-        origins.note(now)
+    per_frame, origins = counting.reported(m.step, ((i, clips[0].frames[i]) for i in frames))
+    pred = {i: [TrackedBox(t.box, t.id) for t in now] for i, now in per_frame.items()}
     ms = (time.perf_counter() - t0) * 1000.0 / len(frames)
     pred_boxes: dict[int, list[Box]] = {f: [p.box for p in v] for f, v in pred.items()}
     by_id = {f: [(p.track_id, p.box) for p in v] for f, v in pred.items()}
