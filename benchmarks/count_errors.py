@@ -24,9 +24,11 @@ sorts what is not paired:
   ``LATE_FRAMES`` away), or **a person who did not cross** (that way, then: a box that
   took another person's id, or a bottom edge that jumped).
 
-Prints one table: the real clips and their variants one by one, the synthetic and the
-nuisance scenes with walkers together, the 40 random scenes together. Clips from
-$FLOWSENTRY_DATA.
+Prints two tables, the product's rule and the boxes alone (the same lines counted on the
+boxes and on the truth's with ``counting.plain_line``, no origin: as whoever counts from
+outside the service does); each: the real clips and their variants one by one, the
+synthetic and the nuisance scenes with walkers together, the 40 random scenes together.
+Clips from $FLOWSENTRY_DATA.
 """
 
 from __future__ import annotations
@@ -95,17 +97,26 @@ def _extra(gt: Per, pred: Per, event: Event, counted: list[Event], truth: list[E
 
 
 def attribute(
-    by_id: Per, gt: Per, size: tuple[int, int], origins: counting.Origins | None = None
+    by_id: Per,
+    gt: Per,
+    size: tuple[int, int],
+    origins: counting.Origins | None = None,
+    alone: bool = False,
 ) -> Counter[str]:
     """The true crossings, those counted, paired, and each reason, on one clip (the
-    tracker's tracks started from their ``origins``, ``Track.origin``, where given)."""
+    tracker's tracks started from their ``origins``, ``Track.origin``, where given; with
+    ``alone``, both counted on the boxes alone, ``counting.plain_line``, and no origin)."""
     out: Counter[str] = Counter()
     truth_tracks = counting.tracks_of({f: list(v.items()) for f, v in gt.items()})
     pred_tracks = counting.tracks_of({f: list(v.items()) for f, v in by_id.items()})
     first = {tid: seq[0][0] for tid, seq in pred_tracks.items()}
     for line in counting.auto_lines(truth_tracks, *size):
-        t = count_tracks(truth_tracks, counting.truth_line(line), *size)
-        p = count_tracks(pred_tracks, line, *size, origins)
+        if alone:
+            t = count_tracks(truth_tracks, counting.plain_line(line), *size)
+            p = count_tracks(pred_tracks, counting.plain_line(line), *size)
+        else:
+            t = count_tracks(truth_tracks, counting.truth_line(line), *size)
+            p = count_tracks(pred_tracks, line, *size, origins)
         true_paired, counted_paired = counting.pairs(t, p), counting.pairs(p, t)
         out["true crossings"] += len(t.events)
         out["counted"] += len(p.events)
@@ -131,15 +142,22 @@ def _run(job: tuple[str, Changes]) -> tuple[str, Counter[str] | None]:
     per_frame, origins = counting.reported(tracker.step, enumerate(clips[0].frames))
     by_id: Per = {i: {t.id: t.box for t in now} for i, now in per_frame.items()}
     gt: Per = {f: dict(v) for f, v in clips[-1].gt.items()}  # the full truth: hidden people count
-    return name, attribute(by_id, gt, clips[0].size, origins)
+    out = attribute(by_id, gt, clips[0].size, origins)
+    for k, v in attribute(by_id, gt, clips[0].size, alone=True).items():
+        out[ALONE + k] = v
+    return name, out
 
 
-def table(rows: dict[str, Counter[str]]) -> list[str]:
-    """The markdown table: a row per real clip and variant, one per group of scenes."""
+ALONE = "boxes alone: "  # the key prefix of the counts on the boxes alone
+
+
+def table(rows: dict[str, Counter[str]], prefix: str = "") -> list[str]:
+    """The markdown table: a row per real clip and variant, one per group of scenes (the
+    counts whose keys start with ``prefix``)."""
     head = ["row", "true crossings", "counted", "paired", *MISSED, *EXTRA]
     lines = ["| " + " | ".join(head) + " |", "|" + "---|" * len(head)]
     for g, c in rows.items():
-        cells = [g] + [str(c[k]) for k in head[1:]]
+        cells = [g] + [str(c[prefix + k]) for k in head[1:]]
         lines.append("| " + " | ".join(cells) + " |")
     return lines
 
@@ -149,6 +167,8 @@ def main() -> int:
     rows, changed, seconds = run_by_reason(_run, __doc__, "count errors", "tracks")
     print(f"\nLine-count errors by reason, {changed}, from frame 0:\n")
     print("\n".join(table(rows)))
+    print("\nThe same lines counted on the boxes alone (`counting.plain_line`, no origin):\n")
+    print("\n".join(table(rows, ALONE)))
     print(f"\n({seconds:.0f} s)")
     return 0
 

@@ -186,6 +186,14 @@ class TrackerConfig:
     # box's columns").
     track_centre_on_foreground: bool = True
     track_width_smoothing: float = 0.7
+    # A reported box's place (its bottom centre, where a counting line reads it) moves on
+    # with the track's velocity, then ``track_place_gain`` of the way to within
+    # ``track_place_hold`` of the box's height (rows; of its width, columns) of the place
+    # measured this frame (hold 0 and gain 1 = the measured place): a bottom edge that
+    # steps back and forth by a few pixels does not cross a line back and forth, and one
+    # that jumps for a frame moves the box half as far (docs/tracker.md, "The box's place").
+    track_place_hold: float = 0.03
+    track_place_gain: float = 0.5
     # The tracked box too (the one matched, predicted and followed), of tracks the
     # appearance check calls a person (``Track.person``): centred on the foreground inside
     # it in frames it is measured (docs/tracker.md, "The box's columns").
@@ -446,6 +454,8 @@ class TrackerConfig:
             "track_partial_area": (0.0, 1.0, True),
             "track_size_smoothing": (0.0, 1.0, True),
             "track_width_smoothing": (0.0, 1.0, True),
+            "track_place_hold": (0.0, 1.0, True),
+            "track_place_gain": (0.0, 1.0, False),
             "track_stay_ratio": (0.0, 1.0, True),
             "nuisance_prior_points": (0.0, 1e9, True),
             "nuisance_travel_fraction": (0.0, 100.0, True),

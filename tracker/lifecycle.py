@@ -70,6 +70,10 @@ class TrackMemory:
     # The smoothed width its reported box was given the frame before (0: none yet;
     # ``track_width_smoothing``).
     shown_width: float = 0.0
+    # Its reported box's place (bottom centre, pixels) and the frame it was reported in
+    # (``track_place_hold``; None: not reported yet).
+    place: tuple[float, float] | None = None
+    place_frame: int = 0
     # The appearance check's scores of its box so far (sum, count) and the frame of the
     # next one (tracker/appearance.py).
     look_sum: float = 0.0

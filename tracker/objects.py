@@ -170,6 +170,15 @@ def _mass_column(box: Box, obs: Observations) -> float | None:
     return obs.centre_column(box) if obs.centre_column is not None else None
 
 
+def _toward(p: float, measured: float, reach: float, gain: float) -> float:
+    """``p`` moved ``gain`` of the way to within ``reach`` of ``measured``."""
+    if p < measured - reach:
+        return p + gain * (measured - reach - p)
+    if p > measured + reach:
+        return p + gain * (measured + reach - p)
+    return p
+
+
 def _centred(box: Box, obs: Observations) -> Box:
     """``box`` moved sideways to stand at the mean column of the foreground inside it (as
     it is where there is none)."""
@@ -199,7 +208,8 @@ class ObjectTracker:
         ``track_relink_frames`` (:meth:`_relink`), ``track_partial_area`` and
         ``track_size_smoothing`` (:meth:`_observe`), ``track_stay_ratio``
         (:meth:`TrackMemory.stays`), ``track_merge_velocity_frames``
-        (:meth:`_crossing_merges`: a crossing track keeps its velocity).
+        (:meth:`_crossing_merges`: a crossing track keeps its velocity),
+        ``track_place_hold`` and ``track_place_gain`` (:meth:`_held`).
     frame_height : rows of the frames, pixels (for the person scale).
     """
 
@@ -260,10 +270,7 @@ class ObjectTracker:
         shown = [
             t for t in sorted(self.tracks, key=lambda t: t.id) if self._reportable(t, obs.frame_wh)
         ]
-        reported = tuple(
-            self._report(t, boxes.clip(self._shown(t, *steady[t.id], obs), obs.frame_wh))
-            for t in shown
-        )
+        reported = tuple(self._report(t, self._placed(t, *steady[t.id], obs)) for t in shown)
         for t in shown:
             t.shown_moving = t.shown_moving or t.moving
             t.shown = True
@@ -550,6 +557,29 @@ class ObjectTracker:
         if cx is None:
             cx = boxes.centre(box)[0]
         return (cx - width / 2, y1, cx + width / 2, y2)
+
+    def _placed(self, t: TrackMemory, box: Box, width: float, obs: Observations) -> Box:
+        """The box reported of ``t`` this frame: :meth:`_shown`, then :meth:`_held`, in
+        the frame."""
+        shown = boxes.clip(self._shown(t, box, width, obs), obs.frame_wh)
+        return boxes.clip(self._held(t, shown), obs.frame_wh)
+
+    def _held(self, t: TrackMemory, box: Box) -> Box:
+        """``box`` moved so that its place (bottom centre) is the one reported the frame
+        before, moved on with ``t``'s velocity, brought ``track_place_gain`` of the way to
+        within ``track_place_hold`` of ``box``'s own (of its height in rows, of its width in
+        columns; the first report, and one after a frame unreported, is ``box`` as it is).
+        Remembers the place."""
+        x1, y1, x2, y2 = box
+        cx, bottom = (x1 + x2) / 2.0, y2
+        hold, gain = self.cfg.track_place_hold, self.cfg.track_place_gain
+        if (hold > 0 or gain < 1) and t.place is not None and t.place_frame == self.frame - 1:
+            px = _toward(t.place[0] + t.velocity[0], cx, hold * (x2 - x1), gain)
+            py = _toward(t.place[1] + t.velocity[1], bottom, hold * (y2 - y1), gain)
+        else:
+            px, py = cx, bottom
+        t.place, t.place_frame = (px, py), self.frame
+        return (x1 + px - cx, y1 + py - bottom, x2 + px - cx, py)
 
     def _enveloped(self, t: TrackMemory) -> Box:
         """The box with its columns as they are, its rows the envelope of the

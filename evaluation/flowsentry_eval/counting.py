@@ -79,6 +79,13 @@ def truth_line(line: Line) -> Line:
     return dataclasses.replace(line, band=TRUTH_BAND, height_frames=0)
 
 
+def plain_line(line: Line) -> Line:
+    """``line`` as PAPER.md writes the rule, read off boxes alone: no dead band, no second
+    estimate of the feet (and, where it is used, no origin): how anyone who takes the
+    tracker's boxes and counts them would count."""
+    return dataclasses.replace(line, band=0.0, height_frames=0)
+
+
 def auto_lines(truth: Tracks, width: int, height: int) -> list[Line]:
     """The vertical and the horizontal line the truth crosses most (ties: nearer the
     middle); an orientation nobody crosses has none."""
@@ -132,9 +139,11 @@ def score(
 ) -> dict[str, Any]:
     """Per line the true and the tracker's in / out counts; over all lines the accuracy,
     and the crossings matched one-to-one (:func:`matched`) with the tracker's total. The
-    tracker's tracks start from their ``origins`` (their first report's ``Track.origin``)."""
+    tracker's tracks start from their ``origins`` (their first report's ``Track.origin``).
+    Beside it, ``boxes_accuracy``: the same lines counted on the tracker's boxes alone and
+    on the truth's with :func:`plain_line` (``boxes_crossings`` true ones)."""
     per_line = []
-    err = total = hits = counted = 0
+    err = total = hits = counted = plain_err = plain_total = 0
     for line in lines:
         t = count_tracks(truth, truth_line(line), width, height)
         p = count_tracks(pred, line, width, height, origins)
@@ -142,11 +151,25 @@ def score(
         total += t.into + t.out
         counted += p.into + p.out
         hits += matched(t, p)
-        per_line.append({"line": line.name, "truth": t.as_dict(), "tracker": p.as_dict()})
+        tb = count_tracks(truth, plain_line(line), width, height)
+        pb = count_tracks(pred, plain_line(line), width, height)
+        plain_err += abs(tb.into - pb.into) + abs(tb.out - pb.out)
+        plain_total += tb.into + tb.out
+        per_line.append(
+            {
+                "line": line.name,
+                "truth": t.as_dict(),
+                "tracker": p.as_dict(),
+                "boxes_truth": tb.as_dict(),
+                "boxes_tracker": pb.as_dict(),
+            }
+        )
     return {
         "lines": per_line,
         "crossings": total,
         "accuracy": 1.0 - err / total if total else None,
         "matched": hits,
         "counted": counted,
+        "boxes_crossings": plain_total,
+        "boxes_accuracy": 1.0 - plain_err / plain_total if plain_total else None,
     }

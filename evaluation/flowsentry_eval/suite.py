@@ -424,11 +424,14 @@ def counting_lines(rows: list[dict[str, Any]]) -> list[str]:
         "Line counts (the lines the ground truth crosses most; truth = the same rule on the "
         f"ground-truth tracks, with a dead band of {counting.TRUTH_BAND:g} of the box height; "
         f"matched: the tracker's crossings paired one by one with true ones in the same "
-        f"direction, at most {counting.MATCH_FRAMES} frames apart):",
+        f"direction, at most {counting.MATCH_FRAMES} frames apart; boxes alone: the same "
+        "lines counted on the reported boxes alone and on the truth's, as PAPER.md writes "
+        "the rule, no dead band, no second estimate of the feet, no origin):",
         "",
         "| clip | lines | crossings | truth in / out | tracker in / out | accuracy | "
-        "matched: recall / precision | IDF1 | ID switches per crossing |",
-        "|---|---|---|---|---|---|---|---|---|",
+        "matched: recall / precision | boxes alone: truth in / out, tracker, accuracy | "
+        "IDF1 | ID switches per crossing |",
+        "|---|---|---|---|---|---|---|---|---|---|",
     ]
     for r in rows:
         c = r["proposed"].get("counting")
@@ -444,9 +447,19 @@ def counting_lines(rows: list[dict[str, Any]]) -> list[str]:
         out.append(
             f"| {r['clip']} | {names} | {c['crossings']} | {tin} | {pin} | "
             f"**{c['accuracy']:.2f}** | {c['matched'] / c['crossings']:.2f} / {prec} | "
-            f"{idf1} | {per} |"
+            f"{_boxes_alone(c)} | {idf1} | {per} |"
         )
     return out
+
+
+def _boxes_alone(c: dict[str, Any]) -> str:
+    """The ``boxes alone`` cell of a clip's line counts (:func:`counting.score`)."""
+    acc = c.get("boxes_accuracy")
+    if acc is None:
+        return "—"
+    tin = "; ".join(f"{x['boxes_truth']['in']} / {x['boxes_truth']['out']}" for x in c["lines"])
+    pin = "; ".join(f"{x['boxes_tracker']['in']} / {x['boxes_tracker']['out']}" for x in c["lines"])
+    return f"{tin}, {pin}, **{acc:.2f}**"
 
 
 def nuisance_lines(rows: list[dict[str, Any]]) -> list[str]:
@@ -508,30 +521,36 @@ def summary_lines(rows: list[dict[str, Any]]) -> list[str]:
                 f"**{worst[m]['iou50']['f1']:.3f}**, hit F {worst[m]['hit']['f1']:.3f}{tenth}"
             )
     for kind, title in kinds[:3]:
-        acc = sorted(
-            (
-                r["proposed"]["counting"]["accuracy"],
-                r["clip"],
-                r["proposed"]["counting"]["matched"] / r["proposed"]["counting"]["crossings"],
-            )
+        counted = [
+            (r["clip"], r["proposed"]["counting"])
             for r in rows
             if r["headline"]
             and r["kind"] == kind
             and r["proposed"].get("counting", {}).get("crossings")
-        )
-        if acc:
-            tenth = (
-                f"; worst tenth {np.mean([a[0] for a in acc[: max(1, len(acc) // 10)]]):.2f}"
-                if len(acc) >= 10
-                else ""
-            )
-            mean = np.mean([a[0] for a in acc])
+        ]
+        if counted:
+            recall = np.mean([c["matched"] / c["crossings"] for _, c in counted])
             out.append(
-                f"* line counts, {title} ({len(acc)}): mean accuracy **{mean:.2f}**; "
-                f"worst {acc[0][1]} **{acc[0][0]:.2f}**{tenth}; crossings matched, mean "
-                f"recall {np.mean([a[2] for a in acc]):.2f}"
+                f"* line counts, {title} ({len(counted)}): "
+                f"{_worst_counts(counted, 'accuracy')}; crossings matched, mean recall "
+                f"{recall:.2f}; boxes alone: {_worst_counts(counted, 'boxes_accuracy')}"
             )
     return out
+
+
+def _worst_counts(counted: list[tuple[str, dict[str, Any]]], key: str) -> str:
+    """Mean accuracy ``key`` over ``(clip, counting)``, the worst clip and, over 10 clips or
+    more, the worst tenth."""
+    acc = sorted((c[key], clip) for clip, c in counted if c.get(key) is not None)
+    if not acc:
+        return "—"
+    tenth = (
+        f"; worst tenth {np.mean([a for a, _ in acc[: max(1, len(acc) // 10)]]):.2f}"
+        if len(acc) >= 10
+        else ""
+    )
+    mean = np.mean([a for a, _ in acc])
+    return f"mean accuracy **{mean:.2f}**; worst {acc[0][1]} **{acc[0][0]:.2f}**{tenth}"
 
 
 def run_command(

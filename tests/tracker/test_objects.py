@@ -200,6 +200,32 @@ def test_the_reported_box_is_the_envelope_of_its_last_edges() -> None:
     assert off._enveloped(t) == t.box
 
 
+def test_the_reported_place_holds_through_jitter_and_follows_a_walk() -> None:
+    """A bottom edge that steps back and forth by less than the hold leaves the reported
+    place where it was (no crossing of a line there), the track's velocity carries it on,
+    a larger step moves it part of the way; held off, the box is reported as it is."""
+    cfg = TrackerConfig(track_place_hold=0.03, track_place_gain=0.5)
+    ot = ObjectTracker(cfg, 240)
+    t = TrackMemory(1, (10.0, 0.0, 50.0, 100.0), (40.0, 100.0), velocity=(0.0, 0.0))
+
+    def report(box: tuple[float, float, float, float]) -> tuple[float, ...]:
+        ot.frame += 1
+        return ot._held(t, box)
+
+    assert report((10.0, 0.0, 50.0, 100.0)) == (10.0, 0.0, 50.0, 100.0)
+    for bottom in (102.0, 99.0, 101.5, 98.0):  # within 3 px (0.03 x 100) of 100
+        assert report((10.0, bottom - 100.0, 50.0, bottom))[3] == 100.0
+    t.velocity = (1.0, 2.0)  # walking right and down: the place goes on with it
+    assert report((11.0, 2.0, 51.0, 102.0)) == (11.0, 2.0, 51.0, 102.0)
+    # The bottom jumps 13 px: the place comes half the way to within 3 px of it.
+    assert report((12.0, 17.0, 52.0, 117.0))[3] == pytest.approx(104.0 + 0.5 * (114.0 - 104.0))
+    ot.frame += 1  # a frame unreported: the next report starts afresh
+    assert report((10.0, 0.0, 50.0, 100.0)) == (10.0, 0.0, 50.0, 100.0)
+    off = ObjectTracker(TrackerConfig(track_place_hold=0.0, track_place_gain=1.0), 240)
+    off.frame = 1
+    assert off._held(t, (10.0, 7.0, 50.0, 107.0)) == (10.0, 7.0, 50.0, 107.0)
+
+
 def test_the_reported_box_is_centred_on_its_foreground() -> None:
     """A stride to the right widens the mask's box; the person stands at the mass of the
     foreground, not at the middle of its extent."""
