@@ -155,3 +155,22 @@ def test_matched_crossings_do_not_net_out_errors() -> None:
     assert s["matched"] == 0
     near = [(f + 3, b) for f, b in there]
     assert counting.score({1: there}, {7: near}, [GATE], W, H)["matched"] == 1
+
+
+def test_boxes_alone_count_what_an_outside_counter_counts() -> None:
+    # The product's rule (band, second estimate of the feet) hides a bottom edge stepping
+    # across a line it walks along; counted on the boxes alone, as PAPER.md writes the
+    # rule, every step is a crossing, and the truth (a straight walk) has none.
+    floor = Line("floor", (0.0, 0.5), (1.0, 0.5))  # y = 120
+    truth = [(f, _box(10.0 + 3 * f, 117.0)) for f in range(90)]
+    steps = [(f, _box(10.0 + 3 * f, 120.0 + (1.8 if (f // 3) % 2 else -1.8))) for f in range(90)]
+    s = counting.score({1: truth}, {7: steps}, [floor], W, H)
+    assert s["crossings"] == s["counted"] == 0 and s["accuracy"] is None
+    assert s["boxes_crossings"] == 0 and s["boxes_accuracy"] is None
+    alone = count_tracks({7: steps}, counting.plain_line(floor), W, H)
+    assert alone.into + alone.out > 20
+    # With a true crossing in the truth the boxes-alone accuracy sees the extra counts.
+    down = [(f, _box(100.0, 100.0 + 2 * f)) for f in range(20)]
+    s = counting.score({1: truth, 2: down}, {7: steps, 8: down}, [floor], W, H)
+    assert s["accuracy"] == 1.0 and s["boxes_crossings"] == 1
+    assert s["boxes_accuracy"] < -10
