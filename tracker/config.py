@@ -194,6 +194,11 @@ class TrackerConfig:
     # that jumps for a frame moves the box half as far (docs/tracker.md, "The box's place").
     track_place_hold: float = 0.03
     track_place_gain: float = 0.5
+    # The reported bottom edge, before that: of the bottom edge and the box's top plus the
+    # median of its last this many heights, the one nearer where the place was going
+    # (0 = the bottom edge): the box-level twin of the counting lines' second estimate
+    # of the feet (docs/tracker.md, "The box's place").
+    track_place_height_frames: int = 25
     # The tracked box too (the one matched, predicted and followed), of tracks the
     # appearance check calls a person (``Track.person``): centred on the foreground inside
     # it in frames it is measured (docs/tracker.md, "The box's columns").
@@ -400,6 +405,7 @@ class TrackerConfig:
             "motion_seed_frames": (0, 100_000),
             "points_per_blob": (1, 1000),
             "track_envelope_frames": (1, 1000),
+            "track_place_height_frames": (0, 1000),
             "track_relink_frames": (0, 100_000),
             "track_merge_velocity_frames": (0, 100_000),
             "nuisance_cell_px": (2, 10_000),

@@ -74,6 +74,8 @@ class TrackMemory:
     # (``track_place_hold``; None: not reported yet).
     place: tuple[float, float] | None = None
     place_frame: int = 0
+    # Its last boxes' heights as measured (``track_place_height_frames``).
+    heights: list[float] = field(default_factory=list)
     # The appearance check's scores of its box so far (sum, count) and the frame of the
     # next one (tracker/appearance.py).
     look_sum: float = 0.0

@@ -69,6 +69,7 @@ and size against the person scale (stages 2, 5, 7 and 10) are :mod:`tracker.plau
 from __future__ import annotations
 
 import math
+import statistics
 from collections.abc import Callable
 from dataclasses import dataclass, field
 
@@ -569,10 +570,21 @@ class ObjectTracker:
         before, moved on with ``t``'s velocity, brought ``track_place_gain`` of the way to
         within ``track_place_hold`` of ``box``'s own (of its height in rows, of its width in
         columns; the first report, and one after a frame unreported, is ``box`` as it is).
-        Remembers the place."""
+        Its bottom first: of the bottom edge and a second estimate of the feet, its top
+        plus the median of its last ``track_place_height_frames`` heights, the one nearer
+        where the place was going (a bottom that jumps while the top stays, the legs out
+        of the mask or a shadow taken in, is not followed). Remembers the place."""
         x1, y1, x2, y2 = box
         cx, bottom = (x1 + x2) / 2.0, y2
         hold, gain = self.cfg.track_place_hold, self.cfg.track_place_gain
+        n = self.cfg.track_place_height_frames
+        if n > 0:
+            t.heights = [*t.heights, y2 - y1][-n:]
+            if t.place is not None and t.place_frame == self.frame - 1:
+                expected = t.place[1] + t.velocity[1]
+                usual = y1 + statistics.median(t.heights)
+                if abs(usual - expected) < abs(bottom - expected):
+                    bottom = y2 = usual
         if (hold > 0 or gain < 1) and t.place is not None and t.place_frame == self.frame - 1:
             px = _toward(t.place[0] + t.velocity[0], cx, hold * (x2 - x1), gain)
             py = _toward(t.place[1] + t.velocity[1], bottom, hold * (y2 - y1), gain)

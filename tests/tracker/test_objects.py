@@ -226,6 +226,26 @@ def test_the_reported_place_holds_through_jitter_and_follows_a_walk() -> None:
     assert off._held(t, (10.0, 7.0, 50.0, 107.0)) == (10.0, 7.0, 50.0, 107.0)
 
 
+def test_a_bottom_edge_that_jumps_while_the_top_stays_is_not_followed() -> None:
+    """The legs out of the mask for a few frames: the reported bottom is the top plus the
+    usual height, where the feet were going; a walk down moves both and is followed."""
+    cfg = TrackerConfig(track_place_hold=0.0, track_place_gain=1.0, track_place_height_frames=5)
+    ot = ObjectTracker(cfg, 240)
+    t = TrackMemory(1, (10.0, 0.0, 50.0, 100.0), (40.0, 100.0), velocity=(0.0, 0.0))
+
+    def report(box: tuple[float, float, float, float]) -> tuple[float, ...]:
+        ot.frame += 1
+        return ot._held(t, box)
+
+    for _ in range(4):
+        assert report((10.0, 0.0, 50.0, 100.0)) == (10.0, 0.0, 50.0, 100.0)
+    assert report((10.0, 0.0, 50.0, 60.0))[3] == 100.0  # legs lost: 0 + median 100
+    assert report((10.0, 0.0, 50.0, 60.0))[3] == 100.0
+    assert report((10.0, 0.0, 50.0, 130.0))[3] == 100.0  # a shadow below taken in
+    t.velocity = (0.0, 5.0)
+    assert report((10.0, 5.0, 50.0, 105.0))[3] == 105.0  # walking down: both agree
+
+
 def test_the_reported_box_is_centred_on_its_foreground() -> None:
     """A stride to the right widens the mask's box; the person stands at the mass of the
     foreground, not at the middle of its extent."""
