@@ -578,16 +578,17 @@ class ObjectTracker:
         cx, bottom = (x1 + x2) / 2.0, y2
         hold, gain = self.cfg.track_place_hold, self.cfg.track_place_gain
         n = self.cfg.track_place_height_frames
+        going = None  # where the place was going: last frame's, moved on
+        if t.place is not None and t.place_frame == self.frame - 1:
+            going = (t.place[0] + t.velocity[0], t.place[1] + t.velocity[1])
         if n > 0:
             t.heights = [*t.heights, y2 - y1][-n:]
-            if t.place is not None and t.place_frame == self.frame - 1:
-                expected = t.place[1] + t.velocity[1]
-                usual = y1 + statistics.median(t.heights)
-                if abs(usual - expected) < abs(bottom - expected):
-                    bottom = y2 = usual
-        if (hold > 0 or gain < 1) and t.place is not None and t.place_frame == self.frame - 1:
-            px = _toward(t.place[0] + t.velocity[0], cx, hold * (x2 - x1), gain)
-            py = _toward(t.place[1] + t.velocity[1], bottom, hold * (y2 - y1), gain)
+            usual = y1 + statistics.median(t.heights)
+            if going is not None and abs(usual - going[1]) < abs(bottom - going[1]):
+                bottom = y2 = usual
+        if going is not None and (hold > 0 or gain < 1):
+            px = _toward(going[0], cx, hold * (x2 - x1), gain)
+            py = _toward(going[1], bottom, hold * (y2 - y1), gain)
         else:
             px, py = cx, bottom
         t.place, t.place_frame = (px, py), self.frame
