@@ -438,8 +438,7 @@ def counting_lines(rows: list[dict[str, Any]]) -> list[str]:
         if not r["headline"] or not c or not c["crossings"]:
             continue
         names = ", ".join(x["line"] for x in c["lines"])
-        tin = "; ".join(f"{x['truth']['in']} / {x['truth']['out']}" for x in c["lines"])
-        pin = "; ".join(f"{x['tracker']['in']} / {x['tracker']['out']}" for x in c["lines"])
+        tin, pin = _in_out(c, "truth"), _in_out(c, "tracker")
         sw = r["proposed"].get("id_switches")
         per = f"{sw / c['crossings']:.2f}" if sw is not None else "—"
         idf1 = f"{r['proposed']['idf1']:.3f}" if "idf1" in r["proposed"] else "—"
@@ -452,14 +451,17 @@ def counting_lines(rows: list[dict[str, Any]]) -> list[str]:
     return out
 
 
+def _in_out(c: dict[str, Any], key: str) -> str:
+    """A clip's ``key`` counts (:func:`counting.score`) as ``in / out`` per line."""
+    return "; ".join(f"{x[key]['in']} / {x[key]['out']}" for x in c["lines"])
+
+
 def _boxes_alone(c: dict[str, Any]) -> str:
     """The ``boxes alone`` cell of a clip's line counts (:func:`counting.score`)."""
     acc = c.get("boxes_accuracy")
     if acc is None:
         return "—"
-    tin = "; ".join(f"{x['boxes_truth']['in']} / {x['boxes_truth']['out']}" for x in c["lines"])
-    pin = "; ".join(f"{x['boxes_tracker']['in']} / {x['boxes_tracker']['out']}" for x in c["lines"])
-    return f"{tin}, {pin}, **{acc:.2f}**"
+    return f"{_in_out(c, 'boxes_truth')}, {_in_out(c, 'boxes_tracker')}, **{acc:.2f}**"
 
 
 def nuisance_lines(rows: list[dict[str, Any]]) -> list[str]:
