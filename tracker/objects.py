@@ -583,9 +583,10 @@ class ObjectTracker:
             going = (t.place[0] + t.velocity[0], t.place[1] + t.velocity[1])
         if n > 0:
             t.heights = [*t.heights, y2 - y1][-n:]
-            usual = y1 + statistics.median(t.heights)
-            if going is not None and abs(usual - going[1]) < abs(bottom - going[1]):
-                bottom = y2 = usual
+            if going is not None:
+                usual = y1 + statistics.median(t.heights)
+                if abs(usual - going[1]) < abs(bottom - going[1]):
+                    bottom = y2 = usual
         if going is not None and (hold > 0 or gain < 1):
             px = _toward(going[0], cx, hold * (x2 - x1), gain)
             py = _toward(going[1], bottom, hold * (y2 - y1), gain)
