@@ -190,8 +190,14 @@ def leave_one_out(runs: dict[Changes, list[ClipCounts]], labels: dict[Changes, s
 
 
 def _config(text: str) -> Changes:
-    """``--config``: comma-separated ``name=value`` settings (an ``argparse`` type)."""
-    return tuple(setting(kv.strip()) for kv in text.split(",") if kv.strip())
+    """``--config``: comma-separated ``name=value`` settings (an ``argparse`` type),
+    validated by the config."""
+    changes = tuple(setting(kv.strip()) for kv in text.split(",") if kv.strip())
+    try:
+        TrackerConfig().replace(**dict(changes))
+    except (TypeError, ValueError) as e:
+        raise argparse.ArgumentTypeError(f"{text!r}: {e}") from None
+    return changes
 
 
 def main() -> int:
@@ -201,8 +207,6 @@ def main() -> int:
     ap.add_argument("--workers", type=int, default=2)
     args = ap.parse_args()
     configs: list[Changes] = list(dict.fromkeys(args.configs or [()]))
-    for c in configs:
-        TrackerConfig().replace(**dict(c))  # validated before anything runs
     cv2.setNumThreads(1)  # before the workers fork (flowsentry_eval.runner.pool_map)
     t0 = time.perf_counter()
     clips = [c for c in discover(data_dir()) if c.cdnet is None]
