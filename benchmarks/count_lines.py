@@ -94,8 +94,7 @@ def grid_lines(truth: counting.Tracks, width: int, height: int) -> list[Line]:
     out = []
     for kind in ("v", "h"):
         for v in counting.GRID:
-            a, b = ((v, 0.0), (v, 1.0)) if kind == "v" else ((0.0, v), (1.0, v))
-            line = Line(f"{kind}{int(round(v * 100))}", a, b)
+            line = counting.grid_line(kind, v)
             c = count_tracks(truth, counting.plain_line(line), width, height)
             if c.into + c.out >= MIN_CROSSINGS:
                 out.append(line)
@@ -122,8 +121,7 @@ def run(job: tuple[str, Changes]) -> ClipCounts | None:
     lines = grid_lines(truth, w, h)
     if not lines:
         return None
-    sums: Counter[str] = Counter(dict.fromkeys(COUNTED, 0))  # every field, a clip without a
-    # vertical line too
+    sums: Counter[str] = Counter(dict.fromkeys(COUNTED, 0))  # zeros: every field is given
     for line in lines:
         t = count_tracks(truth, counting.plain_line(line), w, h)
         p = count_tracks(pred, counting.plain_line(line), w, h)

@@ -86,6 +86,13 @@ def plain_line(line: Line) -> Line:
     return dataclasses.replace(line, band=0.0, height_frames=0)
 
 
+def grid_line(kind: str, v: float) -> Line:
+    """The full-frame line of the grid at ``v`` (a fraction of the frame): ``kind`` "v"
+    vertical (x = v), "h" horizontal (y = v); named as the tables name it ("v70")."""
+    a, b = ((v, 0.0), (v, 1.0)) if kind == "v" else ((0.0, v), (1.0, v))
+    return Line(f"{kind}{int(round(v * 100))}", a, b)
+
+
 def auto_lines(truth: Tracks, width: int, height: int) -> list[Line]:
     """The vertical and the horizontal line the truth crosses most (ties: nearer the
     middle); an orientation nobody crosses has none."""
@@ -93,8 +100,7 @@ def auto_lines(truth: Tracks, width: int, height: int) -> list[Line]:
     for kind in ("v", "h"):
         best: tuple[int, float, Line] | None = None
         for v in GRID:
-            a, b = ((v, 0.0), (v, 1.0)) if kind == "v" else ((0.0, v), (1.0, v))
-            line = Line(f"{kind}{int(round(v * 100))}", a, b)
+            line = grid_line(kind, v)
             c = count_tracks(truth, truth_line(line), width, height)
             key = (c.into + c.out, -abs(v - 0.5))
             if best is None or key > best[:2]:
