@@ -24,10 +24,14 @@ sorts what is not paired:
   ``LATE_FRAMES`` away), or **a person who did not cross** (that way, then: a box that
   took another person's id, or a bottom edge that jumped).
 
-Prints two tables, the product's rule and the boxes alone (the same lines counted on the
+Prints three tables, the product's rule, the boxes alone (the same lines counted on the
 boxes and on the truth's with ``counting.plain_line``, no origin: as whoever counts from
-outside the service does); each: the real clips and their variants one by one, the
-synthetic and the nuisance scenes with walkers together, the 40 random scenes together.
+outside the service does) and the boxes alone on the vertical lines only (a line across
+the walking direction, where the truth's own boxes do not wobble across it: on the
+horizontal lines of the random scenes a third of the truth's plain-rule crossings do,
+``docs/tracker.md``, "Vertical and horizontal lines apart"); each: the real clips and
+their variants one by one, the synthetic and the nuisance scenes with walkers together,
+the 40 random scenes together.
 Clips from $FLOWSENTRY_DATA.
 """
 
@@ -102,15 +106,19 @@ def attribute(
     size: tuple[int, int],
     origins: counting.Origins | None = None,
     alone: bool = False,
+    kinds: str = "vh",
 ) -> Counter[str]:
     """The true crossings, those counted, paired, and each reason, on one clip (the
     tracker's tracks started from their ``origins``, ``Track.origin``, where given; with
-    ``alone``, both counted on the boxes alone, ``counting.plain_line``, and no origin)."""
+    ``alone``, both counted on the boxes alone, ``counting.plain_line``, and no origin;
+    the lines of ``kinds`` only: "v" vertical, "h" horizontal)."""
     out: Counter[str] = Counter()
     truth_tracks = counting.tracks_of({f: list(v.items()) for f, v in gt.items()})
     pred_tracks = counting.tracks_of({f: list(v.items()) for f, v in by_id.items()})
     first = {tid: seq[0][0] for tid, seq in pred_tracks.items()}
     for line in counting.auto_lines(truth_tracks, *size):
+        if line.name[0] not in kinds:
+            continue
         if alone:
             t = count_tracks(truth_tracks, counting.plain_line(line), *size)
             p = count_tracks(pred_tracks, counting.plain_line(line), *size)
@@ -145,10 +153,13 @@ def _run(job: tuple[str, Changes]) -> tuple[str, Counter[str] | None]:
     out = attribute(by_id, gt, clips[0].size, origins)
     for k, v in attribute(by_id, gt, clips[0].size, alone=True).items():
         out[ALONE + k] = v
+    for k, v in attribute(by_id, gt, clips[0].size, alone=True, kinds="v").items():
+        out[VERTICAL + k] = v
     return name, out
 
 
 ALONE = "boxes alone: "  # the key prefix of the counts on the boxes alone
+VERTICAL = "vertical, boxes alone: "  # and of those on the vertical lines alone
 
 
 def table(rows: dict[str, Counter[str]], prefix: str = "") -> list[str]:
@@ -169,6 +180,8 @@ def main() -> int:
     print("\n".join(table(rows)))
     print("\nThe same lines counted on the boxes alone (`counting.plain_line`, no origin):\n")
     print("\n".join(table(rows, ALONE)))
+    print("\nOf those, the vertical lines alone (people crossing them walk across the view):\n")
+    print("\n".join(table(rows, VERTICAL)))
     print(f"\n({seconds:.0f} s)")
     return 0
 
