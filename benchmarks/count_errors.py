@@ -27,7 +27,7 @@ sorts what is not paired:
 Prints three tables, the product's rule, the boxes alone (the same lines counted on the
 boxes and on the truth's with ``counting.plain_line``, no origin: as whoever counts from
 outside the service does) and the boxes alone on the vertical lines only (a line across
-the walking direction, where the truth's own boxes do not wobble across it: on the
+the walking direction, where the truth's own boxes hardly wobble across it: on the
 horizontal lines of the random scenes a third of the truth's plain-rule crossings do,
 ``docs/tracker.md``, "Vertical and horizontal lines apart"); each: the real clips and
 their variants one by one, the synthetic and the nuisance scenes with walkers together,
