@@ -151,9 +151,11 @@ def _run(job: tuple[str, Changes]) -> tuple[str, Counter[str] | None]:
     by_id: Per = {i: {t.id: t.box for t in now} for i, now in per_frame.items()}
     gt: Per = {f: dict(v) for f, v in clips[-1].gt.items()}  # the full truth: hidden people count
     out = attribute(by_id, gt, clips[0].size, origins)
-    for k, v in attribute(by_id, gt, clips[0].size, alone=True).items():
+    vertical = attribute(by_id, gt, clips[0].size, alone=True, kinds="v")
+    horizontal = attribute(by_id, gt, clips[0].size, alone=True, kinds="h")
+    for k, v in (vertical + horizontal).items():
         out[ALONE + k] = v
-    for k, v in attribute(by_id, gt, clips[0].size, alone=True, kinds="v").items():
+    for k, v in vertical.items():
         out[VERTICAL + k] = v
     return name, out
 

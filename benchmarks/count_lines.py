@@ -35,13 +35,13 @@ import sys
 import time
 from collections import Counter
 from dataclasses import dataclass
-from typing import Any
 
 import cv2
 import numpy as np
 from flowsentry_eval import counting
 from flowsentry_eval.metrics import TrackedBox, evaluate
 from flowsentry_eval.paths import data_dir
+from flowsentry_eval.reasons import Changes
 from flowsentry_eval.runner import make_method, pool_map, setting
 from flowsentry_eval.suite import RANDOM_SCENES, clip_has_boxes, discover, load, row_clips
 
@@ -50,8 +50,6 @@ from tracker.counting import Counts, Line, count_tracks
 
 MIN_CROSSINGS = 2  # a grid line is counted where the truth crosses it this often (boxes alone)
 REAL = ("PETS09-S2L1", "MOT17-09")
-
-Changes = tuple[tuple[str, Any], ...]
 
 
 @dataclass(frozen=True)
@@ -89,20 +87,17 @@ COUNTED = (
 )
 
 
-def grid_lines(truth: counting.Tracks, width: int, height: int) -> list[Line]:
-    """Every grid line the truth crosses at least ``MIN_CROSSINGS`` times, boxes alone."""
+def grid_lines(truth: counting.Tracks, width: int, height: int) -> list[tuple[Line, Counts]]:
+    """Every grid line the truth crosses at least ``MIN_CROSSINGS`` times, boxes alone,
+    with the truth's counts there."""
     out = []
     for kind in ("v", "h"):
         for v in counting.GRID:
             line = counting.grid_line(kind, v)
             c = count_tracks(truth, counting.plain_line(line), width, height)
             if c.into + c.out >= MIN_CROSSINGS:
-                out.append(line)
+                out.append((line, c))
     return out
-
-
-def _errors(truth: Counts, pred: Counts) -> int:
-    return abs(truth.into - pred.into) + abs(truth.out - pred.out)
 
 
 def run(job: tuple[str, Changes]) -> ClipCounts | None:
@@ -122,19 +117,18 @@ def run(job: tuple[str, Changes]) -> ClipCounts | None:
     if not lines:
         return None
     sums: Counter[str] = Counter(dict.fromkeys(COUNTED, 0))  # zeros: every field is given
-    for line in lines:
-        t = count_tracks(truth, counting.plain_line(line), w, h)
+    for line, t in lines:
         p = count_tracks(pred, counting.plain_line(line), w, h)
         sums["crossings"] += t.into + t.out
-        sums["errors"] += _errors(t, p)
+        sums["errors"] += counting.errors(t, p)
         if line.name.startswith("v"):
             sums["vertical_crossings"] += t.into + t.out
-            sums["vertical_errors"] += _errors(t, p)
+            sums["vertical_errors"] += counting.errors(t, p)
         sums["paired"] += counting.matched(t, p)
         t = count_tracks(truth, counting.truth_line(line), w, h)
         p = count_tracks(pred, line, w, h, origins)
         sums["product_crossings"] += t.into + t.out
-        sums["product_errors"] += _errors(t, p)
+        sums["product_errors"] += counting.errors(t, p)
     boxes = {i: [TrackedBox(t.box, t.id) for t in now] for i, now in per_frame.items()}
     ev = evaluate(clips[-1].gt, boxes, list(range(len(clips[0].frames))), with_ids=True)
     return ClipCounts(name, changes, f1=float(ev.iou50.f1), **sums)

@@ -128,6 +128,11 @@ def pairs(truth: Counts, pred: Counts, within: int = MATCH_FRAMES) -> set[int]:
     return used_t
 
 
+def errors(truth: Counts, pred: Counts) -> int:
+    """A line's count errors, |d in| + |d out| (the numerator of the accuracy)."""
+    return abs(truth.into - pred.into) + abs(truth.out - pred.out)
+
+
 def matched(truth: Counts, pred: Counts, within: int = MATCH_FRAMES) -> int:
     """How many of the tracker's crossings of a line pair off one-to-one with a true one
     (:func:`pairs`). The accuracy nets errors out (a missed crossing and a false one in the
@@ -153,13 +158,13 @@ def score(
     for line in lines:
         t = count_tracks(truth, truth_line(line), width, height)
         p = count_tracks(pred, line, width, height, origins)
-        err += abs(t.into - p.into) + abs(t.out - p.out)
+        err += errors(t, p)
         total += t.into + t.out
         counted += p.into + p.out
         hits += matched(t, p)
         tb = count_tracks(truth, plain_line(line), width, height)
         pb = count_tracks(pred, plain_line(line), width, height)
-        plain_err += abs(tb.into - pb.into) + abs(tb.out - pb.out)
+        plain_err += errors(tb, pb)
         plain_total += tb.into + tb.out
         per_line.append(
             {
